@@ -1,0 +1,509 @@
+"""Quaternions ``[w, x, y, z]`` (scalar first, the book's ``[omega; c]``).
+
+Gortler, *Foundations of 3D Computer Graphics*, chapter 7. A rotation by
+``theta`` about the unit axis ``k`` is ``[cos(theta/2), sin(theta/2) k]``;
+``q`` and ``-q`` are the same rotation.
+
+Every function takes a single quaternion as a list/tuple (and returns a tuple
+of floats, on a plain-Python path) or numpy arrays of shape ``(..., 4)`` (and
+returns arrays, broadcasting). Inputs are never modified.
+
+>>> multiply(make_x_rotation(90), make_x_rotation(90))  # doctest: +ELLIPSIS
+(2.2...e-16, 1.0, 0.0, 0.0)
+"""
+
+from __future__ import annotations
+
+import math
+
+from ._num import PY, backend, components, matrix_cells, scalar
+from .errors import NotRotationError, NotUnitError, OutOfRangeError, UndefinedAxisError, ZeroNormError
+
+#: ``|q| <= ZERO_NORM`` counts as zero (the course's ``norm2 <= 1e-16``).
+ZERO_NORM = 1e-8
+#: A unit quaternion has ``| |q| - 1 | <= UNIT_TOL``.
+UNIT_TOL = 1e-6
+#: A rotation matrix has ``max |R^T R - I| <= ROTATION_TOL`` and ``det R > 0``.
+ROTATION_TOL = 1e-6
+
+IDENTITY = (1.0, 0.0, 0.0, 0.0)
+
+
+# ---------------------------------------------------------------- formulas
+# Private helpers work on component tuples and run unchanged on floats or
+# arrays; the public functions below validate, pick the backend and join.
+
+def _mul(a, b):
+    # [w1, c1][w2, c2] = [w1 w2 - c1.c2, w1 c2 + w2 c1 + c1 x c2]
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 + y1 * w2 + z1 * x2 - x1 * z2,
+            w1 * z2 + z1 * w2 + x1 * y2 - y1 * x2)
+
+
+def _norm2(q):
+    w, x, y, z = q
+    return w * w + x * x + y * y + z * z
+
+
+def _conj(q):
+    w, x, y, z = q
+    return (w, -x, -y, -z)
+
+
+def _neg(q):
+    return tuple(-c for c in q)
+
+
+def _scale(q, s):
+    return tuple(c * s for c in q)
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+
+
+def _check_nonzero(n2, name, xp, what="quaternion"):
+    if xp.any(n2 <= ZERO_NORM * ZERO_NORM):
+        raise ZeroNormError(
+            f"{name} is (nearly) the zero {what}, which has no direction "
+            f"(norm <= {ZERO_NORM:g}); it cannot be normalized or inverted")
+
+
+def _check_unit(q, name, xp):
+    n = xp.sqrt(_norm2(q))
+    if xp.any(xp.abs(n - 1.0) > UNIT_TOL):
+        bad = n if xp is PY else n[xp.abs(n - 1.0) > UNIT_TOL].flat[0]
+        raise NotUnitError(
+            f"{name} must be a unit quaternion (a rotation), but its norm is {float(bad):.9g}; "
+            f"normalize it first (divide by its norm)")
+
+
+def _normalize(q, name, xp):
+    n2 = _norm2(q)
+    _check_nonzero(n2, name, xp)
+    return _scale(q, 1.0 / xp.sqrt(n2))
+
+
+def _inv(q, name, xp):
+    n2 = _norm2(q)
+    _check_nonzero(n2, name, xp)
+    return _scale(_conj(q), 1.0 / n2)
+
+
+def _cn(q, xp):
+    w = q[0]
+    s = xp.where(w < 0, -1.0, 1.0)
+    return _scale(q, s)
+
+
+def _pow(q, alpha, name, xp):
+    """q^alpha for a unit q: half-angle by atan2 (never acos), so tiny angles survive."""
+    w, x, y, z = q
+    s2 = x * x + y * y + z * z
+    no_axis = s2 == 0.0
+    undefined = no_axis & (w < 0) & (alpha != xp.floor(alpha))
+    if xp.any(undefined):
+        raise UndefinedAxisError(
+            f"{name} = [-1, 0, 0, 0] is a full turn about no particular axis, so "
+            f"q^alpha is only defined for whole-number alpha; apply cn first "
+            f"if you meant the identity")
+    s = xp.sqrt(s2)
+    phi = xp.atan2(s, w)  # half-angle in [0, pi]
+    a = alpha * phi
+    # Where the vector part is exactly zero there is no axis; the result is
+    # [cos(alpha*phi), 0, 0, 0] (the identity for w > 0, cos(alpha*pi) for w = -1).
+    safe = xp.where(no_axis, 1.0, s)
+    k = xp.sin(a) / safe
+    k = xp.where(no_axis, 0.0, k)
+    return (xp.cos(a), x * k, y * k, z * k)
+
+
+def _rotate(q, v):
+    """Vector part of q [0,v] q^-1, for any non-zero q (rotation by q/|q|)."""
+    w, x, y, z = q
+    vx, vy, vz = v
+    s = 2.0 / _norm2(q)
+    # t = s (u x v);  v' = v + w t + u x t   (expanded q v q^-1)
+    tx = s * (y * vz - z * vy)
+    ty = s * (z * vx - x * vz)
+    tz = s * (x * vy - y * vx)
+    return (vx + w * tx + (y * tz - z * ty),
+            vy + w * ty + (z * tx - x * tz),
+            vz + w * tz + (x * ty - y * tx))
+
+
+def _matrix3(q):
+    """Rows of the 3x3 rotation matrix of any non-zero q (scaled by 2/|q|^2)."""
+    w, x, y, z = q
+    s = 2.0 / _norm2(q)
+    xx, yy, zz = x * x * s, y * y * s, z * z * s
+    xy, xz, yz = x * y * s, x * z * s, y * z * s
+    wx, wy, wz = w * x * s, w * y * s, w * z * s
+    return ((1.0 - yy - zz, xy - wz, xz + wy),
+            (xy + wz, 1.0 - xx - zz, yz - wx),
+            (xz - wy, yz + wx, 1.0 - xx - yy))
+
+
+# ---------------------------------------------------------------- basics
+
+def multiply(a, b):
+    """The quaternion product ``a b`` (rotation ``a`` after rotation ``b``).
+
+    ``[w1, c1][w2, c2] = [w1 w2 - c1.c2, w1 c2 + w2 c1 + c1 x c2]``. Not
+    commutative: ``multiply(i, j) = k`` but ``multiply(j, i) = -k``.
+    """
+    xp = backend(a, b)
+    return xp.join(_mul(components(a, 4, "a", xp), components(b, 4, "b", xp)))
+
+
+def conjugate(q):
+    """``[w, -x, -y, -z]``: the inverse of a unit quaternion."""
+    xp = backend(q)
+    q = components(q, 4, "q", xp)
+    return xp.join(_conj(q))
+
+
+def norm(q):
+    """``sqrt(w^2 + x^2 + y^2 + z^2)``; a float, or an array of shape ``(...)``."""
+    xp = backend(q)
+    q = components(q, 4, "q", xp)
+    return xp.sqrt(_norm2(q))
+
+
+def normalize(q):
+    """``q / |q|``. Raises ZeroNormError when ``|q| <= 1e-8``."""
+    xp = backend(q)
+    q = components(q, 4, "q", xp)
+    return xp.join(_normalize(q, "q", xp))
+
+
+def inverse(q):
+    """``conj(q) / |q|^2``: the multiplicative inverse, for unit and non-unit q.
+
+    For a unit quaternion this is the conjugate ``[cos(theta/2), -sin(theta/2) k]``.
+    Raises ZeroNormError for a zero quaternion.
+    """
+    xp = backend(q)
+    q = components(q, 4, "q", xp)
+    return xp.join(_inv(q, "q", xp))
+
+
+def cn(q):
+    """Conditional negation: ``-q`` if ``w < 0``, else ``q`` (``w == 0`` is left alone).
+
+    Same rotation, but with the half-angle in [-90, 90] degrees, so that ``pow``
+    of the result turns the short way (at most 180 degrees).
+    """
+    xp = backend(q)
+    q = components(q, 4, "q", xp)
+    return xp.join(_cn(q, xp))
+
+
+def apply(q, c):
+    """``q * c`` for a Cvec4 ``c = [x, y, z, w]``: rotate, copying ``w`` through.
+
+    The 3-vector part is the vector part of ``q [0, c] q^-1``. ``q`` need not
+    be unit (the inverse cancels its length); ``w = 0`` is a vector, ``w = 1``
+    a point, and a rotation moves both alike.
+    """
+    xp = backend(q, c)
+    q = components(q, 4, "q", xp)
+    c = components(c, 4, "v", xp)
+    _check_nonzero(_norm2(q), "q", xp)
+    return xp.join(_rotate(q, c[:3]) + (c[3],))
+
+
+# ---------------------------------------------------------------- making rotations
+
+def _axis_rotation(index, angle_deg):
+    xp = backend(angle_deg)
+    a = scalar(angle_deg, "angle_deg", xp)
+    h = xp.radians(a) * 0.5
+    parts = [0.0 * h, 0.0 * h, 0.0 * h]
+    parts[index] = xp.sin(h)
+    return xp.join((xp.cos(h), *parts))
+
+
+def make_x_rotation(angle_deg):
+    """The book's ``makeXRotation(deg)``: ``[cos(t/2), sin(t/2), 0, 0]``, t in degrees."""
+    return _axis_rotation(0, angle_deg)
+
+
+def make_y_rotation(angle_deg):
+    """The book's ``makeYRotation(deg)``: ``[cos(t/2), 0, sin(t/2), 0]``."""
+    return _axis_rotation(1, angle_deg)
+
+
+def make_z_rotation(angle_deg):
+    """The book's ``makeZRotation(deg)``: ``[cos(t/2), 0, 0, sin(t/2)]``."""
+    return _axis_rotation(2, angle_deg)
+
+
+def make_rotation(axis: str, angle_deg):
+    """``make_x/y/z_rotation`` chosen by name: ``axis`` is ``"x"``, ``"y"`` or ``"z"``."""
+    try:
+        index = "xyz".index(axis) if isinstance(axis, str) and len(axis) == 1 else -1
+    except ValueError:
+        index = -1
+    if index < 0:
+        raise OutOfRangeError(f'axis must be "x", "y" or "z", got {axis!r}')
+    return _axis_rotation(index, angle_deg)
+
+
+def from_axis_angle(axis, angle_deg):
+    """``[cos(theta/2), sin(theta/2) k]`` with ``k = axis/|axis|``; theta in degrees.
+
+    Raises ZeroNormError for a zero axis.
+    """
+    xp = backend(axis, angle_deg)
+    k = components(axis, 3, "axis", xp)
+    a = scalar(angle_deg, "angle_deg", xp)
+    n2 = k[0] * k[0] + k[1] * k[1] + k[2] * k[2]
+    _check_nonzero(n2, "axis", xp, what="vector")
+    h = xp.radians(a) * 0.5
+    s = xp.sin(h) / xp.sqrt(n2)
+    return xp.join((xp.cos(h), k[0] * s, k[1] * s, k[2] * s))
+
+
+def to_axis_angle(q):
+    """``(axis, angle_deg)`` of a unit q, with ``theta = 2 atan2(|xyz|, w)`` in [0, 360].
+
+    ``axis`` is the unit vector part, or ``None`` when ``x = y = z = 0``
+    (the identity, or ``-1``: a turn of 360 degrees). For arrays, rows with
+    no axis get ``[0, 0, 0]``. atan2, not acos: a 2e-8 rad turn survives.
+    """
+    xp = backend(q)
+    q = components(q, 4, "q", xp)
+    _check_unit(q, "q", xp)
+    w, x, y, z = q
+    s2 = x * x + y * y + z * z
+    s = xp.sqrt(s2)
+    angle = xp.degrees(2.0 * xp.atan2(s, w))
+    if xp is PY:
+        return (None if s2 == 0.0 else (x / s, y / s, z / s)), angle
+    safe = xp.where(s2 == 0.0, 1.0, s)
+    k = xp.where(s2 == 0.0, 0.0, 1.0 / safe)
+    return xp.join((x * k, y * k, z * k)), angle
+
+
+# ---------------------------------------------------------------- matrices
+
+def to_matrix(q):
+    """The 4x4 rotation matrix (row-major, column vectors) of the rotation ``q/|q|``.
+
+    Any non-zero q is accepted; ``q`` and ``-q`` give the same matrix.
+    """
+    xp = backend(q)
+    q = components(q, 4, "q", xp)
+    _check_nonzero(_norm2(q), "q", xp)
+    r = _matrix3(q)
+    z = 0.0 * q[0]
+    return xp.join_matrix((r[0] + (z,), r[1] + (z,), r[2] + (z,), (z, z, z, z + 1.0)))
+
+
+def rotation_error(m, xp):
+    """(max |R^T R - I|, det R) of the 3x3 part of matrix rows ``m``."""
+    r = [row[:3] for row in m[:3]]
+    err = 0.0 * r[0][0]
+    for i in range(3):
+        for j in range(3):
+            d = r[0][i] * r[0][j] + r[1][i] * r[1][j] + r[2][i] * r[2][j] - (1.0 if i == j else 0.0)
+            err = xp.fmax(err, xp.abs(d))
+    det = (r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+           - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+           + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]))
+    return err, det
+
+
+def check_rotation(m, n, name, xp):
+    """Raise NotRotationError unless rows ``m`` (n x n) are a rotation (4x4: rigid)."""
+    err, det = rotation_error(m, xp)
+    if xp.any(err > ROTATION_TOL) or xp.any(det <= 0):
+        raise NotRotationError(
+            f"{name} is not a rotation matrix: its columns must be orthonormal "
+            f"(max |R^T R - I| <= {ROTATION_TOL:g}) with determinant +1 "
+            f"(a reflection or a scaled matrix is not a rotation)")
+    if n == 4:
+        bottom = m[3]
+        bad = xp.abs(bottom[0]) + xp.abs(bottom[1]) + xp.abs(bottom[2]) + xp.abs(bottom[3] - 1.0)
+        if xp.any(bad > ROTATION_TOL):
+            raise NotRotationError(f"{name} must have the bottom row [0, 0, 0, 1]")
+
+
+def from_matrix(m):
+    """The unit quaternion of a 3x3 or 4x4 rotation matrix (a 4x4's translation is ignored).
+
+    Shepperd's method: take the square root of whichever of 4w^2, 4x^2, 4y^2,
+    4z^2 is largest (never a small, inaccurate one), the other components by
+    division. The sign is fixed so that ``w >= 0``; where ``|w| <= 1e-12``
+    (a 180-degree turn) the first of x, y, z with magnitude > 1e-12 is positive.
+    Raises NotRotationError for anything that is not a rotation.
+    """
+    xp = backend(m)
+    rows, n = matrix_cells(m, "matrix", xp)
+    check_rotation(rows, n, "matrix", xp)
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (r[:3] for r in rows[:3])
+    t = m00 + m11 + m22
+    cands = (1.0 + t, 1.0 + 2.0 * m00 - t, 1.0 + 2.0 * m11 - t, 1.0 + 2.0 * m22 - t)
+
+    def by(i, big):
+        # big = 4 * (component i)^2; the other three from off-diagonal sums.
+        r = xp.sqrt(xp.fmax(big, 0.0))  # = 2 |component i|
+        h = 0.5 * r
+        f = 0.5 / xp.where(r == 0, 1.0, r)  # 1 / (4 * component i)
+        if i == 0:
+            return (h, (m21 - m12) * f, (m02 - m20) * f, (m10 - m01) * f)
+        if i == 1:
+            return ((m21 - m12) * f, h, (m01 + m10) * f, (m02 + m20) * f)
+        if i == 2:
+            return ((m02 - m20) * f, (m01 + m10) * f, h, (m12 + m21) * f)
+        return ((m10 - m01) * f, (m02 + m20) * f, (m12 + m21) * f, h)
+
+    if xp is PY:
+        i = max(range(4), key=lambda k: cands[k])
+        q = by(i, cands[i])
+    else:
+        import numpy as np
+        best = np.argmax(np.stack(np.broadcast_arrays(*cands)), axis=0)
+        q = [0.0] * 4
+        for i in range(4):
+            qi = by(i, cands[i])
+            q = [np.where(best == i, qi[k], q[k]) for k in range(4)]
+    q = _normalize(tuple(q), "matrix", xp)
+    return xp.join(_canonical_sign(q, xp))
+
+
+def _canonical_sign(q, xp, eps=1e-12):
+    """w >= 0; where |w| <= eps, the first of x, y, z with |.| > eps positive."""
+    w, x, y, z = q
+    lead = xp.where(xp.abs(w) > eps, w,
+                    xp.where(xp.abs(x) > eps, x, xp.where(xp.abs(y) > eps, y, z)))
+    return _scale(q, xp.where(lead < 0, -1.0, 1.0))
+
+
+# ---------------------------------------------------------------- power and interpolation
+
+def pow(q, alpha):  # noqa: A001 - the book's name
+    """``q^alpha`` of a unit q: the same axis, ``alpha`` times the angle.
+
+    Axis ``k = normalize(x, y, z)``, half-angle ``phi = atan2(|xyz|, w)`` in
+    [0, pi] (atan2, not acos, so a 2e-8 rad rotation survives); the result is
+    ``[cos(alpha phi), sin(alpha phi) k]``. With no axis (x = y = z = 0) the
+    identity stays the identity, and ``[-1, 0, 0, 0]`` (a 360-degree turn)
+    raises UndefinedAxisError unless alpha is a whole number. ``pow`` does
+    not pick the short way: apply ``cn`` first for that.
+    """
+    xp = backend(q, alpha)
+    q = components(q, 4, "q", xp)
+    a = scalar(alpha, "alpha", xp)
+    _check_unit(q, "q", xp)
+    return xp.join(_pow(q, a, "q", xp))
+
+
+def _slerp_power(q0, q1, a, xp):
+    # slerp(q0, q1, a) = pow(cn(q1 q0^-1), a) q0 ; the transition is not re-checked.
+    transition = _cn(_mul(q1, _inv(q0, "q0", xp)), xp)
+    return _mul(_pow(transition, a, "q1 q0^-1", xp), q0)
+
+
+def _slerp_formula(q0, q1, a, xp):
+    # sin((1-a) W)/sin W q0 + sin(a W)/sin W q1, on the short arc (q1 flipped when q0.q1 < 0).
+    d = _dot(q0, q1)
+    q1 = _scale(q1, xp.where(d < 0, -1.0, 1.0))
+    # W from a well-conditioned atan2 of |q1 - q0| and |q1 + q0| (acos loses small W).
+    diff = tuple(u - v for u, v in zip(q1, q0))
+    summ = tuple(u + v for u, v in zip(q1, q0))
+    omega = 2.0 * xp.atan2(xp.sqrt(_norm2(diff)), xp.sqrt(_norm2(summ)))
+    tiny = omega < 1e-6  # sin W ~ 0: lerp + normalize is exact to O(W^3)
+    so = xp.where(tiny, 1.0, xp.sin(omega))
+    k0 = xp.where(tiny, 1.0 - a, xp.sin((1.0 - a) * omega) / so)
+    k1 = xp.where(tiny, a, xp.sin(a * omega) / so)
+    out = tuple(k0 * u + k1 * v for u, v in zip(q0, q1))
+    return _scale(out, xp.where(tiny, 1.0 / xp.sqrt(_norm2(out)), 1.0))
+
+
+def slerp(q0, q1, alpha, method: str = "power"):
+    """Spherical linear interpolation of unit quaternions, the short way.
+
+    ``method="power"`` is the book's definition ``pow(cn(q1 q0^-1), alpha) q0``:
+    turn from q0 about the single axis of the transition, at constant angular
+    speed. ``method="formula"`` is the great-circle form
+    ``sin((1-alpha) W)/sin W q0 + sin(alpha W)/sin W q1`` with q1 negated when
+    ``q0.q1 < 0``; it gives the same result, sign included (near W = 0 it
+    falls back to lerp + normalize). alpha may lie outside [0, 1].
+    """
+    xp = backend(q0, q1, alpha)
+    a0 = components(q0, 4, "q0", xp)
+    a1 = components(q1, 4, "q1", xp)
+    a = scalar(alpha, "alpha", xp)
+    _check_unit(a0, "q0", xp)
+    _check_unit(a1, "q1", xp)
+    if method == "power":
+        return xp.join(_slerp_power(a0, a1, a, xp))
+    if method == "formula":
+        return xp.join(_slerp_formula(a0, a1, a, xp))
+    raise OutOfRangeError(f'method must be "power" or "formula", got {method!r}')
+
+
+def lerp(q0, q1, alpha, short_way: bool = True):
+    """``normalize((1 - alpha) q0 + alpha q1)``: the cheap stand-in for slerp.
+
+    With ``short_way`` (the default) q1 is first negated when ``q0.q1 < 0``, so
+    the blend follows the short arc. Same path as slerp, but not at constant
+    speed. Raises ZeroNormError where the blend passes through zero.
+    """
+    xp = backend(q0, q1, alpha)
+    a0 = components(q0, 4, "q0", xp)
+    a1 = components(q1, 4, "q1", xp)
+    a = scalar(alpha, "alpha", xp)
+    _check_unit(a0, "q0", xp)
+    _check_unit(a1, "q1", xp)
+    if short_way:
+        a1 = _scale(a1, xp.where(_dot(a0, a1) < 0, -1.0, 1.0))
+    out = tuple((1.0 - a) * u + a * v for u, v in zip(a0, a1))
+    return xp.join(_normalize(out, "(1 - alpha) q0 + alpha q1", xp))
+
+
+def blend(quats, weights):
+    """Weighted blend of n unit quaternions: ``normalize(sum w_i s_i q_i)``.
+
+    Each ``q_i`` is first aligned in sign with the first (``s_i = -1`` where
+    ``q_i . q_0 < 0``). Weights must be >= 0 with a positive sum. ``quats`` is a
+    list of quaternions (or an array ``(..., n, 4)`` with weights ``(..., n)``).
+    """
+    import numpy as np
+
+    if not isinstance(quats, np.ndarray) and not isinstance(weights, np.ndarray):
+        qs = [components(q, 4, f"quats[{i}]", PY) for i, q in enumerate(quats)]
+        try:
+            ws = [float(w) for w in weights]
+        except (TypeError, ValueError):
+            raise OutOfRangeError("weights must be a list of numbers") from None
+        if not qs or len(qs) != len(ws):
+            raise OutOfRangeError(
+                f"quats and weights must have the same length >= 1 (got {len(qs)} and {len(ws)})")
+        if any(not math.isfinite(w) or w < 0 for w in ws) or sum(ws) <= 0:
+            raise OutOfRangeError("weights must be finite, >= 0, and have a positive sum")
+        for i, q in enumerate(qs):
+            _check_unit(q, f"quats[{i}]", PY)
+        acc = [0.0] * 4
+        for q, w in zip(qs, ws):
+            s = -w if _dot(q, qs[0]) < 0 else w
+            acc = [c + s * u for c, u in zip(acc, q)]
+        return PY.join(_normalize(tuple(acc), "the weighted sum", PY))
+    from ._num import NP, _array
+    q = _array(quats, 4, "quats")
+    w = np.asarray(weights, dtype=float)
+    if q.ndim < 2 or w.shape != q.shape[:-1] or q.shape[-2] < 1:
+        raise OutOfRangeError(f"weights must have shape {q.shape[:-1]} to match quats")
+    if not np.isfinite(w).all() or (w < 0).any() or (w.sum(axis=-1) <= 0).any():
+        raise OutOfRangeError("weights must be finite, >= 0, and have a positive sum")
+    comps = tuple(q[..., i] for i in range(4))
+    _check_unit(comps, "quats", NP)
+    first = tuple(c[..., :1] for c in comps)
+    s = np.where(_dot(comps, first) < 0, -w, w)
+    acc = tuple((s * c).sum(axis=-1) for c in comps)
+    return NP.join(_normalize(acc, "the weighted sum", NP))
