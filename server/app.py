@@ -2,14 +2,29 @@
 
 from __future__ import annotations
 
+from contextlib import asynccontextmanager
+
 from fastapi import FastAPI
 
-from . import __version__
+from . import __version__, errors, middleware, static
+from .api import router as api_router
+from .render.routes import router as render_router
+from .render.service import RenderService
 from .settings import Settings
+from .view.routes import router as view_router
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings.from_env()
+    # The GL context starts lazily on the first render, on its own thread, so
+    # an app used only for math (or without EGL) never touches GL.
+    renderer = RenderService(settings)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        yield
+        await renderer.close()
+
     app = FastAPI(
         title="QuatLab API",
         version=__version__,
@@ -17,6 +32,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         "reference answers, seeded test cases and grading. Conventions: "
         "quaternions [w, x, y, z], row-major matrices, degrees, pixel "
         "coordinates from the top-left.",
+        lifespan=lifespan,
     )
     app.state.settings = settings
+    app.state.renderer = renderer
+
+    errors.install(app)
+    middleware.install(app, settings)
+    app.include_router(api_router, prefix="/api/v1")
+    app.include_router(render_router, prefix="/api/v1")
+    app.include_router(view_router, prefix="/api/v1")
+    static.mount(app)  # last: the catch-all for the pages
     return app

@@ -1,0 +1,5 @@
+"""POST /render and /render/interpolation (filled in by the renderer issue)."""
+
+from fastapi import APIRouter
+
+router = APIRouter()
