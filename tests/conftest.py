@@ -1,0 +1,120 @@
+"""Shared fixtures: the app in-process, a live uvicorn server, headless Chromium.
+
+In CI (``CI=true``) nothing may skip: a missing Chromium or EGL is an error
+there, and ``make test`` installs both first.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import threading
+import time
+
+import httpx
+import pytest
+
+from server.app import create_app
+from server.settings import Settings
+
+IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+CHROMIUM_ARGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+]
+
+
+def chromium_path() -> str | None:
+    for candidate in (os.environ.get("QUATLAB_CHROMIUM"), "/usr/bin/chromium",
+                      shutil.which("chromium"), shutil.which("chromium-browser")):
+        if candidate and os.path.exists(candidate):
+            return candidate
+    return None
+
+
+def need(condition: bool, why: str) -> None:
+    """Skip locally when a system dependency is missing; fail in CI."""
+    if not condition:
+        if IN_CI:
+            pytest.fail(f"{why} (CI=true: nothing may skip; `make test` installs it)")
+        pytest.skip(why)
+
+
+@pytest.fixture()
+def app():
+    return create_app(Settings())
+
+
+@pytest.fixture()
+def client(app):
+    """A synchronous httpx client speaking real HTTP semantics to the ASGI app."""
+    with httpx.Client(transport=httpx.ASGITransport(app=app), base_url="http://testserver") as c:
+        yield c
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class LiveServer:
+    """uvicorn serving create_app() on a free loopback port, in a thread."""
+
+    def __init__(self, settings: Settings | None = None):
+        import uvicorn
+
+        self.port = _free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.ws_url = f"ws://127.0.0.1:{self.port}"
+        config = uvicorn.Config(create_app(settings or Settings()), host="127.0.0.1",
+                                port=self.port, log_level="warning", ws="websockets")
+        self.server = uvicorn.Server(config)
+        self.thread = threading.Thread(target=self.server.run, daemon=True)
+
+    def __enter__(self):
+        self.thread.start()
+        deadline = time.monotonic() + 20
+        while not self.server.started:
+            if time.monotonic() > deadline or not self.thread.is_alive():
+                raise RuntimeError("uvicorn did not start")
+            time.sleep(0.02)
+        return self
+
+    def __exit__(self, *exc):
+        self.server.should_exit = True
+        self.thread.join(timeout=10)
+
+
+@pytest.fixture(scope="session")
+def live_server():
+    with LiveServer() as server:
+        yield server
+
+
+@pytest.fixture(scope="session")
+def browser():
+    path = chromium_path()
+    need(path is not None, "Chromium is not installed (apt-get install chromium)")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=path, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture()
+def page(browser):
+    """A fresh browser context and page; fails the test on any console error or warning."""
+    context = browser.new_context(viewport={"width": 1100, "height": 760})
+    pg = context.new_page()
+    problems: list[str] = []
+    pg.on("console", lambda m: problems.append(f"{m.type}: {m.text}") if m.type in ("error", "warning") else None)
+    pg.on("pageerror", lambda e: problems.append(f"pageerror: {e}"))
+    pg.console_problems = problems
+    yield pg
+    context.close()
+    assert not problems, "console errors/warnings: " + "; ".join(problems)
