@@ -1,0 +1,117 @@
+"""XYZ Euler angles: the chapter's "bad idea 2" for interpolating rotations.
+
+A rotation is factored into three angles ``(a, b, c)``, in degrees, with
+
+    R = Rx(a) Ry(b) Rz(c)
+
+(turn about z by c, then about y by b, then about x by a, all about the fixed
+world axes; or read left to right, about the moving axes x, y', z''). The
+matrix is
+
+    [ cb cc             -cb sc             sb    ]
+    [ ca sc + sa sb cc   ca cc - sa sb sc  -sa cb ]
+    [ sa sc - ca sb cc   sa cc + ca sb sc   ca cb ]
+
+with ``ca = cos a``, ``sb = sin b`` and so on. Reading it back:
+``b = atan2(R02, sqrt(R00^2 + R01^2))`` in [-90, 90], ``a = atan2(-R12, R22)``
+and ``c = atan2(-R01, R00)``, both in (-180, 180].
+
+Gimbal lock: where ``cos b`` is (nearly) 0, only ``a + c`` (b = 90) or
+``a - c`` (b = -90) is determined; ``to_euler_xyz`` then sets ``c = 0`` and
+reads ``a = atan2(R21, R11)``.
+
+Interpolating the three numbers linearly (``euler_lerp``) does reach the right
+end points, but the path depends on the world frame (it is not left-invariant)
+and on the object frame, and near gimbal lock it swings wildly: compare it
+with ``quat.slerp``.
+
+>>> a, b, c = to_euler_xyz(from_euler_xyz(10, 20, 30))
+>>> round(a, 9), round(b, 9), round(c, 9)
+(10.0, 20.0, 30.0)
+"""
+
+from __future__ import annotations
+
+from . import quat as Q
+from ._num import backend, components, scalar
+
+#: ``cos b`` below this counts as gimbal lock (then ``c = 0``).
+GIMBAL_TOL = 1e-9
+
+
+def _euler(q, xp):
+    """(a, b, c) in degrees of a unit quaternion's rotation matrix."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = Q._matrix3(q)
+    cb = xp.sqrt(m00 * m00 + m01 * m01)  # = |cos b|, from the two entries it scales
+    b = xp.atan2(m02, cb)
+    locked = cb < GIMBAL_TOL
+    a = xp.where(locked, xp.atan2(m21, m11), xp.atan2(-m12, m22))
+    c = xp.where(locked, 0.0 * cb, xp.atan2(-m01, m00))
+    return xp.degrees(a), xp.degrees(b), xp.degrees(c)
+
+
+def _quat(a, b, c, xp):
+    """Rx(a) Ry(b) Rz(c) as a quaternion product, angles in degrees."""
+    ha, hb, hc = xp.radians(a) * 0.5, xp.radians(b) * 0.5, xp.radians(c) * 0.5
+    z = 0.0 * (ha + hb + hc)
+    qx = (xp.cos(ha) + z, xp.sin(ha) + z, z, z)
+    qy = (xp.cos(hb) + z, z, xp.sin(hb) + z, z)
+    qz = (xp.cos(hc) + z, z, z, xp.sin(hc) + z)
+    return Q._mul(Q._mul(qx, qy), qz)
+
+
+def to_euler_xyz(q):
+    """The XYZ Euler angles ``(a, b, c)`` in degrees of the rotation of a unit q.
+
+    ``R(q) = Rx(a) Ry(b) Rz(c)`` with ``b`` in [-90, 90] and ``a``, ``c`` in
+    (-180, 180]. At gimbal lock (``cos b < 1e-9``) ``c`` is set to 0 and all of
+    the turn about x goes into ``a``. q and -q give the same angles. Raises
+    NotUnitError for a non-unit q. Arrays ``(..., 4)`` give three arrays ``(...)``.
+
+    >>> to_euler_xyz([0.7071067811865476, 0.0, 0.7071067811865476, 0.0])  # Ry(90): locked
+    (0.0, 90.0, 0.0)
+    """
+    xp = backend(q)
+    q = components(q, 4, "q", xp)
+    Q._check_unit(q, "q", xp)
+    return _euler(q, xp)
+
+
+def from_euler_xyz(a, b, c):
+    """The unit quaternion of ``Rx(a) Ry(b) Rz(c)``, angles in degrees.
+
+    It is the product ``make_x_rotation(a) make_y_rotation(b) make_z_rotation(c)``.
+    Angles may be arrays (they broadcast); the result then has shape ``(..., 4)``.
+
+    >>> [round(v, 12) for v in from_euler_xyz(90, 0, 0)]  # = make_x_rotation(90)
+    [0.707106781187, 0.707106781187, 0.0, 0.0]
+    """
+    xp = backend(a, b, c)
+    a, b, c = scalar(a, "a", xp), scalar(b, "b", xp), scalar(c, "c", xp)
+    return xp.join(_quat(a, b, c, xp))
+
+
+def euler_lerp(q0, q1, alpha):
+    """Bad idea 2: interpolate the XYZ Euler angles of q0 and q1 linearly.
+
+    ``(a, b, c) = (1 - alpha) euler(q0) + alpha euler(q1)``, then back to a
+    quaternion. No wrapping is done: from ``a = 170`` to ``a = -170`` it turns
+    340 degrees the long way, as the naive method does. The end points are
+    right, but the path changes with the choice of world frame: unlike
+    ``slerp``, ``euler_lerp(l q0, l q1, alpha) != l euler_lerp(q0, q1, alpha)``.
+
+    >>> from quat_core.quat import make_x_rotation
+    >>> q = euler_lerp(make_x_rotation(0), make_x_rotation(90), 0.5)
+    >>> round(to_euler_xyz(q)[0], 9)
+    45.0
+    """
+    xp = backend(q0, q1, alpha)
+    a0 = components(q0, 4, "q0", xp)
+    a1 = components(q1, 4, "q1", xp)
+    s = scalar(alpha, "alpha", xp)
+    Q._check_unit(a0, "q0", xp)
+    Q._check_unit(a1, "q1", xp)
+    e0, e1 = _euler(a0, xp), _euler(a1, xp)
+    a, b, c = ((1.0 - s) * u + s * v for u, v in zip(e0, e1))
+    return xp.join(_quat(a, b, c, xp))
+
