@@ -379,9 +379,11 @@ def from_matrix(m):
 def _canonical_sign(q, xp, eps=1e-12):
     """w >= 0; where |w| <= eps, the first of x, y, z with |.| > eps positive."""
     w, x, y, z = q
-    lead = xp.where(xp.abs(w) > eps, w,
-                    xp.where(xp.abs(x) > eps, x, xp.where(xp.abs(y) > eps, y, z)))
-    return _scale(q, xp.where(lead < 0, -1.0, 1.0))
+    small = xp.abs(w) <= eps
+    lead = xp.where(small, xp.where(xp.abs(x) > eps, x, xp.where(xp.abs(y) > eps, y, z)), w)
+    s = xp.where(lead < 0, -1.0, 1.0)
+    # A w of size <= eps is noise: keep it >= 0 too, so that "w >= 0" holds everywhere.
+    return (xp.where(small, xp.abs(w), w * s), x * s, y * s, z * s)
 
 
 # ---------------------------------------------------------------- power and interpolation
