@@ -26,6 +26,7 @@ course renders with ``glDepthFunc(GL_GREATER)`` and ``glClearDepth(0)``.
 from __future__ import annotations
 
 import math
+import numbers
 
 from ._num import PY, components, scalar
 from .errors import OutOfRangeError
@@ -41,12 +42,10 @@ BASE_FOVY_DEG = 60.0
 
 def _viewport_size(value, name: str) -> int:
     """A window side in pixels: a whole number >= 1 (an integral float is accepted)."""
-    if isinstance(value, bool):
+    # bool is an int in Python, and "640" would pass float(): refuse both.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise OutOfRangeError(f"{name} must be a whole number of pixels >= 1, got {value!r}")
-    try:
-        f = float(value)
-    except (TypeError, ValueError):
-        raise OutOfRangeError(f"{name} must be a whole number of pixels >= 1, got {value!r}") from None
+    f = float(value)
     if not math.isfinite(f) or f != math.floor(f) or f < 1:
         raise OutOfRangeError(f"{name} must be a whole number of pixels >= 1, got {value!r}")
     return int(f)
