@@ -1,0 +1,153 @@
+"""The messages of the live view's WebSocket, checked one by one.
+
+The page speaks JSON text messages, one object each, with a ``"type"``; the
+server answers with JSON text and binary image frames. The full format, with
+examples, is in ``docs/view-protocol.md``; this module is its executable
+half: ``parse(text)`` turns one client message into a ``Message`` or raises
+``ProtocolError`` with a ``type`` and a ``msg`` a student can act on. The
+scene state itself is checked by ``quat_core.scene.state_from_dict``, so the
+WebSocket accepts exactly the state object of the REST API and the URL.
+
+Nothing here does I/O: it is plain data in, plain data out, so the rules can
+be tested without a server.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+#: Bumped whenever a message changes meaning; sent in the server's hello.
+PROTOCOL_VERSION = 1
+
+BUTTONS = ("left", "right", "middle")
+KEYS = ("v", "o", "m", "a")
+#: Client message types and the fields each may carry (besides "type" and "id").
+FIELDS = {
+    "viewport": {"width", "height", "dpr"},
+    "down": {"button", "at"},
+    "drag": {"button", "from", "to"},
+    "up": set(),
+    "key": {"key"},
+    "reset": set(),
+    "state": {"state"},
+    "still": set(),
+}
+
+#: A viewport side in CSS pixels must lie in [1, MAX_CSS_SIDE].
+MAX_CSS_SIDE = 16384
+#: Pixel positions further than this off the view are refused (a typo, not a drag).
+MAX_PIXEL = 1e6
+#: Device pixel ratios outside this range are refused.
+DPR_RANGE = (0.25, 8.0)
+
+# Close codes the server uses (RFC 6455 section 7.4.1); see docs/view-protocol.md.
+CLOSE_NORMAL = 1000
+CLOSE_GOING_AWAY = 1001  # server shutting down
+CLOSE_UNSUPPORTED = 1003  # not used: a binary message gets an error reply instead
+CLOSE_POLICY = 1008  # Origin not allowed, or more messages per second than allowed
+CLOSE_TOO_BIG = 1009  # a message larger than settings.ws_max_message_bytes
+CLOSE_INTERNAL = 1011  # a bug: the server logged it
+CLOSE_TRY_AGAIN = 1013  # too many view connections on this process
+
+
+class ProtocolError(ValueError):
+    """A client message the server cannot use; the connection stays open."""
+
+    def __init__(self, type_: str, msg: str):
+        super().__init__(msg)
+        self.type = type_
+        self.msg = msg
+
+    def to_json(self) -> dict:
+        return {"type": self.type, "msg": self.msg}
+
+
+@dataclass(frozen=True)
+class Message:
+    """One checked client message: its type, its fields, and the client's id for it."""
+
+    type: str
+    id: int | None = None
+    fields: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, name):
+        return self.fields[name]
+
+
+def _number(value, where: str, lo: float = -MAX_PIXEL, hi: float = MAX_PIXEL) -> float:
+    # bool is an int in Python; true is not a coordinate.
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ProtocolError("bad_message", f"{where} must be a number, got {json.dumps(value)[:40]}")
+    if not math.isfinite(value):
+        raise ProtocolError("finite_number", f"{where} must be a finite number")
+    if not lo <= value <= hi:
+        raise ProtocolError("out_of_range", f"{where} must lie in [{lo:g}, {hi:g}], got {value:g}")
+    return float(value)
+
+
+def _point(value, where: str) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ProtocolError("bad_message", f"{where} must be a pixel position [x, y]")
+    return (_number(value[0], f"{where}[0]"), _number(value[1], f"{where}[1]"))
+
+
+def _side(value, where: str) -> int:
+    number = _number(value, where, 1, MAX_CSS_SIDE)
+    if number != int(number):
+        raise ProtocolError("bad_message", f"{where} must be a whole number of CSS pixels, got {number:g}")
+    return int(number)
+
+
+def _choice(value, where: str, choices) -> str:
+    if value not in choices:
+        raise ProtocolError("bad_message", f"{where} must be one of {', '.join(map(repr, choices))}, got {json.dumps(value)[:40]}")
+    return value
+
+
+def parse(text: str) -> Message:
+    """Check one client text message and return it as a ``Message``.
+
+    Raises ``ProtocolError`` for anything that is not one of the documented
+    messages; the scene state of a ``state`` message is returned as the
+    plain dict it was sent as (``quat_core.scene.state_from_dict`` checks it).
+    """
+    try:
+        data = json.loads(text)
+    except (ValueError, RecursionError):
+        raise ProtocolError("invalid_json", "a message must be one JSON object, e.g. {\"type\": \"key\", \"key\": \"v\"}") from None
+    if not isinstance(data, dict):
+        raise ProtocolError("bad_message", "a message must be a JSON object with a \"type\"")
+    kind = data.get("type")
+    if kind not in FIELDS:
+        raise ProtocolError("unknown_type", f"unknown message type {json.dumps(kind)[:40]}; known: {', '.join(FIELDS)}")
+    ident = data.get("id")
+    if ident is not None and (isinstance(ident, bool) or not isinstance(ident, int) or not 0 <= ident < 2**53):
+        raise ProtocolError("bad_message", "id must be a whole number in [0, 2^53) chosen by the client")
+    extra = set(data) - FIELDS[kind] - {"type", "id"}
+    if extra:
+        raise ProtocolError("bad_message", f"a {kind} message has no field {', '.join(sorted(map(repr, extra)))}")
+
+    f: dict[str, Any] = {}
+    if kind == "viewport":
+        for name in ("width", "height"):
+            if name not in data:
+                raise ProtocolError("bad_message", f"a viewport message needs {name} (CSS pixels)")
+            f[name] = _side(data[name], name)
+        f["dpr"] = _number(data.get("dpr", 1), "dpr", *DPR_RANGE)
+    elif kind in ("drag", "down"):
+        f["button"] = _choice(data.get("button"), "button", BUTTONS)
+        points = ("from", "to") if kind == "drag" else ("at",)
+        for name in points:
+            if name not in data:
+                raise ProtocolError("bad_message", f"a {kind} message needs {name!r}: a pixel position [x, y]")
+            f[name] = _point(data[name], name)
+    elif kind == "key":
+        f["key"] = _choice(data.get("key"), "key", KEYS)
+    elif kind == "state":
+        if not isinstance(data.get("state"), dict):
+            raise ProtocolError("bad_message", "a state message needs state: the scene state object (see GET /api/v1/scene/default)")
+        f["state"] = data["state"]
+    return Message(kind, ident, f)

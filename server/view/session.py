@@ -1,0 +1,180 @@
+"""One viewer's scene: the state a WebSocket connection owns, and how input changes it.
+
+A ``ViewSession`` is the course's program for one student or lecturer: the
+scene state, the window size, and the drag in progress. ``apply(batch)``
+runs a batch of checked client messages through ``quat_core.scene`` in the
+order they arrived -- drags one motion event at a time, exactly as the
+course's motion callback sees them -- and says what the batch needs drawn.
+It does no I/O: ``server/view/stream.py`` feeds it and renders what it asks.
+
+Why a batch: while a frame is being drawn, more mouse events arrive. They are
+not queued as frames; they are applied together before the next frame, so the
+picture always shows the newest state and a fast mouse never builds a queue.
+Applying them one by one (rather than adding up the pixel deltas into one
+big drag) keeps the result identical to the course's: an arcball drag from
+a to b and on to c is not the arcball drag from a to c.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from quat_core import rbt
+from quat_core import scene
+from quat_core.errors import QuatError
+from quat_core.motion import MODES
+
+from .protocol import Message, ProtocolError
+
+#: The viewport a connection starts with, until the page sends its own.
+DEFAULT_VIEWPORT = (640, 480, 1.0)
+#: Smallest rendered side (the renderer's minimum, as POST /render).
+MIN_SIDE = 16
+
+
+@dataclass(frozen=True)
+class Viewport:
+    """The view's size in CSS pixels and the device pixel ratio.
+
+    Drags are in CSS pixels (what the browser reports), so a drag turns the
+    cube by the same angle on any screen; frames are rendered at device
+    pixels (``render_size``) so they are sharp on a high-density display.
+    """
+
+    width: int = DEFAULT_VIEWPORT[0]
+    height: int = DEFAULT_VIEWPORT[1]
+    dpr: float = DEFAULT_VIEWPORT[2]
+
+    def render_size(self, max_side: int) -> tuple[int, int]:
+        """Device pixels ``(round(width*dpr), round(height*dpr))``, scaled down to fit ``max_side``."""
+        w, h = self.width * self.dpr, self.height * self.dpr
+        shrink = min(1.0, max_side / max(w, h))
+        return (min(max_side, max(MIN_SIDE, round(w * shrink))),
+                min(max_side, max(MIN_SIDE, round(h * shrink))))
+
+
+@dataclass
+class Step:
+    """What one batch of messages did, for the stream to act on.
+
+    ``moving``: the last change was a drag and the pointer is still down
+    (draw a quick JPEG, a still later); ``input``: the id of the batch's last
+    message that carried one; ``message``: the scene's last word for the
+    student (a key's effect, a refused move); ``errors``: messages refused.
+    """
+
+    moving: bool = False
+    input: int | None = None
+    message: str | None = None
+    errors: list[ProtocolError] = field(default_factory=list)
+
+
+@dataclass
+class _Gesture:
+    """The drag in progress: its button, and the translation scale of its first event."""
+
+    button: str
+    translation_scale: float | None = None
+
+
+class ViewSession:
+    """The scene, viewport and drag state of one connection (never shared)."""
+
+    def __init__(self, max_side: int):
+        self.max_side = max_side
+        self.state = scene.default_state()
+        self.viewport = Viewport()
+        self.gesture: _Gesture | None = None
+
+    # ------------------------------------------------------------- input
+
+    def apply(self, batch: list) -> Step:
+        """Apply a batch of ``Message`` (or ``ProtocolError``, passed through) in order."""
+        step = Step()
+        for item in batch:
+            if isinstance(item, ProtocolError):
+                step.errors.append(item)
+                continue
+            if item.id is not None:
+                step.input = item.id
+            try:
+                moved = self._apply_one(item, step)
+            except QuatError as e:  # a bad state object: quat_core says what is wrong
+                step.errors.append(ProtocolError(e.type, str(e)))
+                continue
+            if moved is not None:
+                step.moving = moved
+        return step
+
+    def _apply_one(self, m: Message, step: Step):
+        """Apply one message; return True (a drag moved something), False (a still is due) or None."""
+        kind = m.type
+        if kind == "drag":
+            button = m["button"]
+            if self.gesture is None or self.gesture.button != button:
+                self.gesture = _Gesture(button)  # a new drag (or a new button): a new scale
+            result = scene.drag(self.state, self.viewport.width, self.viewport.height, button,
+                                m["from"], m["to"], translation_scale=self.gesture.translation_scale)
+            if result.motion is not None and self.gesture.translation_scale is None:
+                # The arcball's z-translation keeps the scale it started with: the
+                # course freezes it while the middle button is down, otherwise the
+                # cube would speed up or slow down as it approaches the eye.
+                self.gesture.translation_scale = result.motion.translation_scale
+            if result.state == self.state:
+                step.message = result.message  # refused: the sky while the eye is a cube
+                return None
+            self.state = result.state
+            return True
+        if kind == "down":
+            self.gesture = _Gesture(m["button"])
+            return None
+        if kind == "up":
+            self.gesture = None
+            return False
+        if kind == "viewport":
+            self.viewport = Viewport(m["width"], m["height"], m["dpr"])
+        elif kind == "key":
+            self.state, step.message = scene.key(self.state, m["key"])
+        elif kind == "reset":
+            self.state = scene.default_state()
+            step.message = "Reset to the initial scene"
+        elif kind == "state":
+            self.state = scene.state_from_dict(m["state"])
+        # key, reset, state, viewport, still: the next drag event starts afresh
+        if self.gesture is not None:
+            self.gesture.translation_scale = None
+        return False
+
+    # ------------------------------------------------------------- output
+
+    def render_size(self) -> tuple[int, int]:
+        return self.viewport.render_size(self.max_side)
+
+    def snapshot(self):
+        """What a still shows: equal snapshots give equal pictures."""
+        return (self.state, self.render_size())
+
+    def frames(self) -> dict:
+        """The numbers the page shows beside the view, all computed by quat_core.
+
+        ``object`` and ``eye``: the manipulated object's and the eye's world
+        frames (RBTs); ``a``: the auxiliary frame a drag uses now (``null``
+        when the drag is refused); ``modelview``: the object's modelview
+        matrix ``E^-1 O`` (4x4, row-major), what the shader receives.
+        """
+        s = self.state
+        obj, eye = scene.frame(s, s.object), scene.frame(s, s.eye)
+        mode = scene.drag_mode(s)
+        aux = MODES[mode].aux(obj, eye) if mode is not None else None
+        modelview = rbt.to_matrix(rbt.multiply(rbt.inverse(eye), obj))
+        return {
+            "object": {"name": s.object, "rbt": _rbt_json(obj)},
+            "eye": {"name": s.eye, "rbt": _rbt_json(eye)},
+            "a": None if aux is None else _rbt_json(aux),
+            "drag_mode": mode,
+            "modelview": [[float(c) for c in row] for row in modelview],
+        }
+
+
+def _rbt_json(a) -> dict:
+    return {"t": [float(c) for c in a.t], "r": [float(c) for c in a.r]}

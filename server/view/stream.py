@@ -1,0 +1,243 @@
+"""The live view's connection loop: input in, frames out, one frame in flight.
+
+Two tasks per connection share one ``ViewSession``:
+
+- the *receiver* reads client messages, checks their size and rate, parses
+  them (``protocol.parse``) and appends them to ``pending``; it never waits
+  for a frame, so input is never held up behind rendering;
+- the *worker* takes everything pending as one batch, applies it to the
+  session, renders one frame of the result and sends it; input that arrives
+  meanwhile is the next batch. So at most one frame per client is ever being
+  made or sent, and a frame always shows the newest state: a mouse moving
+  faster than frames can be made merges its events instead of queueing them.
+
+While the pointer moves (the last change of a batch was a drag) the frame is
+a quick JPEG without MSAA; once it stops -- an ``up`` message, a key, or no
+input for ``STILL_DELAY_S`` -- a lossless, anti-aliased PNG of the same state
+follows. Only the worker sends, so a frame's two messages (its state text and
+its image bytes) are never split by another message.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import time
+
+from quat_core import scene
+
+from . import protocol
+from .protocol import ProtocolError
+from .session import Step, ViewSession
+
+log = logging.getLogger("quatlab.view")
+
+#: No input for this long after a moving frame: draw the still.
+STILL_DELAY_S = 0.035
+#: A new connection that says nothing for this long gets a still of the default scene.
+FIRST_STILL_DELAY_S = 0.1
+#: JPEG quality of the frames drawn while the pointer moves.
+JPEG_QUALITY = 85
+#: Most messages waiting for the worker before the client is cut off (a stuck or
+#: flooding client; the rate limit keeps a well-behaved one far below it).
+MAX_PENDING = 4096
+#: Longest wait before retrying a still the renderer was too busy for.
+MAX_RETRY_S = 1.0
+
+try:  # the render service's errors (server/render/service.py)
+    from ..render.service import RenderBusy, RenderUnavailable
+except ImportError:  # pragma: no cover - until the renderer lands
+    class RenderUnavailable(Exception):
+        reason = "the renderer is not installed"
+
+    class RenderBusy(Exception):
+        retry_after = 1.0
+
+
+class Disconnected(Exception):
+    """The client went away while we were sending."""
+
+
+class RateLimit:
+    """A token bucket: ``rate`` messages per second on average, bursts up to ``rate``."""
+
+    def __init__(self, rate: float):
+        self.rate = float(rate)
+        self.tokens = float(rate)
+        self.last = time.monotonic()
+
+    def take(self) -> bool:
+        now = time.monotonic()
+        self.tokens = min(self.rate, self.tokens + (now - self.last) * self.rate)
+        self.last = now
+        if self.tokens >= 1:
+            self.tokens -= 1
+            return True
+        return False
+
+
+class ViewStream:
+    """One WebSocket connection of the live view (``run()`` until it ends)."""
+
+    def __init__(self, websocket, settings, renderer, client_key):
+        self.ws = websocket
+        self.settings = settings
+        self.renderer = renderer
+        self.client_key = client_key  # the renderer shares its time fairly between these
+        self.session = ViewSession(settings.max_image_side)
+        self.pending: list = []
+        self.wake = asyncio.Event()
+        self.still_due: float | None = None
+        self.shown = None  # the snapshot of the last still sent
+        self.rate = RateLimit(settings.ws_max_messages_per_s)
+
+    # ------------------------------------------------------------- main
+
+    async def run(self) -> None:
+        await self._send_json(self._hello())
+        worker = asyncio.create_task(self._work())
+        try:
+            close = await self._receive(worker)
+        finally:
+            worker.cancel()
+            try:
+                await worker
+            except BaseException:  # cancelled, or already reported
+                pass
+        if close is not None:
+            code, reason = close
+            try:
+                await self.ws.close(code=code, reason=reason)
+            except Exception:  # already gone
+                pass
+
+    def _hello(self) -> dict:
+        s = self.settings
+        return {
+            "type": "hello",
+            "protocol": protocol.PROTOCOL_VERSION,
+            "limits": {"max_message_bytes": s.ws_max_message_bytes,
+                       "max_messages_per_s": s.ws_max_messages_per_s,
+                       "max_side": s.max_image_side},
+            "still_delay_ms": STILL_DELAY_S * 1000,
+        }
+
+    # ------------------------------------------------------------- receiver
+
+    async def _receive(self, worker: asyncio.Task):
+        """Read messages until the client leaves (None) or must be closed ((code, reason))."""
+        limit = self.settings.ws_max_message_bytes
+        receive = asyncio.ensure_future(self.ws.receive())
+        try:
+            while True:
+                done, _ = await asyncio.wait({receive, worker}, return_when=asyncio.FIRST_COMPLETED)
+                if worker in done:  # the worker ended: the client left, or a bug (logged)
+                    failed = not worker.cancelled() and isinstance(worker.exception(), Exception) \
+                        and not isinstance(worker.exception(), Disconnected)
+                    return (protocol.CLOSE_INTERNAL, "internal error (logged by the server)") if failed else None
+                msg = receive.result()
+                if msg["type"] == "websocket.disconnect":
+                    return None
+                receive = asyncio.ensure_future(self.ws.receive())
+                text, data = msg.get("text"), msg.get("bytes")
+                size = len(text.encode("utf-8")) if text is not None else len(data or b"")
+                if size > limit:
+                    return (protocol.CLOSE_TOO_BIG, f"message of {size} bytes; the limit is {limit}")
+                if not self.rate.take():
+                    return (protocol.CLOSE_POLICY,
+                            f"more than {self.settings.ws_max_messages_per_s} messages per second")
+                if len(self.pending) >= MAX_PENDING:
+                    return (protocol.CLOSE_POLICY, "too many messages waiting; slow down")
+                if text is None:
+                    item = ProtocolError("bad_message", "send JSON text messages; binary messages are not accepted")
+                else:
+                    try:
+                        item = protocol.parse(text)
+                    except ProtocolError as e:
+                        item = e
+                self.pending.append(item)
+                self.wake.set()
+        finally:
+            receive.cancel()
+
+    # ------------------------------------------------------------- worker
+
+    async def _work(self) -> None:
+        loop = asyncio.get_running_loop()
+        self.still_due = loop.time() + FIRST_STILL_DELAY_S
+        try:
+            while True:
+                if not self.pending:
+                    timeout = None if self.still_due is None else max(0.0, self.still_due - loop.time())
+                    try:
+                        await asyncio.wait_for(self.wake.wait(), timeout)
+                    except asyncio.TimeoutError:
+                        pass
+                self.wake.clear()
+                batch, self.pending = self.pending, []
+                step = self.session.apply(batch) if batch else Step()
+                for error in step.errors:
+                    await self._send_json({"type": "error", "error": error.to_json(), "input": step.input})
+                if step.moving:
+                    await self._send_state(step, "jpeg")
+                    self.still_due = loop.time() + STILL_DELAY_S
+                elif self.session.snapshot() != self.shown:
+                    if batch or loop.time() >= (self.still_due or 0):
+                        await self._send_state(step, "png")
+                elif step.message is not None:
+                    await self._send_state(step, None)  # e.g. a refused move: words, no new picture
+        except (Disconnected, asyncio.CancelledError):
+            raise
+        except Exception:
+            log.exception("live view: unexpected error; closing the connection with 1011")
+            raise
+
+    async def _send_state(self, step: Step, fmt: str | None) -> None:
+        """Send the state message, then (if ``fmt``) the frame's image bytes."""
+        session, loop = self.session, asyncio.get_running_loop()
+        state, snapshot = session.state, session.snapshot()
+        width, height = session.render_size()
+        reply = {
+            "type": "state",
+            "input": step.input,
+            "state": scene.state_to_dict(state),
+            "mode": scene.describe(state),
+            "message": step.message,
+            "frames": session.frames(),
+            "image": None,
+        }
+        data = None
+        if fmt is not None:
+            still = fmt == "png"
+            started = time.perf_counter()
+            try:
+                data = await self.renderer.render(state, width, height, fmt=fmt, quality=JPEG_QUALITY,
+                                                  msaa=still, client=self.client_key)
+            except RenderUnavailable as e:
+                reply["render_error"] = {"type": "render_unavailable", "msg": str(getattr(e, "reason", e))}
+                if still:
+                    self.shown, self.still_due = snapshot, None  # no point retrying
+            except RenderBusy as e:
+                retry = min(MAX_RETRY_S, float(getattr(e, "retry_after", MAX_RETRY_S) or MAX_RETRY_S))
+                reply["render_error"] = {"type": "render_busy", "msg": "the renderer is busy; retrying",
+                                         "retry_after": retry}
+                self.still_due = loop.time() + retry
+            else:
+                reply["image"] = {"format": fmt, "width": width, "height": height, "still": still,
+                                  "bytes": len(data),
+                                  "render_ms": round((time.perf_counter() - started) * 1000, 3)}
+                if still:
+                    self.shown, self.still_due = snapshot, None
+        await self._send_json(reply)
+        if data is not None:
+            try:
+                await self.ws.send_bytes(data)
+            except Exception as e:
+                raise Disconnected() from e
+
+    async def _send_json(self, obj) -> None:
+        try:
+            await self.ws.send_text(json.dumps(obj, separators=(",", ":"), allow_nan=False))
+        except Exception as e:
+            raise Disconnected() from e
