@@ -1,9 +1,350 @@
-"""The render service: one GL thread fed by a bounded queue (renderer issue)."""
+"""The render service: one GL thread per process, fed by a bounded, fair queue.
+
+Why a thread: an OpenGL context belongs to the thread that made it current,
+so one thread creates the moderngl EGL context (lazily, on the first render)
+and does every GL call. asyncio code hands it *jobs*: a draw list (built on
+the caller's side, so bad input fails there with a 422 before anything is
+queued) and where to send the result. The result comes back to the event
+loop through an asyncio future (``loop.call_soon_threadsafe``).
+
+Pipeline: the GL thread draws and reads back into a pooled buffer, then passes
+the buffer to a small encoder pool (Pillow releases the GIL while it encodes),
+so frame N+1 is drawn while frame N is encoded.
+
+Fairness: jobs queue per *client* key (a WebSocket connection, say), each
+client with a small backlog, and the GL thread takes them round-robin between
+clients, so one client dragging furiously cannot starve the others. The total
+is bounded by ``settings.render_queue``; a full queue or a full backlog raises
+:class:`RenderBusy` (503 with ``Retry-After``).
+
+Failure: without EGL the service reports :attr:`RenderService.available` False
+with a :attr:`reason` naming the packages to install (logged once); everything
+else in the server keeps working. If the GL thread dies or a GL call fails
+(a lost context), the job in flight fails with :class:`RenderUnavailable` and
+the next job gets a fresh context. Every wait has a timeout: nothing hangs.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import itertools
+import logging
+import threading
+import time
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+from . import drawlist, encode
+from .gl import EGL_PACKAGES
+
+log = logging.getLogger("quatlab.render")
+
+#: Jobs one client may have waiting (a live view needs one or two).
+CLIENT_BACKLOG = 4
+#: Longest wait for one render (queueing included) before giving up with RenderUnavailable.
+RENDER_TIMEOUT_S = 30.0
+#: Longest wait for the GL context to be created.
+START_TIMEOUT_S = 30.0
+#: Seconds a client should wait after a RenderBusy.
+RETRY_AFTER_S = 1
+#: Free read-back buffers kept for reuse.
+BUFFER_POOL = 8
+
+
+class RenderUnavailable(Exception):
+    """The renderer cannot work: no EGL, a lost context, or shutdown. Routes answer 503."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+        self.install = EGL_PACKAGES
+
+
+class RenderBusy(Exception):
+    """The render queue (or this client's backlog) is full. Routes answer 503 with Retry-After."""
+
+    def __init__(self, retry_after: int = RETRY_AFTER_S, reason: str = "the renderer is busy"):
+        super().__init__(reason)
+        self.retry_after = retry_after
+        self.reason = reason
+
+
+@dataclass
+class _Job:
+    frame: drawlist.Frame
+    msaa: bool
+    fmt: str
+    quality: int
+    labels: tuple
+    loop: asyncio.AbstractEventLoop
+    future: asyncio.Future
+    client: object = None
+    queued_at: float = field(default_factory=time.monotonic)
+
+
+class FairQueue:
+    """Bounded queue of jobs, round-robin between client keys, each with its own backlog.
+
+    ``put`` never blocks (it raises :class:`RenderBusy`); ``get`` blocks up to a timeout.
+    Thread-safe.
+    """
+
+    def __init__(self, capacity: int, per_client: int = CLIENT_BACKLOG):
+        self.capacity = max(1, int(capacity))
+        self.per_client = max(1, int(per_client))
+        self._by_client: dict = {}
+        self._turns: deque = deque()  # clients with waiting jobs, in the order they get a turn
+        self._size = 0
+        self._cond = threading.Condition()
+
+    def __len__(self) -> int:
+        return self._size
+
+    def put(self, client, job) -> None:
+        with self._cond:
+            if self._size >= self.capacity:
+                raise RenderBusy(reason=f"the render queue is full ({self.capacity} jobs waiting)")
+            backlog = self._by_client.get(client)
+            if backlog is None:
+                backlog = self._by_client[client] = deque()
+                self._turns.append(client)
+            elif len(backlog) >= self.per_client:
+                raise RenderBusy(reason=f"this client already has {self.per_client} frames waiting")
+            backlog.append(job)
+            self._size += 1
+            self._cond.notify()
+
+    def get(self, timeout: float):
+        """The next job in round-robin order, or None after ``timeout`` seconds without one."""
+        with self._cond:
+            if not self._size and not self._cond.wait_for(lambda: self._size > 0, timeout):
+                return None
+            client = self._turns.popleft()
+            backlog = self._by_client[client]
+            job = backlog.popleft()
+            if backlog:
+                self._turns.append(client)  # its next job waits for everyone else's turn
+            else:
+                del self._by_client[client]
+            self._size -= 1
+            return job
+
+    def drain(self) -> list:
+        with self._cond:
+            jobs = [j for b in self._by_client.values() for j in b]
+            self._by_client.clear()
+            self._turns.clear()
+            self._size = 0
+            return jobs
+
+    def wake(self) -> None:
+        with self._cond:
+            self._cond.notify_all()
+
+
+def _resolve(future: asyncio.Future, value=None, error: BaseException | None = None) -> None:
+    """Runs on the event loop: complete the future unless the caller gave up on it."""
+    if future.done():
+        return
+    if error is not None:
+        future.set_exception(error)
+    else:
+        future.set_result(value)
+
+
+def _send(job: _Job, value=None, error: BaseException | None = None) -> None:
+    """From any thread: hand a result or an error back to the job's event loop."""
+    try:
+        job.loop.call_soon_threadsafe(_resolve, job.future, value, error)
+    except RuntimeError:  # the loop is closed: nobody is waiting any more
+        pass
 
 
 class RenderService:
+    """The process's renderer. Cheap to create: GL starts on first use, on its own thread."""
+
     def __init__(self, settings):
         self.settings = settings
+        self.max_side = int(getattr(settings, "max_image_side", 2048))
+        self.queue = FairQueue(getattr(settings, "render_queue", 64), CLIENT_BACKLOG)
+        self.reason: str | None = None  # why rendering is unavailable (None: it is not, or not known yet)
+        self.renderer_name: str | None = None  # GL_RENDERER once the context exists
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self._ready = threading.Event()
+        self._closing = False
+        self._encoder: ThreadPoolExecutor | None = None
+        self._buffers: dict = {}
+        self._buffers_lock = threading.Lock()
+        self._anonymous = itertools.count()
+        self.frames_rendered = 0
+
+    # ------------------------------------------------------------ lifecycle
+
+    def _ensure_thread(self) -> None:
+        with self._lock:
+            if self._closing:
+                raise RenderUnavailable("the renderer is shutting down")
+            if self._thread is not None and self._thread.is_alive():
+                return
+            if self._thread is not None:
+                log.warning("render thread died; starting a new one with a fresh GL context")
+            if self._encoder is None:
+                self._encoder = ThreadPoolExecutor(max_workers=2, thread_name_prefix="quatlab-encode")
+            self._ready.clear()
+            self._thread = threading.Thread(target=self._run, name="quatlab-render", daemon=True)
+            self._thread.start()
+
+    @property
+    def available(self) -> bool:
+        """True when frames can be rendered; starts the GL thread (and waits for its context).
+
+        False, with :attr:`reason` saying why and what to install, when EGL cannot be opened.
+        """
+        if self.reason is not None:
+            return False
+        try:
+            self._ensure_thread()
+        except RenderUnavailable:
+            return False
+        if not self._ready.wait(START_TIMEOUT_S):
+            return False
+        return self.reason is None
 
     async def close(self) -> None:
-        pass
+        """Stop the GL thread; waiting jobs fail with RenderUnavailable."""
+        with self._lock:
+            self._closing = True
+            thread = self._thread
+        for job in self.queue.drain():
+            _send(job, error=RenderUnavailable("the server is shutting down"))
+        self.queue.wake()
+        if thread is not None and thread.is_alive():
+            await asyncio.to_thread(thread.join, 10)
+        if self._encoder is not None:
+            self._encoder.shutdown(wait=False, cancel_futures=False)
+
+    # ------------------------------------------------------------ the GL thread
+
+    def _open(self):
+        from .gl import GLRenderer
+
+        renderer = GLRenderer()
+        self.renderer_name = renderer.renderer_name
+        return renderer
+
+    def _run(self) -> None:
+        renderer = None
+        try:
+            try:
+                renderer = self._open()
+            except Exception as exc:  # noqa: BLE001 - whatever EGL says, the server must keep serving math
+                self.reason = (f"cannot open an EGL context for rendering ({type(exc).__name__}: {exc}); "
+                               f"install Mesa's EGL: {EGL_PACKAGES}")
+                log.error("rendering unavailable: %s", self.reason)
+                for job in self.queue.drain():
+                    _send(job, error=RenderUnavailable(self.reason))
+                return
+            finally:
+                self._ready.set()
+            while not self._closing:
+                job = self.queue.get(timeout=0.5)
+                if job is None or job.future.done():  # idle, or the caller already gave up
+                    continue
+                if renderer is None:
+                    try:
+                        renderer = self._open()
+                    except Exception as exc:  # noqa: BLE001
+                        _send(job, error=RenderUnavailable(f"cannot recreate the GL context: {exc}"))
+                        continue
+                try:
+                    buffer = self._take_buffer(job.frame.width, job.frame.height)
+                    renderer.render(job.frame, buffer, job.msaa)
+                except Exception as exc:  # noqa: BLE001 - a GL error: assume the context is lost
+                    log.warning("render failed (%s); the GL context will be recreated", exc)
+                    _send(job, error=RenderUnavailable(f"the render failed and the GL context was reset: {exc}"))
+                    renderer.release()
+                    renderer = None
+                    continue
+                self.frames_rendered += 1
+                self._encoder.submit(self._encode, job, buffer)
+        except BaseException as exc:  # noqa: BLE001 - the thread is dying: fail what is waiting
+            log.exception("render thread died")
+            for job in self.queue.drain():
+                _send(job, error=RenderUnavailable(f"the render thread died: {exc}"))
+        finally:
+            if renderer is not None:
+                renderer.release()
+
+    def _encode(self, job: _Job, buffer) -> None:
+        try:
+            f = job.frame
+            data = encode.encode(buffer, f.width, f.height, job.fmt, job.quality, job.labels)
+        except Exception as exc:  # noqa: BLE001
+            _send(job, error=RenderUnavailable(f"encoding the image failed: {exc}"))
+        else:
+            _send(job, data)
+        finally:
+            self._give_buffer(job.frame.width, job.frame.height, buffer)
+
+    def _take_buffer(self, width: int, height: int) -> bytearray:
+        with self._buffers_lock:
+            free = self._buffers.get((width, height))
+            if free:
+                return free.pop()
+        return bytearray(width * height * 3)
+
+    def _give_buffer(self, width: int, height: int, buffer) -> None:
+        with self._buffers_lock:
+            if sum(len(v) for v in self._buffers.values()) >= BUFFER_POOL:
+                self._buffers.pop(next(iter(self._buffers)))  # forget the oldest size
+            self._buffers.setdefault((width, height), []).append(buffer)
+
+    # ------------------------------------------------------------ asyncio API
+
+    def check_size(self, width, height) -> None:
+        """Raise ValueError unless 16 <= width, height <= max_image_side (routes check first)."""
+        for name, v in (("width", width), ("height", height)):
+            if not isinstance(v, int) or isinstance(v, bool) or not 16 <= v <= self.max_side:
+                raise ValueError(f"{name} must be a whole number from 16 to {self.max_side}, got {v!r}")
+
+    async def render_frame(self, frame: drawlist.Frame, *, fmt="png", quality=85, msaa=True,
+                           client=None, labels=()) -> bytes:
+        """Render a prepared draw list (``drawlist.Frame``); the other render methods end here."""
+        if fmt not in encode.FORMATS:
+            raise ValueError(f"format must be one of {encode.FORMATS}, got {fmt!r}")
+        self.check_size(frame.width, frame.height)
+        if self.reason is not None:
+            raise RenderUnavailable(self.reason)
+        self._ensure_thread()
+        loop = asyncio.get_running_loop()
+        job = _Job(frame, bool(msaa), fmt, int(quality), tuple(labels), loop, loop.create_future(), client)
+        key = ("anonymous", next(self._anonymous)) if client is None else client
+        self.queue.put(key, job)
+        try:
+            return await asyncio.wait_for(job.future, RENDER_TIMEOUT_S)
+        except asyncio.TimeoutError:
+            raise RenderUnavailable(f"the renderer did not answer within {RENDER_TIMEOUT_S:g} s") from None
+
+    async def render(self, state, width, height, *, fmt="png", quality=85, msaa=True, client=None) -> bytes:
+        """The course's scene for ``state`` (a ``quat_core.scene.SceneState``) as image bytes.
+
+        ``fmt``: ``"png"`` (lossless, byte-identical for the same input), ``"jpeg"``
+        (``quality`` 1..100) or ``"rgb"`` (raw top-down rows, for tests). ``msaa``: 4x
+        anti-aliasing (still frames; a moving view may turn it off for speed). ``client``:
+        any hashable key; clients share the renderer round-robin.
+        """
+        self.check_size(width, height)
+        frame = drawlist.scene_frame(state, width, height)
+        return await self.render_frame(frame, fmt=fmt, quality=quality, msaa=msaa, client=client)
+
+    async def render_interpolation(self, r0, r1, alpha, methods, width, height, *, fmt="png",
+                                   quality=85, msaa=True, client=None) -> bytes:
+        """One labelled panel per method (left to right): the cube under that method's matrix
+        at ``alpha``, drawn as it is. Raises quat_core errors for bad quaternions or methods."""
+        self.check_size(width, height)
+        frame, results = drawlist.interpolation_frame(r0, r1, alpha, methods, width, height)
+        labels = drawlist.interpolation_labels(frame, methods, results)
+        return await self.render_frame(frame, fmt=fmt, quality=quality, msaa=msaa, client=client,
+                                       labels=labels)

@@ -1,0 +1,204 @@
+"""Scene state -> draw list: everything about a frame except the pixels.
+
+A pure function of its inputs, built from quat_core's RBTs exactly as the book
+does it: for an object with frame ``O`` seen by an eye with frame ``E`` (both
+world frames) the modelview matrix is ``MVM = E^-1 O``; the shader takes object
+coordinates ``c`` to eye coordinates ``E^-1 O c`` and projects them with the
+course's ``makeProjection``. Normals go to eye coordinates with the *normal
+matrix*, the inverse transpose of the linear part of ``MVM`` (for a rigid
+motion that is just its rotation; for the squashed matrices of the
+interpolation panels it is not).
+
+The GL side (``gl.py``) only sets these matrices as uniforms and draws, so
+everything checked by the tests against quat_core happens here, in numpy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from quat_core import quat as Q
+from quat_core import rbt
+from quat_core import scene as S
+from quat_core.interpolation import interpolate
+from quat_core.projection import course_fovy, make_projection
+
+#: The sky behind everything (the course's clear colour, 128/200/255).
+CLEAR_COLOUR = (128 / 255, 200 / 255, 255 / 255)
+#: The ground's colour (the course's 0.1, 0.95, 0.1).
+GROUND_COLOUR = (0.1, 0.95, 0.1)
+#: The two cubes: red and blue, told apart at a glance and by a test.
+CUBE_COLOURS = {"cube1": (1.0, 0.0, 0.0), "cube2": (0.0, 0.0, 1.0)}
+#: Side of each cube (the course's ``makeCube(1)``).
+CUBE_SIZE = 1.0
+#: The arcball's wireframe colour.
+ARCBALL_COLOUR = (0.95, 0.95, 0.95)
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One mesh to draw: its name in ``gl.MESHES``, matrices, colour and shading.
+
+    ``shading`` is ``"lit"`` (diffuse + specular from the two lights) or
+    ``"solid"`` (the colour as is, the course's solid shader for the arcball).
+    """
+
+    mesh: str
+    modelview: np.ndarray  # 4x4, E^-1 O
+    normal_matrix: np.ndarray  # 3x3, inverse transpose of modelview[:3, :3]
+    colour: tuple
+    shading: str = "lit"
+
+
+@dataclass(frozen=True)
+class View:
+    """One camera's picture in a rectangle of the image (x, y, w, h in GL window pixels)."""
+
+    viewport: tuple
+    projection: np.ndarray  # 4x4
+    lights: tuple  # the two light positions, in *eye* coordinates
+    draws: tuple
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A whole image: its size, background and the views drawn into it (in order)."""
+
+    width: int
+    height: int
+    views: tuple
+    clear_colour: tuple = CLEAR_COLOUR
+
+
+def normal_matrix(linear: np.ndarray) -> np.ndarray:
+    """Inverse transpose of a 3x3 linear map, for carrying normals.
+
+    A singular map (matrix lerp halfway to a 180-degree turn collapses the
+    cube to a segment) has no inverse; the pseudo-inverse still gives finite
+    normals for what is left of the surface, so the picture is drawn, not a 500.
+    """
+    linear = np.asarray(linear, dtype=float)
+    try:
+        if abs(np.linalg.det(linear)) > 1e-12:
+            return np.linalg.inv(linear).T
+    except np.linalg.LinAlgError:
+        pass
+    return np.linalg.pinv(linear).T
+
+
+def _draw(mesh, eye_inv, model, colour, shading="lit") -> Draw:
+    mvm = eye_inv @ model
+    return Draw(mesh, mvm, normal_matrix(mvm[:3, :3]), tuple(colour), shading)
+
+
+def _matrix(a) -> np.ndarray:
+    return np.array(rbt.to_matrix(a), dtype=float)
+
+
+def _scale(s: float) -> np.ndarray:
+    return np.diag([s, s, s, 1.0])
+
+
+def _eye_lights(eye_inv: np.ndarray, lights) -> tuple:
+    """World light positions in eye coordinates, ``E^-1 p`` (the shader works in eye space)."""
+    return tuple(tuple(float(c) for c in (eye_inv @ np.array([*p, 1.0]))[:3]) for p in lights)
+
+
+def scene_frame(state, width: int, height: int) -> Frame:
+    """The draw list of the course's scene for ``state`` (a ``quat_core.scene.SceneState``).
+
+    Ground, the two cubes, and the arcball where the course shows it: around
+    ``arcball_center(state)`` (none in ego motion or with the arcball off),
+    only when that centre is in front of the eye.
+    """
+    eye = S.frame(state, state.eye)
+    eye_inv = _matrix(rbt.inverse(eye))
+    fovy = course_fovy(width, height)
+    projection = np.array(make_projection(fovy, width / height), dtype=float)
+    identity = np.eye(4)
+    draws = [_draw("ground", eye_inv, identity, GROUND_COLOUR)]
+    for name in ("cube1", "cube2"):
+        # The eye's own cube is seen from inside, where the course's back-face culling
+        # leaves nothing of it: it is left out.
+        if name != state.eye:
+            draws.append(_draw("cube", eye_inv, _matrix(getattr(state, name)), CUBE_COLOURS[name]))
+    center = S.arcball_center(state)  # None in ego motion, with the arcball off, or behind the eye
+    if center is not None:
+        # radius: the arcball scale (eye units per pixel at the centre's depth) times the
+        # screen radius 0.25 min(w, h), so its outline is the disc a drag grabs
+        radius = S.arcball_radius(state, width, height, fovy)
+        model = np.array(rbt.to_matrix(rbt.RigTForm(tuple(center), Q.IDENTITY)), dtype=float) @ _scale(radius)
+        draws.append(_draw("sphere", eye_inv, model, ARCBALL_COLOUR, "solid"))
+    view = View((0, 0, width, height), projection, _eye_lights(eye_inv, S.LIGHTS), tuple(draws))
+    return Frame(width, height, (view,))
+
+
+#: The camera of the interpolation panels: looking at the cube at the origin from
+#: above, right and in front, so that each face's turn can be seen.
+PANEL_EYE_POSITION = (2.2, 1.8, 3.4)
+PANEL_FOVY_DEG = 45.0
+PANEL_LIGHTS = ((4.0, 6.0, 10.0), (-6.0, -2.0, -4.0))
+PANEL_CUBE_SIZE = 1.4
+PANEL_CLEAR_COLOUR = (0.93, 0.93, 0.95)
+EDGE_COLOUR = (0.1, 0.1, 0.12)
+
+
+def look_at(position, target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0)) -> rbt.RigTForm:
+    """The eye frame at ``position`` whose -z axis points at ``target`` (y as close to ``up`` as possible)."""
+    p, t, u = (np.array(v, dtype=float) for v in (position, target, up))
+    z = p - t
+    z /= np.linalg.norm(z)
+    x = np.cross(u, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    r = np.column_stack([x, y, z])
+    return rbt.RigTForm(tuple(float(c) for c in p), tuple(float(c) for c in Q.from_matrix(r.tolist())))
+
+
+def panel_fovy(width: int, height: int) -> float:
+    """The panels' vertical field of view: 45 degrees, widened in a portrait panel so the
+    horizontal one stays 45 (as ``course_fovy`` does for 60): narrow panels still show the cube."""
+    if width >= height:
+        return PANEL_FOVY_DEG
+    return math.degrees(2.0 * math.atan(math.tan(math.radians(PANEL_FOVY_DEG) / 2.0) * height / width))
+
+
+def panel_layout(width: int, n: int) -> list:
+    """``n`` panels side by side: ``(x, w)`` of each, the remainder given to the last."""
+    w = width // n
+    return [(i * w, w if i < n - 1 else width - w * (n - 1)) for i in range(n)]
+
+
+def interpolation_frame(r0, r1, alpha, methods, width: int, height: int):
+    """One panel per method, left to right: the cube under that method's 3x3 matrix at ``alpha``,
+    drawn as it is (a matrix-lerp squash stays squashed). Returns ``(frame, results)`` with
+    the ``quat_core.interpolation.InterpolationResult`` of each panel, for the labels."""
+    eye = look_at(PANEL_EYE_POSITION)
+    eye_inv = _matrix(rbt.inverse(eye))
+    lights = _eye_lights(eye_inv, PANEL_LIGHTS)
+    views, results = [], []
+    for (x, w), method in zip(panel_layout(width, len(methods)), methods):
+        result = interpolate(r0, r1, alpha, method)
+        model = np.eye(4)
+        model[:3, :3] = np.array(result.matrix, dtype=float) * PANEL_CUBE_SIZE
+        projection = np.array(make_projection(panel_fovy(w, height), w / height), dtype=float)
+        # The edges, a hair outside the faces so they win the depth test, keep a squashed
+        # cube visible even where it has no area left (a segment at det = 0).
+        edges = model @ _scale(1.004)
+        views.append(View((x, 0, w, height), projection, lights,
+                          (_draw("face_cube", eye_inv, model, (1.0, 1.0, 1.0)),
+                           _draw("cube_edges", eye_inv, edges, EDGE_COLOUR, "solid"))))
+        results.append(result)
+    return Frame(width, height, tuple(views), clear_colour=PANEL_CLEAR_COLOUR), results
+
+
+def interpolation_labels(frame: Frame, methods, results) -> list:
+    """``(x, y, text)`` per panel (top-left pixels): the method, and whether its matrix is a rotation."""
+    labels = []
+    for view, method, r in zip(frame.views, methods, results):
+        verdict = "rotation" if r.is_rotation else "NOT a rotation"
+        labels.append((view.viewport[0] + 4, 3, f"{method}  det {r.det:.2f}  {verdict}"))
+    return labels

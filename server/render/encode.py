@@ -1,0 +1,70 @@
+"""Pixels -> image bytes (PNG, JPEG or raw RGB), with Pillow, outside the GL thread.
+
+The GL read-back gives RGB rows bottom-up (GL's window origin is the
+bottom-left); Pillow's raw decoder takes them in that order directly
+(``orientation -1``), so there is no separate flip.
+
+PNG bytes are a function of the pixels alone: fixed zlib level, no
+optimisation pass, no timestamps or other metadata, so the same frame on the
+same machine always gives the same bytes (the contract asks for it).
+"""
+
+from __future__ import annotations
+
+import io
+
+from PIL import Image, ImageDraw, ImageFont
+
+#: zlib level of PNGs: 1 is several times faster than the default 6 and only
+#: slightly larger on these flat-shaded frames; fixed, so the bytes are too.
+PNG_COMPRESS_LEVEL = 1
+#: JPEG chroma subsampling 4:2:0 (Pillow's "2"): the fastest, and plenty for a moving view.
+JPEG_SUBSAMPLING = 2
+FORMATS = ("png", "jpeg", "rgb")
+MEDIA_TYPES = {"png": "image/png", "jpeg": "image/jpeg", "rgb": "application/octet-stream"}
+
+
+def image_from_gl(buffer, width: int, height: int) -> Image.Image:
+    """A top-down Pillow image from bottom-up RGB rows (one copy, done in C)."""
+    return Image.frombuffer("RGB", (width, height), buffer, "raw", "RGB", 0, -1)
+
+
+def encode_image(im: Image.Image, fmt: str = "png", quality: int = 85) -> bytes:
+    """``im`` as PNG, JPEG (``quality`` 1..100) or raw top-down RGB bytes (``"rgb"``)."""
+    if fmt == "rgb":
+        return im.tobytes()
+    out = io.BytesIO()
+    if fmt == "png":
+        im.save(out, "PNG", compress_level=PNG_COMPRESS_LEVEL, optimize=False)
+    elif fmt == "jpeg":
+        im.save(out, "JPEG", quality=int(quality), subsampling=JPEG_SUBSAMPLING, optimize=False)
+    else:
+        raise ValueError(f"unknown image format {fmt!r}; one of {FORMATS}")
+    return out.getvalue()
+
+
+def encode(buffer, width: int, height: int, fmt: str = "png", quality: int = 85, labels=()) -> bytes:
+    """Bottom-up RGB ``buffer`` -> image bytes, with optional text ``labels`` ``[(x, y, text)]``
+    (top-left pixel coordinates) drawn on first."""
+    im = image_from_gl(buffer, width, height)
+    if labels:
+        draw_labels(im, labels)
+    return encode_image(im, fmt, quality)
+
+
+def _font(size: int):
+    try:
+        return ImageFont.load_default(size=size)  # Pillow >= 10.1 with FreeType: a scalable font
+    except TypeError:  # pragma: no cover - older Pillow: the fixed bitmap font
+        return ImageFont.load_default()
+
+
+def draw_labels(im: Image.Image, labels) -> None:
+    """Draw each ``(x, y, text)`` in dark text on a light box, so it reads on any panel."""
+    draw = ImageDraw.Draw(im)
+    size = max(9, min(16, im.height // 14))
+    font = _font(size)
+    for x, y, text in labels:
+        box = draw.textbbox((x, y), text, font=font)
+        draw.rectangle((box[0] - 2, box[1] - 1, box[2] + 2, box[3] + 1), fill=(255, 255, 255))
+        draw.text((x, y), text, fill=(20, 20, 30), font=font)

@@ -1,0 +1,186 @@
+"""Draw list -> pixels, with moderngl on a headless EGL context.
+
+:class:`GLRenderer` owns one moderngl standalone context and must only be used
+from the thread that created it (``service.py`` runs it on its render thread).
+It keeps everything that can be reused between frames: the compiled shader,
+one vertex array per mesh, and framebuffers per image size, so a frame costs a
+clear, a handful of draw calls, an optional MSAA resolve and one read-back
+into a caller's buffer.
+
+Depth follows the course: its ``makeProjection`` (near z = -0.1, far z = -50)
+puts the near plane at depth +1 and the far one at -1, so nearer is *greater*:
+``glDepthFunc(GL_GREATER)`` with the depth buffer cleared to 0.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+
+from . import meshes
+from .drawlist import Frame
+
+from quat_core import scene as _scene
+
+#: What to install when EGL (or Mesa's software rasterizer behind it) is missing.
+EGL_PACKAGES = "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri"
+
+MSAA_SAMPLES = 4
+
+VERTEX_SHADER = """
+#version 330
+// The course's basic-gl3.vshader: object coordinates to eye coordinates by the
+// modelview matrix E^-1 O, normals by the normal matrix, then the projection.
+uniform mat4 uProjMatrix;
+uniform mat4 uModelViewMatrix;
+uniform mat3 uNormalMatrix;
+in vec3 aPosition;
+in vec3 aNormal;
+in vec3 aColor;
+out vec3 vNormal;
+out vec3 vPosition;
+out vec3 vColor;
+void main() {
+    vNormal = uNormalMatrix * aNormal;
+    vec4 p = uModelViewMatrix * vec4(aPosition, 1.0);
+    vPosition = p.xyz;
+    vColor = aColor;
+    gl_Position = uProjMatrix * p;
+}
+"""
+
+FRAGMENT_SHADER = """
+#version 330
+// Per-pixel diffuse + specular from two point lights, in eye coordinates
+// (the eye sits at the origin, so the direction to it is -position).
+uniform vec3 uLight;
+uniform vec3 uLight2;
+uniform vec3 uColor;
+uniform bool uSolid;
+in vec3 vNormal;
+in vec3 vPosition;
+in vec3 vColor;
+out vec4 fragColor;
+
+vec2 reflectance(vec3 n, vec3 toEye, vec3 light) {
+    vec3 toLight = normalize(light - vPosition);
+    vec3 h = normalize(toLight + toEye);  // the half vector
+    return vec2(max(0.0, dot(n, toLight)), pow(max(0.0, dot(n, h)), 64.0));
+}
+
+void main() {
+    vec3 colour = uColor * vColor;
+    if (uSolid) {
+        fragColor = vec4(colour, 1.0);
+        return;
+    }
+    // A squashed (singular) matrix can leave a zero normal: light it as if it faced the eye.
+    float len = length(vNormal);
+    vec3 n = len > 1e-12 ? vNormal / len : vec3(0.0, 0.0, 1.0);
+    vec3 toEye = normalize(-vPosition);
+    vec2 r = reflectance(n, toEye, uLight) + reflectance(n, toEye, uLight2);
+    fragColor = vec4(colour * (0.08 + 0.9 * r.x) + vec3(0.35) * r.y, 1.0);
+}
+"""
+
+
+def _gl_matrix(m) -> bytes:
+    """Row-major numpy matrix -> the column-major float32 bytes GLSL expects."""
+    return np.ascontiguousarray(np.asarray(m, dtype="f4").T).tobytes()
+
+
+class GLRenderer:
+    """One EGL context, its meshes and framebuffers. Not thread-safe: one thread only."""
+
+    #: Framebuffer sets kept (least recently used dropped first).
+    FRAMEBUFFER_CACHE = 6
+
+    def __init__(self):
+        import moderngl  # imported here: a server without GL never loads it
+
+        self.ctx = moderngl.create_standalone_context(backend="egl")
+        self._moderngl = moderngl
+        self.renderer_name = self.ctx.info.get("GL_RENDERER", "?")
+        self.max_samples = min(MSAA_SAMPLES, self.ctx.max_samples)
+        self.program = self.ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
+        self._u = {name: self.program[name] for name in
+                   ("uProjMatrix", "uModelViewMatrix", "uNormalMatrix", "uLight", "uLight2", "uColor", "uSolid")}
+        self.meshes = {}
+        for name, data, mode in (
+            ("cube", meshes.cube(), moderngl.TRIANGLES),
+            ("face_cube", meshes.face_cube(), moderngl.TRIANGLES),
+            ("ground", meshes.ground(_scene.GROUND_Y, _scene.GROUND_HALF_SIZE), moderngl.TRIANGLES),
+            ("cube_edges", meshes.cube_edges(), moderngl.LINES),
+            ("sphere", meshes.wire_sphere(), moderngl.LINES),
+        ):
+            vbo = self.ctx.buffer(data.tobytes())
+            vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f 3f", "aPosition", "aNormal", "aColor")])
+            self.meshes[name] = (vao, mode)
+        self._framebuffers: OrderedDict = OrderedDict()
+
+    def _targets(self, width: int, height: int, msaa: bool):
+        """(draw target, read target) for a size: a multisampled one resolved into a plain one."""
+        samples = self.max_samples if msaa and self.max_samples > 1 else 0
+        key = (width, height, samples)
+        hit = self._framebuffers.get(key)
+        if hit is not None:
+            self._framebuffers.move_to_end(key)
+            return hit
+        ctx = self.ctx
+        plain = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height))],
+                                depth_attachment=ctx.depth_renderbuffer((width, height)))
+        if samples:
+            multi = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), samples=samples)],
+                                    depth_attachment=ctx.depth_renderbuffer((width, height), samples=samples))
+            hit = (multi, plain)
+        else:
+            hit = (plain, plain)
+        self._framebuffers[key] = hit
+        while len(self._framebuffers) > self.FRAMEBUFFER_CACHE:
+            _, fbos = self._framebuffers.popitem(last=False)
+            for fbo in set(fbos):
+                for attachment in (*fbo.color_attachments, fbo.depth_attachment):
+                    attachment.release()
+                fbo.release()
+        return hit
+
+    def draw(self, frame: Frame, msaa: bool = True):
+        """Draw a frame; returns the framebuffer holding the (resolved) picture."""
+        ctx, u = self.ctx, self._u
+        target, result = self._targets(frame.width, frame.height, msaa)
+        target.use()
+        target.viewport = (0, 0, frame.width, frame.height)
+        target.clear(*frame.clear_colour, 1.0, depth=0.0)
+        ctx.enable(self._moderngl.DEPTH_TEST)
+        ctx.depth_func = ">"  # the course's GL_GREATER: nearer is greater
+        for view in frame.views:
+            target.viewport = view.viewport
+            u["uProjMatrix"].write(_gl_matrix(view.projection))
+            u["uLight"].value = view.lights[0]
+            u["uLight2"].value = view.lights[1]
+            for d in view.draws:
+                u["uModelViewMatrix"].write(_gl_matrix(d.modelview))
+                u["uNormalMatrix"].write(_gl_matrix(d.normal_matrix))
+                u["uColor"].value = d.colour
+                u["uSolid"].value = d.shading == "solid"
+                vao, mode = self.meshes[d.mesh]
+                vao.render(mode)
+        if target is not result:
+            ctx.copy_framebuffer(result, target)  # the MSAA resolve
+        return result
+
+    def read_into(self, fbo, buffer, width: int, height: int) -> None:
+        """Read RGB pixels into ``buffer`` (``3 w h`` bytes), bottom row first as GL stores them."""
+        fbo.read_into(buffer, viewport=(0, 0, width, height), components=3, alignment=1)
+        # glReadPixels waits for the rasterizer, so this is also where a lost context shows.
+
+    def render(self, frame: Frame, buffer, msaa: bool = True) -> None:
+        """Draw ``frame`` and read it back into ``buffer`` (bottom-up RGB rows)."""
+        self.read_into(self.draw(frame, msaa), buffer, frame.width, frame.height)
+
+    def release(self) -> None:
+        try:
+            self.ctx.release()
+        except Exception:  # noqa: BLE001 - a lost context may not release cleanly; it is gone anyway
+            pass
