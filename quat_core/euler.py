@@ -12,13 +12,23 @@ matrix is
     [ ca sc + sa sb cc   ca cc - sa sb sc  -sa cb ]
     [ sa sc - ca sb cc   sa cc + ca sb sc   ca cb ]
 
-with ``ca = cos a``, ``sb = sin b`` and so on. Reading it back:
-``b = atan2(R02, sqrt(R00^2 + R01^2))`` in [-90, 90], ``a = atan2(-R12, R22)``
-and ``c = atan2(-R01, R00)``, both in (-180, 180].
+with ``ca = cos a``, ``sb = sin b`` and so on. Reading the angles back off
+the matrix (``b = asin R02``, ``a = atan2(-R12, R22)``, ...) loses accuracy
+near gimbal lock, where those entries are tiny; ``to_euler_xyz`` reads them off
+the quaternion instead. Multiplying out ``qx(a) qy(b) qz(c)`` with half angles
+``A, B, C`` gives
+
+    w + y = cos(A + C) (cos B + sin B)      w - y = cos(A - C) (cos B - sin B)
+    x + z = sin(A + C) (cos B + sin B)      x - z = sin(A - C) (cos B - sin B)
+
+so ``a + c = 2 atan2(x + z, w + y)``, ``a - c = 2 atan2(x - z, w - y)`` and,
+with ``P = (w + y)^2 + (x + z)^2 = 1 + sin b`` and ``M = (w - y)^2 + (x - z)^2
+= 1 - sin b``, ``b = atan2((P - M)/2, sqrt(P M))`` in [-90, 90]. ``a`` and
+``c`` are wrapped into (-180, 180].
 
 Gimbal lock: where ``cos b`` is (nearly) 0, only ``a + c`` (b = 90) or
 ``a - c`` (b = -90) is determined; ``to_euler_xyz`` then sets ``c = 0`` and
-reads ``a = atan2(R21, R11)``.
+gives all of that turn to ``a``.
 
 Interpolating the three numbers linearly (``euler_lerp``) does reach the right
 end points, but the path depends on the world frame (it is not left-invariant)
@@ -39,15 +49,29 @@ from ._num import backend, components, scalar
 GIMBAL_TOL = 1e-9
 
 
+def _wrap(deg):
+    """An angle in degrees moved into (-180, 180]."""
+    out = 180.0 - (180.0 - deg) % 360.0
+    return out + 360.0 * (out <= -180.0)  # % can round up to 360 for a tiny negative
+
+
 def _euler(q, xp):
-    """(a, b, c) in degrees of a unit quaternion's rotation matrix."""
-    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = Q._matrix3(q)
-    cb = xp.sqrt(m00 * m00 + m01 * m01)  # = |cos b|, from the two entries it scales
-    b = xp.atan2(m02, cb)
+    """(a, b, c) in degrees of a unit quaternion, by half-angle sums (see the module doc)."""
+    w, x, y, z = q
+    # With A, B, C the half angles:  w + y = cos(A + C)(cB + sB),  x + z = sin(A + C)(cB + sB),
+    #                                w - y = cos(A - C)(cB - sB),  x - z = sin(A - C)(cB - sB).
+    cp, sp, cm, sm = w + y, x + z, w - y, x - z
+    p = cp * cp + sp * sp  # |q|^2 (1 + sin b)
+    m = cm * cm + sm * sm  # |q|^2 (1 - sin b)
+    cb = xp.sqrt(p * m)  # |q|^2 cos b, >= 0
+    b = xp.atan2(0.5 * (p - m), cb)
+    s = 2.0 * xp.atan2(sp, cp)  # a + c, ill-defined only at b = -90
+    d = 2.0 * xp.atan2(sm, cm)  # a - c, ill-defined only at b = +90
+    # Gimbal lock: c = 0 and a takes the whole turn that is still defined.
     locked = cb < GIMBAL_TOL
-    a = xp.where(locked, xp.atan2(m21, m11), xp.atan2(-m12, m22))
-    c = xp.where(locked, 0.0 * cb, xp.atan2(-m01, m00))
-    return xp.degrees(a), xp.degrees(b), xp.degrees(c)
+    a = xp.where(locked, xp.where(b > 0, s, d), 0.5 * (s + d))
+    c = xp.where(locked, 0.0 * s, 0.5 * (s - d))
+    return _wrap(xp.degrees(a)), xp.degrees(b), _wrap(xp.degrees(c))
 
 
 def _quat(a, b, c, xp):
