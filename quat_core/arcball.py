@@ -13,7 +13,10 @@ between ``v0`` and ``v1``. Because successive motion events share their
 sphere points, the rotations of a whole drag telescope,
 ``[0, vn][0, -v(n-1)] ... [0, v1][0, -v0] = [0, vn][0, -v0]``: the result
 depends only on where the drag starts and ends, so a closed loop returns the
-object to where it began (up to the sign of the quaternion).
+object to where it began (up to the sign of the quaternion) -- whether the
+mouse stays inside the disc or not. That needs the centre to stay put on the
+screen during the drag, which rotating about it guarantees; a translation or
+a window resize in mid-drag moves the disc and breaks the telescoping.
 
 >>> q = arcball_quat((0.0, 0.0, 1.0), (1.0, 0.0, 0.0))  # a quarter of the ball...
 >>> [round(c, 6) + 0.0 for c in q]  # ...turns 180 degrees about y

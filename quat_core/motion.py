@@ -88,6 +88,10 @@ class MotionResult(NamedTuple):
     auxiliary frame, ``translation_scale`` the eye units per pixel used for a
     translation, ``arcball`` the arcball step (``None`` when the arcball is not
     in use). ``result == do_m_to_o_wrt_a(m, target, a)``.
+
+    While the arcball is in use ``arcball`` is filled in for every button (the
+    right and middle buttons take their scale from it); its ``quat`` is then
+    the rotation a left drag would have made, before inversion.
     """
 
     result: R.RigTForm
@@ -145,7 +149,8 @@ def motion(width, height, eye, target, mode, button, from_px, to_px,
     ``getScreenToEyeScale`` at the centre's depth per pixel. Otherwise the
     rotation is ``makeXRotation(-dy) makeYRotation(dx)`` -- except that with
     ``arcball`` true and the centre behind the eye it is the identity -- and
-    ``s = 0.01``. ``translation_scale``, when given, is ``s``.
+    ``s = 0.01``. ``translation_scale``, when given, is ``s`` (any finite
+    number; the course's ego-motion solution uses 0.02).
 
     Raises OutOfRangeError for an unknown mode or button, a window side < 1,
     or (in ego mode) a ``target`` that is not the ``eye``.
@@ -154,6 +159,8 @@ def motion(width, height, eye, target, mode, button, from_px, to_px,
     h = _viewport_size(height, "height")
     rule = MODES[_check_choice(mode, tuple(MODES), "mode")]
     _check_choice(button, BUTTONS, "button")
+    if not isinstance(arcball, bool):
+        raise OutOfRangeError(f"arcball must be true or false, got {arcball!r}")
     e = as_rbt(eye, "eye")
     o = as_rbt(target, "target")
     if mode == "ego" and not _same_frame(o, e):
@@ -164,7 +171,7 @@ def motion(width, height, eye, target, mode, button, from_px, to_px,
     fovy = course_fovy(w, h) if fovy_deg is None else check_fovy(fovy_deg)
     p0, p1 = to_gl(from_px, h), to_gl(to_px, h)
     dx, dy = p1[0] - p0[0], p1[1] - p0[1]
-    use_arcball = bool(arcball) and rule.center is not None
+    use_arcball = arcball and rule.center is not None
     ball = None
     scale = DEFAULT_TRANSLATION_SCALE
     if use_arcball:

@@ -29,7 +29,7 @@ import math
 import numbers
 
 from ._num import PY, components, scalar
-from .errors import OutOfRangeError
+from .errors import OutOfRangeError, ShapeError
 
 #: A point is in front of the eye when its eye-space ``z < -EYE_EPS`` (the course's CS175_EPS).
 EYE_EPS = 1e-8
@@ -138,9 +138,12 @@ def screen_space_coord(p_eye, projection, width, height):
     w = _viewport_size(width, "width")
     h = _viewport_size(height, "height")
     _in_front(p[2], "the point")
-    rows = [components(r, 4, f"projection row {i}", PY) for i, r in enumerate(projection)]
+    try:
+        rows = [components(r, 4, f"projection row {i}", PY) for i, r in enumerate(projection)]
+    except TypeError:
+        rows = []
     if len(rows) != 4:
-        raise OutOfRangeError("projection must be a 4x4 matrix")
+        raise ShapeError("projection must be a 4x4 matrix (a list of 4 rows of 4 numbers)")
     x, y, z = p
     q = [r[0] * x + r[1] * y + r[2] * z + r[3] for r in rows]
     if abs(q[3]) <= EYE_EPS:

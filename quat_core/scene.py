@@ -227,13 +227,14 @@ class DragResult(NamedTuple):
 
 
 def drag(state: SceneState, width, height, button, from_px, to_px,
-         translation_scale=None) -> DragResult:
+         translation_scale=None, fovy_deg=None) -> DragResult:
     """Apply one mouse motion event to the scene (``/scene/drag``).
 
     The mode comes from ``drag_mode``; the object's frame is moved by
     ``motion.motion`` with the eye's frame and ``state.arcball``. A refused
     move (the sky while the eye is a cube) returns the state unchanged,
-    with a message saying why and what to do.
+    with a message saying why and what to do. ``fovy_deg`` defaults to the
+    course's (``projection.course_fovy``), as the renderer must too.
     """
     mode = drag_mode(state)
     if mode is None:
@@ -244,7 +245,7 @@ def drag(state: SceneState, width, height, button, from_px, to_px,
             None)
     eye, target = frame(state, state.eye), frame(state, state.object)
     moved = motion(width, height, eye, target, mode, button, from_px, to_px,
-                   arcball=state.arcball, translation_scale=translation_scale)
+                   arcball=state.arcball, fovy_deg=fovy_deg, translation_scale=translation_scale)
     new = replace(state, **{state.object: moved.result})
     return DragResult(new, describe(new), moved)
 

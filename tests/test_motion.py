@@ -153,7 +153,8 @@ def test_arcball_scale_is_screen_to_eye_scale_at_the_centre_depth():
 @pytest.mark.parametrize("mode", ["ego", "arcball_on_object"])
 def test_without_the_arcball_the_scale_is_one_hundredth(mode):
     target = SKY if mode == "ego" else CUBE
-    res = Mo.motion(W, H, SKY, target, mode, "right", (0, 0), (5, 0), arcball=(mode == "ego"))  # ego ignores the arcball
+    res = Mo.motion(W, H, SKY, target, mode, "right", (0, 0), (5, 0), arcball=(mode == "ego"))
+    # (ego has no arcball, so arcball=True changes nothing there)
     assert res.translation_scale == 0.01 and res.m.t == pytest.approx((0.05, 0.0, 0.0))
 
 
@@ -246,6 +247,7 @@ def test_ego_with_a_target_that_is_not_the_eye_is_refused(target):
     ("width", 0, "whole number of pixels"),
     ("height", -3, "whole number of pixels"),
     ("fovy_deg", 180.0, "between 0 and 180"),
+    ("arcball", "yes", "arcball must be true or false"),
 ])
 def test_bad_parameters_are_refused_with_a_message(field, value, match):
     kw = dict(width=W, height=H, eye=SKY, target=CUBE, mode="arcball_on_object", button="left",

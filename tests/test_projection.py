@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quat_core import projection as P
-from quat_core.errors import NonFiniteError, OutOfRangeError
+from quat_core.errors import NonFiniteError, OutOfRangeError, ShapeError
 
 sizes = st.integers(1, 2000)
 fovys = st.floats(5.0, 170.0)
@@ -169,3 +169,9 @@ def test_non_finite_inputs_are_rejected():
         P.make_projection(float("inf"), 1.0)
     with pytest.raises(OutOfRangeError, match="aspect"):
         P.make_projection(60.0, 0.0)
+
+
+@pytest.mark.parametrize("bad", [None, [[1, 0, 0, 0]] * 3, [[1, 0, 0]] * 4])
+def test_screen_space_coord_needs_a_4x4_projection(bad):
+    with pytest.raises(ShapeError):
+        P.screen_space_coord((0.0, 0.0, -1.0), bad, 10, 10)

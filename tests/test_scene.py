@@ -181,6 +181,15 @@ def test_sky_sky_drag_is_ego_motion_with_the_translation_scale_given():
     assert out.state.sky.t == pytest.approx((0.2, 0.25, 4.0))  # the eye moves right
 
 
+def test_drag_uses_the_field_of_view_it_is_given():
+    # A narrower view magnifies: fewer eye units per pixel at the cube's depth.
+    s = S.default_state()
+    wide = S.drag(s, W, H, "right", (0, 0), (10, 0))
+    narrow = S.drag(s, W, H, "right", (0, 0), (10, 0), fovy_deg=30.0)
+    ratio = math.tan(math.radians(15)) / math.tan(math.radians(30))
+    assert narrow.motion.translation_scale == pytest.approx(wide.motion.translation_scale * ratio)
+
+
 def test_drag_refuses_bad_buttons_and_viewports():
     with pytest.raises(OutOfRangeError):
         S.drag(S.default_state(), W, H, "both", (0, 0), (1, 1))
