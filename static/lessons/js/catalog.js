@@ -1,0 +1,36 @@
+// The twelve lessons of chapter 7, in order: the index page and the
+// previous/next links are both built from this one list.
+export const LESSONS = [
+  { slug: "01-hello-world-3d", title: "Hello World 3D, recapped",
+    summary: "The modelview matrix E⁻¹O, the normal matrix, diffuse and specular light — with the live view and its matrices updating as you drag." },
+  { slug: "02-moving-things", title: "Moving things",
+    summary: "The motion callback: the auxiliary frame A = (O)_T(E)_R and O ← A M A⁻¹ O, for object, eye and ego motion." },
+  { slug: "03-quaternion-units", title: "The quaternion units",
+    summary: "i² = j² = k² = ijk = −1: an interactive multiplication table, and two rotations composed in both orders." },
+  { slug: "04-why-not-matrices-or-euler", title: "Why not matrices or Euler angles?",
+    summary: "The same two keyframes by matrix lerp, XYZ Euler, slerp and lerp side by side: squashed cubes and frame-dependent paths." },
+  { slug: "05-representation", title: "The representation",
+    summary: "A rotation of θ about k̂ is [cos θ/2, sin θ/2 k̂]: q and −q, θ + 2π, the identity and the flip, unit norm." },
+  { slug: "06-operations", title: "Operations",
+    summary: "The product is composition, the unit inverse is the conjugate, and q[0,c]q⁻¹ rotates a vector step by step." },
+  { slug: "07-power-and-cycles", title: "Power and cycles",
+    summary: "q^α as α slides, where atan2 puts the angle, and conditional negation: the long way round without cn, the short way with it." },
+  { slug: "08-slerp", title: "Slerp",
+    summary: "The power form and the sine formula agree; the four components trace a great circle in R⁴ at constant angular speed." },
+  { slug: "09-lerp", title: "Lerp",
+    summary: "Lerp and normalize against slerp: nearly the same path, not quite the same speed; blending n rotations with weights." },
+  { slug: "10-rigid-body-transforms", title: "Rigid body transforms",
+    summary: "Interpolating frames: lerp the translation, slerp the rotation; left- but not right-invariant, with the origin's path drawn." },
+  { slug: "11-arcball", title: "The arcball",
+    summary: "Drag on the sphere: the rotation [0,v₁][0,−v₀] turns twice the arc, and a closed drag loop comes back to the start." },
+  { slug: "12-the-code", title: "The code",
+    summary: "q1*q2, inv(q), q*c, makeRotation, pow and slerp as Python calls and as REST calls you can copy." },
+];
+
+export function lessonIndex(slug) {
+  return LESSONS.findIndex((l) => l.slug === slug);
+}
+
+export function lessonUrl(lesson, extra = "") {
+  return `/lessons/${lesson.slug}.html${extra}`;
+}

@@ -1,0 +1,55 @@
+// Display-only helpers: numbers to text and TeX. No quaternion math here —
+// the numbers come from the server.
+import katex from "/vendor/katex/katex.mjs";
+
+export function num(x, digits = 3) {
+  if (x === null || x === undefined) return "—";
+  const s = Number(x).toFixed(digits);
+  return /^-0\.?0*$/.test(s) ? s.slice(1) : s;
+}
+
+export function list(v, digits = 3) {
+  return `[${v.map((x) => num(x, digits)).join(", ")}]`;
+}
+
+export const texNum = (x, d = 3) => num(x, d).replace(/^-/, "-");
+
+/** A column vector in TeX: [w; x; y; z]. */
+export function texCol(v, d = 3) {
+  return `\\begin{bmatrix}${v.map((x) => texNum(x, d)).join("\\\\")}\\end{bmatrix}`;
+}
+
+/** A quaternion as the book writes it: [w; ĉ], here as a 4-row column. */
+export const texQuat = texCol;
+
+export function texMatrix(m, d = 3) {
+  return `\\begin{bmatrix}${m.map((row) => row.map((x) => texNum(x, d)).join("&")).join("\\\\")}\\end{bmatrix}`;
+}
+
+export function texRbt(a, d = 3) {
+  return `\\left(t = ${texCol(a.t, d)},\\; r = ${texCol(a.r, d)}\\right)`;
+}
+
+/** Typeset TeX into an element. `value`, when given, is kept in
+ *  data-value as JSON, so tests read the exact numbers shown. */
+export function tex(el, source, value, display = true) {
+  katex.render(source, el, { displayMode: display, throwOnError: false });
+  if (value !== undefined) el.dataset.value = JSON.stringify(value);
+}
+
+/** Plain text with the exact value alongside. */
+export function text(el, s, value) {
+  el.textContent = s;
+  if (value !== undefined) el.dataset.value = JSON.stringify(value);
+}
+
+export function typesetAll(root = document) {
+  for (const el of root.querySelectorAll(".tex:not([data-typeset])")) {
+    const src = el.textContent;
+    katex.render(src, el, { displayMode: el.classList.contains("display"), throwOnError: false });
+    el.dataset.typeset = "1";
+  }
+}
+
+export const $ = (sel, root = document) => root.querySelector(sel);
+export const $$ = (sel, root = document) => [...root.querySelectorAll(sel)];

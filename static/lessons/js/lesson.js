@@ -1,0 +1,84 @@
+// The frame every lesson page shares: typeset formulas, previous/next
+// links, steps a presentation clicker walks through, projector mode, and
+// the graded exercises. A lesson's own module calls startLesson() and then
+// wires its widgets.
+import { LESSONS, lessonIndex, lessonUrl } from "./catalog.js";
+import { carriedQuery, getStr } from "./state.js";
+import { typesetAll, $$ } from "./fmt.js";
+import { mountExercises } from "./exercise.js";
+
+function steps() {
+  return $$("main section.step");
+}
+
+function currentStep() {
+  const m = /^#step-(\d+)$/.exec(location.hash);
+  const all = steps();
+  if (location.hash === "#step-last") return all.length - 1;
+  return m ? Math.min(all.length - 1, Math.max(0, Number(m[1]) - 1)) : 0;
+}
+
+function showStep(i, scroll = true) {
+  const all = steps();
+  all.forEach((s, k) => {
+    s.classList.toggle("current", k === i);
+    s.setAttribute("aria-current", k === i ? "step" : "false");
+  });
+  const marker = document.getElementById("step-marker");
+  if (marker) marker.textContent = `step ${i + 1} of ${all.length}`;
+  document.body.dataset.step = String(i + 1);
+  history.replaceState(history.state, "", `${location.pathname}${location.search}#step-${i + 1}`);
+  if (scroll && all[i]) all[i].scrollIntoView({ block: "start" });
+}
+
+function pagerHtml(i) {
+  const q = carriedQuery();
+  const prev = LESSONS[i - 1];
+  const next = LESSONS[i + 1];
+  const a = (l, rel, label) =>
+    l ? `<a rel="${rel}" href="${lessonUrl(l, q)}">${label}: ${l.title}</a>` : `<span></span>`;
+  return `${a(prev, "prev", "← Previous")}<a href="/lessons/${q}">All lessons</a>${a(next, "next", "Next →")}`;
+}
+
+/** Where PageUp before the first step / PageDown after the last one go. */
+function neighbour(i, delta) {
+  const l = LESSONS[i + delta];
+  if (!l) return null;
+  return lessonUrl(l, carriedQuery() + (delta < 0 ? "#step-last" : ""));
+}
+
+function typingInto(target) {
+  return target && (target.isContentEditable || /^(INPUT|TEXTAREA|SELECT)$/.test(target.tagName)
+    && !(target.tagName === "INPUT" && /^(range|checkbox|radio|button)$/.test(target.type)));
+}
+
+export function startLesson() {
+  const slug = document.body.dataset.lesson;
+  const i = lessonIndex(slug);
+  if (getStr("mode", "") === "projector") document.body.classList.add("projector");
+  for (const nav of $$("nav.pager")) nav.innerHTML = pagerHtml(i);
+  const n = document.getElementById("lesson-number");
+  if (n) n.textContent = `Lesson ${i + 1} of ${LESSONS.length}`;
+  typesetAll();
+  showStep(currentStep(), location.hash !== "");
+  steps().forEach((s, k) => s.addEventListener("focusin", () => {
+    if (currentStep() !== k) showStep(k, false);
+  }));
+
+  document.addEventListener("keydown", (ev) => {
+    if (ev.altKey || ev.ctrlKey || ev.metaKey || typingInto(ev.target)) return;
+    const fwd = ev.key === "PageDown";
+    const back = ev.key === "PageUp";
+    if (!fwd && !back) return;
+    ev.preventDefault();
+    const k = currentStep();
+    const last = steps().length - 1;
+    if (fwd && k < last) showStep(k + 1);
+    else if (back && k > 0) showStep(k - 1);
+    else {
+      const url = neighbour(i, fwd ? 1 : -1);
+      if (url) location.assign(url);
+    }
+  });
+  mountExercises(slug);
+}

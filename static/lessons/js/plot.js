@@ -1,0 +1,75 @@
+// A small SVG plotting module: axes, polylines, a marker. Enough for the
+// chapter's plots (components against alpha, angular speed), nothing more.
+const NS = "http://www.w3.org/2000/svg";
+
+export function svgEl(name, attrs = {}, parent = null) {
+  const el = document.createElementNS(NS, name);
+  for (const [k, v] of Object.entries(attrs)) el.setAttribute(k, String(v));
+  if (parent) parent.appendChild(el);
+  return el;
+}
+
+const PAD = { left: 44, right: 12, top: 12, bottom: 30 };
+
+/**
+ * Draw a line plot into <svg> (its viewBox fixes the size).
+ * opts: {x: [lo, hi], y: [lo, hi], series: [{points: [[x, y], ...], cls, label}],
+ *        marker: x value for a vertical line, xlabel, ylabel, ticks: {x: [...], y: [...]}}
+ */
+export function linePlot(svg, opts) {
+  const [W, H] = svg.viewBox.baseVal.width ? [svg.viewBox.baseVal.width, svg.viewBox.baseVal.height] : [480, 240];
+  svg.replaceChildren();
+  const [x0, x1] = opts.x;
+  const [y0, y1] = opts.y;
+  const sx = (x) => PAD.left + ((x - x0) / (x1 - x0)) * (W - PAD.left - PAD.right);
+  const sy = (y) => H - PAD.bottom - ((y - y0) / (y1 - y0)) * (H - PAD.top - PAD.bottom);
+  const axes = svgEl("g", { class: "axes" }, svg);
+  const ticks = opts.ticks || { x: [x0, (x0 + x1) / 2, x1], y: [y0, (y0 + y1) / 2, y1] };
+  for (const t of ticks.y) {
+    svgEl("line", { x1: PAD.left, x2: W - PAD.right, y1: sy(t), y2: sy(t), class: "grid" }, axes);
+    svgEl("text", { x: PAD.left - 6, y: sy(t) + 4, class: "tick", "text-anchor": "end" }, axes).textContent = fmtTick(t);
+  }
+  for (const t of ticks.x) {
+    svgEl("line", { x1: sx(t), x2: sx(t), y1: PAD.top, y2: H - PAD.bottom, class: "grid" }, axes);
+    svgEl("text", { x: sx(t), y: H - PAD.bottom + 16, class: "tick", "text-anchor": "middle" }, axes).textContent = fmtTick(t);
+  }
+  if (opts.xlabel) svgEl("text", { x: W - PAD.right, y: H - 4, class: "label", "text-anchor": "end" }, axes).textContent = opts.xlabel;
+  if (opts.ylabel) svgEl("text", { x: PAD.left + 4, y: PAD.top + 10, class: "label" }, axes).textContent = opts.ylabel;
+  for (const s of opts.series) {
+    const d = s.points.map(([x, y], i) => `${i ? "L" : "M"}${sx(x).toFixed(1)},${sy(y).toFixed(1)}`).join("");
+    const path = svgEl("path", { d, class: `series ${s.cls || ""}` }, svg);
+    if (s.label) svgEl("title", {}, path).textContent = s.label;
+  }
+  if (opts.marker !== undefined) {
+    svgEl("line", { x1: sx(opts.marker), x2: sx(opts.marker), y1: PAD.top, y2: H - PAD.bottom, class: "marker" }, svg);
+  }
+  if (opts.legend) {
+    opts.series.forEach((s, i) => {
+      if (!s.label) return;
+      const y = PAD.top + 4 + i * 16;
+      svgEl("line", { x1: W - PAD.right - 110, x2: W - PAD.right - 92, y1: y, y2: y, class: `series ${s.cls || ""}` }, svg);
+      svgEl("text", { x: W - PAD.right - 88, y: y + 4, class: "legend" }, svg).textContent = s.label;
+    });
+  }
+  return { sx, sy };
+}
+
+function fmtTick(t) {
+  return Math.abs(t) >= 100 || Number.isInteger(t) ? String(Math.round(t)) : t.toFixed(2).replace(/0$/, "");
+}
+
+/** Equally spaced samples of [lo, hi]: n + 1 values. */
+export function samples(lo, hi, n) {
+  return Array.from({ length: n + 1 }, (_, i) => lo + ((hi - lo) * i) / n);
+}
+
+/**
+ * Angle in degrees between two unit quaternions as rotations: 2·acos|q·p|.
+ * A display helper for the angular-speed plots (the speed is a difference of
+ * neighbouring samples the server computed); tests check it against
+ * quat_core.to_axis_angle(p q⁻¹).
+ */
+export function rotationAngleDeg(q, p) {
+  const d = Math.min(1, Math.abs(q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] * p[3]));
+  return (2 * Math.acos(d) * 180) / Math.PI;
+}
