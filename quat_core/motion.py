@@ -106,6 +106,9 @@ def mouse_rotation(dx, dy):
 
     One degree per pixel: a drag to the right turns about the eye's y axis,
     a drag up (dy > 0) about its x axis, tipping the top away.
+
+    >>> [round(c, 4) for c in mouse_rotation(90, 0)]  # 90 px right: 90 degrees about y
+    [0.7071, 0.0, 0.7071, 0.0]
     """
     return Q.multiply(Q.make_x_rotation(-dy), Q.make_y_rotation(dx))
 
@@ -154,6 +157,12 @@ def motion(width, height, eye, target, mode, button, from_px, to_px,
 
     Raises OutOfRangeError for an unknown mode or button, a window side < 1,
     or (in ego mode) a ``target`` that is not the ``eye``.
+
+    >>> sky = ((0.0, 0.25, 4.0), (1.0, 0.0, 0.0, 0.0))
+    >>> cube = ((-1.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+    >>> res = motion(640, 480, sky, cube, "arcball_on_object", "right", (200, 240), (210, 240))
+    >>> round(res.translation_scale, 6), [round(c, 6) for c in res.result.t]  # 10 px right
+    (0.009623, [-0.903775, 0.0, 0.0])
     """
     w = _viewport_size(width, "width")
     h = _viewport_size(height, "height")

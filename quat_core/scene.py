@@ -11,6 +11,15 @@ object a URL, the page and the API carry::
 motion mode a drag uses follows from those two and ``sky_frame``
 (``drag_mode``); the keys ``v``, ``o``, ``m`` and ``a`` change them (``key``).
 Everything here is pure: functions take a state and return a new one.
+
+>>> s = default_state()
+>>> describe(s)
+'Editing cube 1 w.r.t. sky eye (arcball)'
+>>> s, message = key(s, "o")
+>>> message
+'Object: cube 2. Editing cube 2 w.r.t. sky eye (arcball)'
+>>> drag(s, 640, 480, "left", (400, 240), (440, 240)).state.cube2.t  # turned about its own origin
+(1.0, 0.0, 0.0)
 """
 
 from __future__ import annotations

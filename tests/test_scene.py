@@ -266,3 +266,12 @@ def test_state_from_dict_refuses_a_non_object():
 def test_frame_refuses_unknown_names():
     with pytest.raises(OutOfRangeError):
         S.frame(S.default_state(), "cube3")
+
+
+@pytest.mark.parametrize("module", ["projection", "arcball", "motion", "scene"])
+def test_docstring_examples_are_true(module):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(f"quat_core.{module}"))
+    assert result.attempted > 0 and result.failed == 0
