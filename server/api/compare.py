@@ -1,0 +1,178 @@
+"""Comparing a student's answer with the expected output, and saying what is wrong.
+
+Two modes (the contract's):
+
+* ``exact``: every number as it is, ``|got − expected| ≤ atol + rtol·|expected|``.
+  The sign of a quaternion counts (it matters after ``cn``, and in ``slerp``).
+* ``rotation``: ``q`` and ``−q`` are one rotation, so a quaternion passes as
+  either sign, and an RBT's ``r`` likewise (its ``t`` element-wise); ``error``
+  is then the angle between the rotations in degrees.
+
+An answer that cannot be read (wrong shape, a string, NaN) fails its case
+with a message; it is never an error of the request. The message is meant
+for a student: when the answer matches a typical mistake (``b·a`` for
+``a·b``, scalar last, the long way round) it says so.
+"""
+
+from __future__ import annotations
+
+import math
+
+SIGN_MESSAGE = ("right rotation, wrong sign: −q is the same rotation as q, but this exercise checks the "
+                "sign (compare=exact); apply cn where the book does, or check your sign convention")
+SCALAR_LAST = "looks like [x, y, z, w]: QuatLab writes quaternions scalar first, [w, x, y, z]"
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def shape_problem(expected, got, where: str = "output"):
+    """A message if ``got`` is not shaped like ``expected`` (finite numbers where it has numbers)."""
+    if expected is None:
+        return None if got is None else f"{where} should be null"
+    if _is_num(expected):
+        if not _is_num(got):
+            return f"{where} should be a number, got {type(got).__name__ if got is not None else 'null'}"
+        if not math.isfinite(got):
+            return f"{where} is NaN or infinite; every answer must be a finite number"
+        return None
+    if isinstance(expected, (list, tuple)):
+        if not isinstance(got, list):
+            return f"{where} should be a list of {len(expected)}"
+        if len(got) != len(expected):
+            return f"{where} should have {len(expected)} entries, got {len(got)}"
+        for k, (e, g) in enumerate(zip(expected, got)):
+            problem = shape_problem(e, g, f"{where}[{k}]")
+            if problem:
+                return problem
+        return None
+    if isinstance(expected, dict):
+        if not isinstance(got, dict):
+            return f"{where} should be an object with keys {sorted(expected)}"
+        for key, e in expected.items():
+            if key not in got:
+                return f"{where} is missing {key!r}"
+            problem = shape_problem(e, got[key], f"{where}.{key}")
+            if problem:
+                return problem
+        return None
+    return None
+
+
+def _pairs(expected, got):
+    """(expected, got) number pairs in order (shapes already checked)."""
+    if _is_num(expected):
+        yield float(expected), float(got)
+    elif isinstance(expected, (list, tuple)):
+        for e, g in zip(expected, got):
+            yield from _pairs(e, g)
+    elif isinstance(expected, dict):
+        for key, e in expected.items():
+            yield from _pairs(e, got[key])
+
+
+def close(expected, got, atol, rtol) -> tuple[bool, float]:
+    """(every element within atol + rtol·|e|, the largest element-wise difference)."""
+    ok, worst = True, 0.0
+    for e, g in _pairs(expected, got):
+        d = abs(g - e)
+        worst = max(worst, d)
+        if not d <= atol + rtol * abs(e):
+            ok = False
+    return ok, worst
+
+
+def _neg(q):
+    return [-c for c in q]
+
+
+def rotation_angle_deg(p, q) -> float | None:
+    """The angle between the rotations of two non-zero quaternions, in degrees (q ~ −q)."""
+    np_, nq = math.sqrt(sum(c * c for c in p)), math.sqrt(sum(c * c for c in q))
+    if np_ == 0 or nq == 0 or not (math.isfinite(np_) and math.isfinite(nq)):
+        return None
+    a = [c / np_ for c in p]
+    b = [c / nq for c in q]
+    if sum(u * v for u, v in zip(a, b)) < 0:
+        b = _neg(b)
+    # atan2(|a - b|, |a + b|): accurate for tiny and large angles alike (acos is not).
+    diff = math.sqrt(sum((u - v) ** 2 for u, v in zip(a, b)))
+    summ = math.sqrt(sum((u + v) ** 2 for u, v in zip(a, b)))
+    # The unit quaternions are 2·atan2(...) apart on the sphere; the rotations twice that.
+    return math.degrees(4.0 * math.atan2(diff, summ))
+
+
+def _match(kind, expected, got, compare, atol, rtol):
+    """(passed, error, negated): the comparison itself, by kind and mode."""
+    if compare == "rotation" and kind == "quat":
+        ok = close(expected, got, atol, rtol)[0]
+        flipped = not ok and close(_neg(expected), got, atol, rtol)[0]
+        return ok or flipped, rotation_angle_deg(expected, got), flipped
+    if compare == "rotation" and kind == "rbt":
+        t_ok = close(expected["t"], got["t"], atol, rtol)[0]
+        r_ok = close(expected["r"], got["r"], atol, rtol)[0]
+        flipped = not r_ok and close(_neg(expected["r"]), got["r"], atol, rtol)[0]
+        return t_ok and (r_ok or flipped), rotation_angle_deg(expected["r"], got["r"]), flipped
+    ok, worst = close(expected, got, atol, rtol)
+    return ok, worst, False
+
+
+def _negated(kind, value):
+    if kind == "quat":
+        return _neg(value)
+    if kind == "rbt":
+        return {"t": value["t"], "r": _neg(value["r"])}
+    return None
+
+
+def grade_case(suite, case_input, expected, got, compare, atol, rtol, answered=True) -> dict:
+    """``{passed, error, message}`` for one answer (``got``) to one case."""
+    if not answered:
+        return {"passed": False, "error": None, "message": "no answer for this case"}
+    problem = shape_problem(expected, got)
+    if problem:
+        return {"passed": False, "error": None, "message": f"cannot read the answer: {problem}"}
+    kind = suite.kind
+    passed, error, flipped = _match(kind, expected, got, compare, atol, rtol)
+    if error is not None and not math.isfinite(error):
+        error = None  # a difference beyond the doubles (got ~ 1e308): no number to report
+    if passed:
+        return {"passed": True, "error": error,
+                "message": "correct (as −q, the same rotation)" if flipped else "correct"}
+    return {"passed": False, "error": error, "message": _explain(suite, case_input, expected, got, compare,
+                                                                   atol, rtol, error)}
+
+
+def _explain(suite, case_input, expected, got, compare, atol, rtol, error) -> str:
+    kind = suite.kind
+    negated = _negated(kind, expected)
+    if compare == "exact" and negated is not None and close(negated, got, atol, rtol)[0]:
+        return SIGN_MESSAGE
+    for wrong, message in suite.hints:
+        try:
+            guess = wrong(case_input)
+        except Exception:  # a hint that does not apply to this input (e.g. undefined axis)
+            continue
+        if shape_problem(expected, guess) is None and _match(kind, guess, got, compare, atol, rtol)[0]:
+            return message
+    if kind == "quat" and _match(kind, [expected[1], expected[2], expected[3], expected[0]], got,
+                                 compare, atol, rtol)[0]:
+        return SCALAR_LAST
+    tol = f"allowed: {atol:g} + {rtol:g}·|expected| per number"
+    if kind == "rbt":
+        t_ok, t_worst = close(expected["t"], got["t"], atol, rtol)
+        r_ok = _match("quat", expected["r"], got["r"], compare, atol, rtol)[0]
+        if t_ok and not r_ok:
+            return f"t is right, r is not: the rotations differ by {_deg(error)}"
+        if r_ok and not t_ok:
+            return f"r is right, t is off by up to {t_worst:.3g} ({tol})"
+        return f"t and r are both wrong: t off by up to {t_worst:.3g}, rotations {_deg(error)} apart"
+    if kind == "quat" and compare == "rotation":
+        return f"wrong rotation: {_deg(error)} away from the expected one ({tol})"
+    worst = close(expected, got, atol, rtol)[1]
+    return f"off by up to {worst:.3g} ({tol})"
+
+
+def _deg(angle) -> str:
+    return "an undefined angle (a zero quaternion)" if angle is None else f"{angle:.4g}°"

@@ -1,0 +1,126 @@
+"""POST /rbt/*: rigid body transforms ``T(t) R(r)``, one ``quat_core.rbt`` call each."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+from pydantic import Field
+
+from quat_core import rbt as R
+
+from ._ops import operation
+from .models import Body, Cvec4, Cvec4Reply, Matrix, MatrixReply, Num, Rbt, RbtReply, ex, rbt_out
+
+router = APIRouter(prefix="/rbt", tags=["rigid body transforms"])
+
+_R90Y = [0.7071067811865476, 0.0, 0.7071067811865476, 0.0]
+_A = {"t": [1, 2, 3], "r": _R90Y}
+_B = {"t": [0, 0, -1], "r": [1, 0, 0, 0]}
+_C = {"t": [0, 1, 0], "r": [0.9659258262890683, 0.25881904510252074, 0.0, 0.0]}
+
+
+class Two(Body):
+    model_config = ex({"a": _A, "b": _B})
+    a: Rbt
+    b: Rbt
+
+
+class One(Body):
+    model_config = ex({"a": _A})
+    a: Rbt
+
+
+class ApplyBody(Body):
+    model_config = ex({"a": _A, "v": [1, 0, 0, 1]})
+    a: Rbt
+    v: Cvec4
+
+
+class FromMatrix(Body):
+    model_config = ex({"matrix": [[0, 0, 1, 1], [0, 1, 0, 2], [-1, 0, 0, 3], [0, 0, 0, 1]]})
+    matrix: Matrix = Field(description="rigid 4x4 matrix, bottom row [0, 0, 0, 1]")
+
+
+class MixedFrame(Body):
+    model_config = ex({"o": _A, "e": _C})
+    o: Rbt = Field(description="the object's frame O")
+    e: Rbt = Field(description="the eye's frame E")
+
+
+class DoMToOWrtA(Body):
+    model_config = ex({"m": {"t": [0, 0, 0], "r": _R90Y}, "o": _A, "a": {"t": [1, 2, 3], "r": [1, 0, 0, 0]}})
+    m: Rbt = Field(description="the motion M, expressed in A")
+    o: Rbt = Field(description="the frame O to move")
+    a: Rbt = Field(description="the auxiliary frame A")
+
+
+class Interpolate(Body):
+    model_config = ex({"a0": _B, "a1": _A, "alpha": 0.5})
+    a0: Rbt
+    a1: Rbt
+    alpha: Num
+
+
+class CatmullRom(Body):
+    model_config = ex({"k0": _B, "k1": _A, "k2": _C, "k3": _B, "alpha": 0.5})
+    k0: Rbt
+    k1: Rbt
+    k2: Rbt
+    k3: Rbt
+    alpha: Num = Field(description="position on the segment k1 -> k2, 0 to 1")
+
+
+@operation(router, "/multiply", Two, RbtReply, summary="product (t1 + r1 t2, r1 r2)")
+def multiply(body: Two) -> dict:
+    """``(t1, r1)(t2, r2) = (t1 + r1 t2, r1 r2)``: first b, then a."""
+    return {"result": rbt_out(R.multiply(body.a.pair(), body.b.pair()))}
+
+
+@operation(router, "/inverse", One, RbtReply, summary="inverse (−r⁻¹t, r⁻¹)")
+def inverse(body: One) -> dict:
+    """``(t, r)⁻¹ = (−r⁻¹ t, r⁻¹)``."""
+    return {"result": rbt_out(R.inverse(body.a.pair()))}
+
+
+@operation(router, "/apply", ApplyBody, Cvec4Reply, summary="(t, r)[c, w] = [r c + w t, w]")
+def apply(body: ApplyBody) -> dict:
+    """``(t, r) [c, w] = [r c + w t, w]``: a point (w = 1) turns and moves, a vector (w = 0) only turns."""
+    return {"result": R.apply(body.a.pair(), body.v)}
+
+
+@operation(router, "/to_matrix", One, MatrixReply, summary="4×4 matrix T(t)·R(r)")
+def to_matrix(body: One) -> dict:
+    """The 4×4 matrix ``T(t) R(r)``, row-major, translation in column 3."""
+    return {"result": R.to_matrix(body.a.pair())}
+
+
+@operation(router, "/from_matrix", FromMatrix, RbtReply, summary="RBT of a rigid 4×4 matrix")
+def from_matrix(body: FromMatrix) -> dict:
+    """``t`` from column 3, ``r`` as ``/quat/from_matrix`` gives it (``w ≥ 0``)."""
+    return {"result": rbt_out(R.from_matrix(body.matrix))}
+
+
+@operation(router, "/mixed_frame", MixedFrame, RbtReply, summary="transFact(O)·linFact(E) = (O.t, E.r)")
+def mixed_frame(body: MixedFrame) -> dict:
+    """``mixed_frame(O, E) = transFact(O)·linFact(E) = (O.t, E.r)``: O's origin, E's axes."""
+    return {"result": rbt_out(R.mixed_frame(body.o.pair(), body.e.pair()))}
+
+
+@operation(router, "/do_m_to_o_wrt_a", DoMToOWrtA, RbtReply, summary="A M A⁻¹ O")
+def do_m_to_o_wrt_a(body: DoMToOWrtA) -> dict:
+    """``do_m_to_o_wrt_a(M, O, A) = A M A⁻¹ O``: apply M to O as expressed in the frame A."""
+    return {"result": rbt_out(R.do_m_to_o_wrt_a(body.m.pair(), body.o.pair(), body.a.pair()))}
+
+
+@operation(router, "/interpolate", Interpolate, RbtReply, summary="lerp of t, slerp of r")
+def interpolate(body: Interpolate) -> dict:
+    """``((1−α) t0 + α t1, slerp(r0, r1, α))``."""
+    return {"result": rbt_out(R.interpolate(body.a0.pair(), body.a1.pair(), body.alpha))}
+
+
+@operation(router, "/catmull_rom", CatmullRom, RbtReply, summary="Catmull-Rom point on k1 → k2")
+def catmull_rom(body: CatmullRom) -> dict:
+    """The point at α on the Catmull-Rom segment k1 → k2: Bézier control points
+    ``d = pow(cn(q2 q0⁻¹), 1/6) q1``, ``e = pow(cn(q3 q1⁻¹), 1/6)⁻¹ q2`` (and likewise
+    ``t ± (Δt)/6``), then de Casteljau with slerp (r) and lerp (t)."""
+    return {"result": rbt_out(R.catmull_rom(*(k.pair() for k in (body.k0, body.k1, body.k2, body.k3)),
+                                            body.alpha))}
