@@ -1,0 +1,152 @@
+// The lecture page at "/": the live view, its buttons, its numbers, the URL.
+//
+// All the scene logic is on the server; this file wires the page together:
+// the view component (view.js), the numbers panel (panel.js), the state in
+// the URL fragment (urlstate.js), the keys, help, "copy link" and "download PNG".
+
+import { mountView } from "./view.js";
+import { mountFramesPanel } from "./panel.js";
+import { stateFromHash, stateToHash } from "./urlstate.js";
+
+const params = new URLSearchParams(location.search);
+if (params.get("mode") === "projector") document.documentElement.classList.add("projector");
+
+const $ = (selector) => document.querySelector(selector);
+const modeLine = $('[data-testid="mode"]');
+const messageLine = $('[data-testid="message"]');
+const statusLine = $('[data-testid="status"]');
+const help = $("#help");
+const panel = mountFramesPanel($("#numbers"));
+
+function say(text, kind = "info") {
+  messageLine.textContent = text || "";
+  messageLine.dataset.kind = kind;
+}
+
+let initial = null;
+try {
+  initial = stateFromHash(location.hash);
+} catch (e) {
+  say(`${e.message}; showing the initial scene.`, "error");
+}
+
+// --- the URL follows the state, a few times a second at most: Chromium
+// throttles (and warns about) more than ~20 history updates a second.
+const URL_GAP_MS = 150;
+let urlTimer = null;
+let urlWritten = 0;
+let urlState = null;
+function writeUrl() {
+  urlTimer = null;
+  urlWritten = performance.now();
+  const hash = stateToHash(urlState);
+  if (hash !== location.hash) history.replaceState(null, "", location.pathname + location.search + hash);
+}
+function followState(state) {
+  urlState = state;
+  if (urlTimer) return;
+  const wait = URL_GAP_MS - (performance.now() - urlWritten);
+  if (wait <= 0) writeUrl();
+  else urlTimer = setTimeout(writeUrl, wait);
+}
+
+const view = mountView($("#view"), {
+  state: initial,
+  keys: false, // bound to the whole page below
+  onState(reply) {
+    if (modeLine.textContent !== reply.mode) modeLine.textContent = reply.mode;
+    if (reply.message) say(reply.message, reply.render_error ? "error" : "info");
+    if (reply.render_error && reply.render_error.type === "render_unavailable") {
+      say(`No picture: ${reply.render_error.msg}`, "error");
+    }
+    panel.update(reply.frames);
+    followState(reply.state);
+  },
+  onError(error) {
+    say(`The server refused that: ${error.msg}`, "error");
+  },
+  onStatus(text) {
+    statusLine.textContent = text;
+  },
+});
+window.__view = view; // for tests and bench/view.py
+window.__viewStats = view.stats;
+
+// A link pasted into this tab changes only the fragment: show that state.
+window.addEventListener("hashchange", () => {
+  try {
+    const state = stateFromHash(location.hash);
+    if (state && JSON.stringify(state) !== JSON.stringify(view.state)) view.setState(state);
+  } catch (e) {
+    say(e.message, "error");
+  }
+});
+
+function toggleHelp() {
+  if (help.open) help.close();
+  else help.showModal();
+}
+
+document.addEventListener("keydown", (event) => {
+  const target = event.target;
+  if (target instanceof HTMLInputElement || target instanceof HTMLTextAreaElement) return;
+  if (event.key === "h" && !event.ctrlKey && !event.metaKey && !event.altKey) {
+    event.preventDefault();
+    toggleHelp();
+    return;
+  }
+  if (help.open) return; // the dialog has the keys (Esc closes it)
+  view.handleKey(event);
+});
+
+async function copyLink() {
+  const link = location.href;
+  const box = $(".link-box");
+  const input = box.querySelector("input");
+  try {
+    await navigator.clipboard.writeText(link);
+    say("Link copied: it opens this exact view.");
+  } catch {
+    // No clipboard permission (e.g. a page not served over https): show it to copy by hand.
+    say("Copy the link below.");
+  }
+  input.value = link;
+  box.hidden = false;
+  input.select();
+}
+
+async function downloadPng() {
+  const state = view.state;
+  if (!state) return;
+  const { width, height } = view.size.width ? view.size : { width: 640, height: 480 };
+  try {
+    const response = await fetch("/api/v1/render", {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ state, width, height, format: "png" }),
+    });
+    if (!response.ok) {
+      const text = await response.text();
+      say(`The server could not render the picture (${response.status}): ${text.slice(0, 200)}`, "error");
+      return;
+    }
+    const url = URL.createObjectURL(await response.blob());
+    const a = document.createElement("a");
+    a.href = url;
+    a.download = "quatlab-view.png";
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    say(`Downloaded a ${width}\u00d7${height} PNG.`);
+  } catch (e) {
+    say(`Download failed: ${e.message}`, "error");
+  }
+}
+
+for (const button of document.querySelectorAll("[data-key]")) {
+  button.addEventListener("click", () => view.key(button.dataset.key));
+}
+$('[data-action="help"]').addEventListener("click", toggleHelp);
+$('[data-action="copy-link"]').addEventListener("click", copyLink);
+$('[data-action="download"]').addEventListener("click", downloadPng);

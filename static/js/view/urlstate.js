@@ -1,0 +1,49 @@
+// The scene state in the URL fragment: #s=<base64url of the state JSON>.
+//
+// The fragment carries the contract's state object itself, {"version": 1, ...},
+// so a reload or a shared link shows the same view, and the version inside
+// says how to read it if the format ever changes. A fragment never reaches
+// the server in a request: the page sends the state over the WebSocket.
+
+const PREFIX = "s=";
+
+/** base64url (RFC 4648 section 5, no padding) of a string of ASCII. */
+function toBase64Url(text) {
+  return btoa(text).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
+}
+
+function fromBase64Url(text) {
+  const b64 = text.replace(/-/g, "+").replace(/_/g, "/");
+  return atob(b64 + "=".repeat((4 - (b64.length % 4)) % 4));
+}
+
+/** The fragment (with its "#") for a state object. */
+export function stateToHash(state) {
+  // JSON.stringify writes each double with the fewest digits that read back
+  // exactly, so the state survives the round trip bit for bit.
+  return "#" + PREFIX + toBase64Url(JSON.stringify(state));
+}
+
+/**
+ * The state object in a fragment ("#s=..."), null when there is none;
+ * throws an Error with a readable message when it is there but unreadable.
+ * The server checks the state itself (unit quaternions, names, version).
+ */
+export function stateFromHash(hash) {
+  const body = (hash || "").replace(/^#/, "");
+  const part = body.split("&").find((p) => p.startsWith(PREFIX));
+  if (!part) return null;
+  let state;
+  try {
+    state = JSON.parse(fromBase64Url(part.slice(PREFIX.length)));
+  } catch {
+    throw new Error("the link's scene state is not readable (is the link complete?)");
+  }
+  if (!state || typeof state !== "object" || Array.isArray(state)) {
+    throw new Error("the link's scene state is not an object");
+  }
+  if (state.version !== 1) {
+    throw new Error(`the link's scene state has version ${JSON.stringify(state.version)}; this page reads version 1`);
+  }
+  return state;
+}

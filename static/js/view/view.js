@@ -1,0 +1,221 @@
+// mountView: the live 3D view of the "Hello World 3D" scene, as a reusable component.
+//
+// The picture is rendered by the server; this component only sends input
+// and draws what comes back (docs/view-protocol.md). Embed it anywhere:
+//
+//   import { mountView } from "/js/view/view.js";
+//   const view = mountView(document.querySelector("#here"), {
+//     state,                        // optional: a scene state object to start from
+//     onState(reply) { ... },       // every state reply: reply.state, .mode, .message, .frames
+//   });
+//   view.key("v"); view.reset(); view.setState(s); view.state; view.destroy();
+//
+// Options (all optional):
+//   state       the contract's scene state {"version": 1, ...} to show first
+//               (default: the server's initial scene)
+//   url         the WebSocket URL (default: /api/v1/view on this page's server)
+//   onState     (reply) => void, for each state reply (see the protocol doc)
+//   onError     (error) => void, for each {type, msg} the server refused
+//   onStatus    (text) => void, connection status: "connected", "disconnected ..."
+//   keys        true (default): v, o, m, a and r work while the view has focus
+//               (the lecture page binds them to the whole document instead)
+//   testid      the canvas's data-testid (default "view")
+//   label       the canvas's accessible name
+//
+// The element gets a <canvas> filling it, kept at device pixels (CSS size x
+// devicePixelRatio, at most the server's max side, 2048). The element needs a
+// size of its own (CSS); the class "view" of /css/app.css gives it one.
+//
+// The returned controller:
+//   key(k)            press a key: "v" eye, "o" object, "m" sky frame, "a" arcball
+//   reset()           the initial scene
+//   setState(state)   show this state (the server checks it; onError if refused)
+//   still()           ask for a still (lossless, anti-aliased) frame now
+//   handleKey(event)  apply a KeyboardEvent if it is one of the view's keys; true if it was
+//   state             the last state the server sent (null before the first)
+//   reply             the last state reply
+//   size              {width, height} of the last frame in device pixels
+//   stats             timing figures (see ViewStats below), for bench/view.py
+//   canvas            the <canvas>
+//   destroy()         close the connection and remove the canvas
+
+import { ViewSocket, defaultViewUrl } from "./connection.js";
+import { attachPointerInput } from "./input.js";
+
+export const VIEW_KEYS = {
+  v: "Cycle the eye: sky, cube 1, cube 2",
+  o: "Cycle the object to move: sky, cube 1, cube 2",
+  m: "Toggle the sky camera's frame: world-sky / sky-sky",
+  a: "Arcball on / off",
+  r: "Reset the scene",
+};
+
+/**
+ * Timing figures of one view, measured in the page (performance.now() clock).
+ *   events        drag messages sent (pointer events, after merging)
+ *   frames        moving (JPEG) frames drawn
+ *   stills        still (PNG) frames drawn
+ *   latencies     ms from each drag's pointer event timeStamp to the frame that showed it
+ *   stillDelays   ms from each pointer release (its timeStamp) to the still drawn after it
+ */
+class ViewStats {
+  constructor() { this.clear(); }
+  clear() {
+    this.events = 0;
+    this.frames = 0;
+    this.stills = 0;
+    this.latencies = [];
+    this.stillDelays = [];
+  }
+  keep(list, value) {
+    list.push(value);
+    if (list.length > 10000) list.splice(0, list.length - 10000);
+  }
+}
+
+export function mountView(element, options = {}) {
+  const opts = { keys: true, testid: "view", label: "3D view of the scene: drag to move the selected object", ...options };
+  const canvas = document.createElement("canvas");
+  canvas.className = "view-canvas";
+  canvas.tabIndex = 0;
+  canvas.setAttribute("role", "img");
+  canvas.setAttribute("aria-label", opts.label);
+  canvas.dataset.testid = opts.testid;
+  canvas.width = 16;
+  canvas.height = 16;
+  element.appendChild(canvas);
+  const ctx = canvas.getContext("2d", { alpha: false });
+
+  const stats = new ViewStats();
+  let nextId = 1;
+  let initial = opts.state || null; // sent on (re)connection until the server has shown a state
+  let lastState = null;
+  let lastReply = null;
+  let viewport = null;
+  const sent = new Map(); // id -> pointer event timeStamp, for drags not yet shown
+  let release = null; // {id, timeStamp} of the last pointer release awaiting its still
+  let drawnSeq = 0; // frames are decoded asynchronously: never draw an older one over a newer
+  let frameSeq = 0;
+  let size = { width: 0, height: 0 };
+
+  const socket = new ViewSocket(opts.url || defaultViewUrl(), {
+    onOpen() {
+      sendViewport(true);
+      const state = lastState || initial;
+      if (state) socket.send({ type: "state", state, id: nextId++ });
+    },
+    onMessage(reply, blob) {
+      if (reply.type === "error") {
+        opts.onError?.(reply.error);
+        return;
+      }
+      if (reply.type !== "state") return;
+      lastState = reply.state;
+      lastReply = reply;
+      initial = null;
+      if (blob) draw(reply, blob);
+      opts.onState?.(reply);
+    },
+    onStatus: (text) => opts.onStatus?.(text),
+  });
+
+  function send(message) {
+    message.id = nextId++;
+    socket.send(message);
+    return message.id;
+  }
+
+  async function draw(reply, blob) {
+    const seq = ++frameSeq;
+    const bitmap = await createImageBitmap(blob);
+    if (seq < drawnSeq) { bitmap.close(); return; }
+    drawnSeq = seq;
+    if (canvas.width !== bitmap.width || canvas.height !== bitmap.height) {
+      canvas.width = bitmap.width;
+      canvas.height = bitmap.height;
+    }
+    ctx.drawImage(bitmap, 0, 0);
+    bitmap.close();
+    size = { width: canvas.width, height: canvas.height };
+    const now = performance.now();
+    const shown = reply.input ?? -1;
+    for (const [id, t] of sent) {
+      if (id > shown) break; // Map keeps insertion (= id) order
+      stats.keep(stats.latencies, now - t);
+      sent.delete(id);
+    }
+    if (reply.image.still) {
+      stats.stills++;
+      if (release && shown >= release.id) {
+        stats.keep(stats.stillDelays, now - release.timeStamp);
+        release = null;
+      }
+    } else {
+      stats.frames++;
+    }
+  }
+
+  function sendViewport(force = false) {
+    const width = Math.max(1, Math.round(element.clientWidth));
+    const height = Math.max(1, Math.round(element.clientHeight));
+    const dpr = Math.min(8, Math.max(0.25, window.devicePixelRatio || 1));
+    if (!force && viewport && viewport.width === width && viewport.height === height && viewport.dpr === dpr) return;
+    viewport = { width, height, dpr };
+    send({ type: "viewport", width, height, dpr });
+  }
+
+  const resize = new ResizeObserver(() => sendViewport());
+  resize.observe(element);
+  // A zoom or a move to another screen changes devicePixelRatio without a resize.
+  const dprWatch = () => sendViewport();
+  window.addEventListener("resize", dprWatch);
+
+  const detachInput = attachPointerInput(canvas, {
+    down(button, at) { send({ type: "down", button, at }); },
+    drag(button, from, to, timeStamp) {
+      const id = send({ type: "drag", button, from, to });
+      stats.events++;
+      sent.set(id, timeStamp);
+      if (sent.size > 1000) sent.delete(sent.keys().next().value);
+    },
+    up(timeStamp) {
+      const id = send({ type: "up" });
+      release = { id, timeStamp };
+    },
+  });
+
+  const controller = {
+    key(k) {
+      if (k === "r") return controller.reset();
+      send({ type: "key", key: k });
+    },
+    reset() { send({ type: "reset" }); },
+    setState(state) {
+      if (!socket.connected) initial = state; // sent when the connection opens
+      send({ type: "state", state });
+    },
+    still() { send({ type: "still" }); },
+    handleKey(event) {
+      if (event.ctrlKey || event.metaKey || event.altKey) return false;
+      const k = event.key.length === 1 ? event.key.toLowerCase() : "";
+      if (!(k in VIEW_KEYS)) return false;
+      event.preventDefault();
+      controller.key(k);
+      return true;
+    },
+    get state() { return lastState; },
+    get reply() { return lastReply; },
+    get size() { return size; },
+    stats,
+    canvas,
+    destroy() {
+      socket.close();
+      resize.disconnect();
+      window.removeEventListener("resize", dprWatch);
+      detachInput();
+      canvas.remove();
+    },
+  };
+  if (opts.keys) canvas.addEventListener("keydown", (e) => controller.handleKey(e));
+  return controller;
+}
