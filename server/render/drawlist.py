@@ -196,9 +196,10 @@ def interpolation_frame(r0, r1, alpha, methods, width: int, height: int):
 
 
 def interpolation_labels(frame: Frame, methods, results) -> list:
-    """``(x, y, text)`` per panel (top-left pixels): the method, and whether its matrix is a rotation."""
+    """``(x, y, text, max_width)`` per panel (top-left pixels): the method's name, and on a
+    second line its matrix's determinant and whether it is still a rotation."""
     labels = []
     for view, method, r in zip(frame.views, methods, results):
         verdict = "rotation" if r.is_rotation else "NOT a rotation"
-        labels.append((view.viewport[0] + 4, 3, f"{method}  det {r.det:.2f}  {verdict}"))
+        labels.append((view.viewport[0] + 4, 3, f"{method}\ndet {r.det:.2f}, {verdict}", view.viewport[2] - 8))
     return labels

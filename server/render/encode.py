@@ -44,8 +44,8 @@ def encode_image(im: Image.Image, fmt: str = "png", quality: int = 85) -> bytes:
 
 
 def encode(buffer, width: int, height: int, fmt: str = "png", quality: int = 85, labels=()) -> bytes:
-    """Bottom-up RGB ``buffer`` -> image bytes, with optional text ``labels`` ``[(x, y, text)]``
-    (top-left pixel coordinates) drawn on first."""
+    """Bottom-up RGB ``buffer`` -> image bytes, with optional text ``labels``
+    ``[(x, y, text, max_width)]`` (top-left pixel coordinates) drawn on first."""
     im = image_from_gl(buffer, width, height)
     if labels:
         draw_labels(im, labels)
@@ -60,11 +60,15 @@ def _font(size: int):
 
 
 def draw_labels(im: Image.Image, labels) -> None:
-    """Draw each ``(x, y, text)`` in dark text on a light box, so it reads on any panel."""
+    """Draw each ``(x, y, text, max_width)`` in dark text on a light box, so it reads on any
+    panel; the font shrinks (down to 7 px) until the text fits ``max_width``."""
     draw = ImageDraw.Draw(im)
-    size = max(9, min(16, im.height // 14))
-    font = _font(size)
-    for x, y, text in labels:
-        box = draw.textbbox((x, y), text, font=font)
+    for x, y, text, max_width in labels:
+        size = max(7, min(15, im.height // 12))
+        font = _font(size)
+        while size > 7 and draw.multiline_textbbox((x, y), text, font=font)[2] - x > max_width:
+            size -= 1
+            font = _font(size)
+        box = draw.multiline_textbbox((x, y), text, font=font)
         draw.rectangle((box[0] - 2, box[1] - 1, box[2] + 2, box[3] + 1), fill=(255, 255, 255))
-        draw.text((x, y), text, fill=(20, 20, 30), font=font)
+        draw.multiline_text((x, y), text, fill=(20, 20, 30), font=font)

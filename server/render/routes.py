@@ -20,6 +20,11 @@ from quat_core import scene as S
 from quat_core.errors import QuatError
 from quat_core.interpolation import METHODS
 
+try:  # the API's scene-state model, so /render refuses a bad state exactly as /scene/drag does
+    from server.api.scene import State as StateModel
+except ImportError:  # pragma: no cover - only while server/api/scene.py does not exist
+    StateModel = dict
+
 from .encode import MEDIA_TYPES
 from .service import RenderBusy, RenderUnavailable
 
@@ -41,7 +46,7 @@ _DEFAULT_STATE = S.state_to_dict(S.default_state())
 class RenderBody(BaseModel):
     model_config = ConfigDict(extra="ignore", json_schema_extra={"examples": [
         {"state": _DEFAULT_STATE, "width": 640, "height": 480, "format": "png"}]})
-    state: dict = Field(description="the scene state object (GET /scene/default gives one)")
+    state: StateModel = Field(description="the scene state object (GET /scene/default gives one)")
     width: Side
     height: Side
     format: Literal["png", "jpeg"] = "png"
@@ -111,8 +116,9 @@ async def render(body: RenderBody, request: Request):
     too_large = _check_sizes(request, body.width, body.height)
     if too_large is not None:
         return too_large
+    raw = body.state if isinstance(body.state, dict) else body.state.model_dump()
     try:
-        state = S.state_from_dict(body.state)
+        state = S.state_from_dict(raw)
     except QuatError as exc:
         raise _unprocessable(("state",), str(exc), exc.type) from None
     try:

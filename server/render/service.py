@@ -179,6 +179,8 @@ class RenderService:
         self._buffers_lock = threading.Lock()
         self._anonymous = itertools.count()
         self.frames_rendered = 0
+        #: Longest wait for one frame, queueing included (then RenderUnavailable).
+        self.timeout_s = float(getattr(settings, "render_timeout_s", RENDER_TIMEOUT_S))
 
     # ------------------------------------------------------------ lifecycle
 
@@ -323,9 +325,9 @@ class RenderService:
         key = ("anonymous", next(self._anonymous)) if client is None else client
         self.queue.put(key, job)
         try:
-            return await asyncio.wait_for(job.future, RENDER_TIMEOUT_S)
+            return await asyncio.wait_for(job.future, self.timeout_s)
         except asyncio.TimeoutError:
-            raise RenderUnavailable(f"the renderer did not answer within {RENDER_TIMEOUT_S:g} s") from None
+            raise RenderUnavailable(f"the renderer did not answer within {self.timeout_s:g} s") from None
 
     async def render(self, state, width, height, *, fmt="png", quality=85, msaa=True, client=None) -> bytes:
         """The course's scene for ``state`` (a ``quat_core.scene.SceneState``) as image bytes.
