@@ -9,8 +9,10 @@ export const AXIS_OPTIONS = Object.keys(AXES).map((k) => `<option value="${k}">$
 
 /** Wire <select id="{p}0-axis">, <input id="{p}0-deg"> (and 1); returns
  *  an async function giving [q0, q1] from the server. */
-export function keyframes(onChange, hostId = "keyframes") {
-  document.getElementById(hostId).innerHTML = KEYFRAME_HTML;
+export function keyframes(onChange, defaults = {}, hostId = "keyframes") {
+  const d = { ax0: "x", deg0: 30, ax1: "xyz", deg1: 150, ...defaults };
+  document.getElementById(hostId).innerHTML = KEYFRAME_HTML
+    .replace("@ax0", d.ax0).replace("@deg0", d.deg0).replace("@ax1", d.ax1).replace("@deg1", d.deg1);
   for (const sel of document.querySelectorAll("select.axis-preset")) {
     const v = sel.dataset.default;
     sel.innerHTML = AXIS_OPTIONS;
@@ -31,10 +33,10 @@ export function keyframes(onChange, hostId = "keyframes") {
 
 const KEYFRAME_HTML = `
   <div class="row">
-    <label>q₀ about <select id="k0-axis" data-key="ax0" class="axis-preset" data-default="x"></select></label>
-    <label for="k0-deg">by</label><input type="range" id="k0-deg" data-key="deg0" min="-180" max="180" step="1" value="30"><output for="k0-deg"></output>°
+    <label>q₀ about <select id="k0-axis" data-key="ax0" class="axis-preset" data-default="@ax0"></select></label>
+    <label for="k0-deg">by</label><input type="range" id="k0-deg" data-key="deg0" min="-180" max="180" step="1" value="@deg0"><output for="k0-deg"></output>°
   </div>
   <div class="row">
-    <label>q₁ about <select id="k1-axis" data-key="ax1" class="axis-preset" data-default="xyz"></select></label>
-    <label for="k1-deg">by</label><input type="range" id="k1-deg" data-key="deg1" min="-180" max="180" step="1" value="150"><output for="k1-deg"></output>°
+    <label>q₁ about <select id="k1-axis" data-key="ax1" class="axis-preset" data-default="@ax1"></select></label>
+    <label for="k1-deg">by</label><input type="range" id="k1-deg" data-key="deg1" min="-180" max="180" step="1" value="@deg1"><output for="k1-deg"></output>°
   </div>`;
