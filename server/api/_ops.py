@@ -60,10 +60,14 @@ def call(handler, body):
                        "use inputs of moderate size") from exc
 
 
+#: Compact JSON, refusing NaN and Infinity (built once: json.dumps with options builds one per call).
+ENCODER = json.JSONEncoder(allow_nan=False, separators=(",", ":"))
+
+
 def dumps(reply) -> bytes:
     """Compact JSON of a reply; a non-finite number in it (an overflow) is ``out_of_range``."""
     try:
-        return json.dumps(reply, allow_nan=False, separators=(",", ":")).encode()
+        return ENCODER.encode(reply).encode()
     except ValueError:
         raise Overflow("the result is too large for a finite number (it overflowed to infinity); "
                        "use inputs of moderate size") from None
