@@ -102,6 +102,10 @@ def _single(value, n: int, name: str):
     Kept lean: this runs on every single-value call.
     """
     try:
+        # One sum checks them all: NaN and infinity survive it (inf - inf is NaN), and a
+        # non-number raises TypeError. Only a huge-but-finite overflow needs a second look.
+        if len(value) == n and _isfinite(sum(value)):
+            return value
         ok = len(value) == n and all(map(_isfinite, value))
     except TypeError:
         raise ShapeError(f"{name} must be a list of {n} numbers") from None

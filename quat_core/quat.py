@@ -54,11 +54,13 @@ def _conj(q):
 
 
 def _neg(q):
-    return tuple(-c for c in q)
+    w, x, y, z = q
+    return (-w, -x, -y, -z)
 
 
 def _scale(q, s):
-    return tuple(c * s for c in q)
+    w, x, y, z = q
+    return (w * s, x * s, y * s, z * s)
 
 
 def _dot(a, b):
@@ -72,12 +74,17 @@ def _check_nonzero(n2, name, xp, what="quaternion"):
             f"(norm <= {ZERO_NORM:g}); it cannot be normalized or inverted")
 
 
+# | |q| - 1 | <= UNIT_TOL  <=>  (1 - UNIT_TOL)^2 <= |q|^2 <= (1 + UNIT_TOL)^2: no sqrt needed.
+_UNIT_LO, _UNIT_HI = (1.0 - UNIT_TOL) ** 2, (1.0 + UNIT_TOL) ** 2
+
+
 def _check_unit(q, name, xp):
-    n = xp.sqrt(_norm2(q))
-    if xp.any(xp.abs(n - 1.0) > UNIT_TOL):
-        bad = n if xp is PY else n[xp.abs(n - 1.0) > UNIT_TOL].flat[0]
+    n2 = _norm2(q)
+    bad = (n2 < _UNIT_LO) | (n2 > _UNIT_HI)
+    if xp.any(bad):
+        n2 = n2 if xp is PY else n2[bad].flat[0]
         raise NotUnitError(
-            f"{name} must be a unit quaternion (a rotation), but its norm is {float(bad):.9g}; "
+            f"{name} must be a unit quaternion (a rotation), but its norm is {math.sqrt(n2):.9g}; "
             f"normalize it first (divide by its norm)")
 
 
@@ -90,7 +97,9 @@ def _normalize(q, name, xp):
 def _inv(q, name, xp):
     n2 = _norm2(q)
     _check_nonzero(n2, name, xp)
-    return _scale(_conj(q), 1.0 / n2)
+    k = 1.0 / n2
+    w, x, y, z = q
+    return (w * k, -x * k, -y * k, -z * k)
 
 
 def _cn(q, xp):
