@@ -6,7 +6,7 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 
-from . import __version__, errors, middleware, static
+from . import __version__, errors, middleware, security, static
 from .api import router as api_router
 from .render.routes import router as render_router
 from .render.service import RenderService
@@ -39,6 +39,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     errors.install(app)
     middleware.install(app, settings)
+    security.install(app, settings)  # outermost: headers on every answer, WebSocket guard
     app.include_router(api_router, prefix="/api/v1")
     app.include_router(render_router, prefix="/api/v1")
     app.include_router(view_router, prefix="/api/v1")

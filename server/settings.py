@@ -2,7 +2,16 @@
 
 Defaults are what a course needs; each can be overridden by an environment
 variable ``QUATLAB_<NAME>`` (upper case) or by the matching ``quatlab serve``
-flag (``--max-body-bytes`` ...). ``quatlab serve --help`` lists them all.
+flag (``--max-body-bytes`` ...). ``quatlab serve --help`` lists them all, with
+their defaults. A flag beats the environment, the environment beats the
+default::
+
+    QUATLAB_MAX_VIEW_CLIENTS=400 quatlab serve --workers 2 --render-queue 128
+
+The flags are generated from the fields below (``add_arguments``), so a new
+field is a new flag and a new variable with nothing else to write. With
+``--workers N`` the settings reach the worker processes as ``QUATLAB_*``
+variables (``to_env``): each worker builds the same ``Settings`` from them.
 """
 
 from __future__ import annotations
@@ -10,6 +19,9 @@ from __future__ import annotations
 import dataclasses
 import os
 from dataclasses import dataclass, field, fields
+
+#: Prefix of the environment variables (``QUATLAB_MAX_BODY_BYTES``...).
+ENV_PREFIX = "QUATLAB_"
 
 
 @dataclass(frozen=True)
@@ -22,25 +34,78 @@ class Settings:
     max_image_side: int = field(default=2048, metadata={"help": "largest rendered image side in pixels (413 beyond)"})
     #: Render jobs waiting for the GL thread before new ones get 503.
     render_queue: int = field(default=64, metadata={"help": "render jobs that may wait before new ones get 503"})
+    #: Longest wait for one frame, queueing included, before it fails with 503.
+    render_timeout_s: float = field(default=30.0, metadata={"help": "seconds one render may take, queueing included, before a 503"})
     #: Largest WebSocket message from a client.
-    ws_max_message_bytes: int = field(default=64 * 1024, metadata={"help": "largest WebSocket message from a client, in bytes"})
+    ws_max_message_bytes: int = field(default=64 * 1024, metadata={"help": "largest WebSocket message from a client, in bytes (close 1009 beyond)"})
     #: Messages per second a view client may send (averaged over a second).
-    ws_max_messages_per_s: int = field(default=1000, metadata={"help": "WebSocket messages per second per view client"})
+    ws_max_messages_per_s: int = field(default=1000, metadata={"help": "WebSocket messages per second per view client (close 1008 beyond)"})
+    #: Seconds between WebSocket pings; a client that does not answer one within
+    #: as long is dropped (a laptop that closed its lid, a client that stopped reading).
+    ws_ping_interval_s: float = field(default=20.0, metadata={"help": "seconds between WebSocket pings; no pong within as long drops the client"})
     #: Concurrent live-view connections per process.
-    max_view_clients: int = field(default=256, metadata={"help": "concurrent live-view connections per process"})
+    max_view_clients: int = field(default=256, metadata={"help": "concurrent live-view connections per process (close 1013 beyond)"})
     #: Allowed WebSocket Origins besides the serving host ("*" allows any).
     allowed_origins: str = field(default="", metadata={"help": "comma-separated extra WebSocket origins ('*' for any)"})
     #: CORS origins for the REST API (empty: CORS off).
     cors_origins: str = field(default="", metadata={"help": "comma-separated CORS origins for the API ('*' for any; empty: off)"})
+    #: Who may show the pages in a frame (CSP frame-ancestors), e.g. "'self' https://lms.example.edu".
+    frame_ancestors: str = field(default="'self'", metadata={"help": "CSP frame-ancestors: who may embed the pages in a frame"})
+    #: Seconds in-flight requests get to finish on shutdown (Ctrl-C, SIGTERM).
+    shutdown_timeout_s: float = field(default=10.0, metadata={"help": "seconds in-flight requests get to finish on shutdown"})
+
+    def __post_init__(self):
+        # A zero or negative limit is always a typo; say which one at startup,
+        # not as a strange failure under load.
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(f.default, (int, float)) and not isinstance(value, bool):
+                if not isinstance(value, (int, float)) or not value > 0:
+                    raise ValueError(f"setting {f.name} must be a positive number, got {value!r}")
 
     @classmethod
     def from_env(cls, env=None, **overrides) -> "Settings":
-        """Defaults, then QUATLAB_* environment variables, then explicit overrides."""
+        """Defaults, then QUATLAB_* environment variables, then explicit overrides (None: not given)."""
         env = os.environ if env is None else env
         values = {}
         for f in fields(cls):
-            raw = env.get("QUATLAB_" + f.name.upper())
+            raw = env.get(env_name(f.name))
             if raw is not None:
-                values[f.name] = type(f.default)(raw)
+                values[f.name] = _convert(f, raw, env_name(f.name))
         values.update({k: v for k, v in overrides.items() if v is not None})
         return dataclasses.replace(cls(), **values)
+
+
+def env_name(name: str) -> str:
+    """The environment variable of a setting: ``max_body_bytes`` -> ``QUATLAB_MAX_BODY_BYTES``."""
+    return ENV_PREFIX + name.upper()
+
+
+def _convert(f, raw: str, where: str):
+    kind = type(f.default)
+    try:
+        return kind(raw)
+    except ValueError:
+        raise ValueError(f"{where} must be {'a whole number' if kind is int else 'a number'}, got {raw!r}") from None
+
+
+def add_arguments(parser) -> None:
+    """Add one ``--flag`` per setting to an argparse parser (default None: not given)."""
+    group = parser.add_argument_group(
+        "limits and security", f"each flag can also be set by the environment variable {ENV_PREFIX}<NAME>")
+    for f in fields(Settings):
+        kind = type(f.default)
+        group.add_argument(
+            "--" + f.name.replace("_", "-"), dest=f.name, default=None,
+            type=kind, metavar=("N" if kind is int else "S" if kind is float else "TEXT"),
+            help=f"{f.metadata['help']} (default {f.default!r}; {env_name(f.name)})".replace("%", "%%"))
+
+
+def from_args(args, env=None) -> Settings:
+    """The settings of a parsed command line: flags given, else the environment, else defaults."""
+    return Settings.from_env(env, **{f.name: getattr(args, f.name, None) for f in fields(Settings)})
+
+
+def to_env(settings: Settings) -> dict[str, str]:
+    """The ``QUATLAB_*`` variables that make ``Settings.from_env()`` rebuild ``settings``."""
+    return {env_name(f.name): str(getattr(settings, f.name)) for f in fields(settings)}

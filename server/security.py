@@ -1,0 +1,303 @@
+"""What keeps a classroom server safe from the web it is open to.
+
+``install(app, settings)`` adds three layers, outermost first:
+
+1. :class:`WebSocketGuard` -- for WebSocket connections only: the page that
+   opens one must come from this server (its ``Origin`` must name the host the
+   browser asked for), unless ``settings.allowed_origins`` says otherwise;
+   at most ``settings.max_view_clients`` connections per process (beyond:
+   close 1013 "server full, try again"); at most
+   ``settings.ws_max_messages_per_s`` messages per second per connection
+   (beyond: close 1008). Each refusal says why in its reason.
+2. :class:`SecurityHeaders` -- on every HTTP response: a Content-Security-Policy
+   that the pages in ``static/`` satisfy (everything from this server, no
+   inline script; inline *styles* because KaTeX writes ``style=""``
+   attributes; images from ``blob:``/``data:`` because the view draws its
+   frames from bytes), ``X-Content-Type-Options: nosniff`` (a file is what its
+   type says, never guessed), ``Referrer-Policy``, and who may frame the pages.
+3. CORS (Starlette's ``CORSMiddleware``) only when ``settings.cors_origins``
+   names origins: off by default, so a page on another site cannot read API
+   answers with a visitor's browser; on for an autograder page that calls the
+   API from a browser.
+
+Static files need nothing more: ``StaticFiles`` serves only files inside
+``static/`` (``/../server/app.py``, ``%2e%2e`` and symlinks out of the tree
+are 404) and never lists a directory (see ``server/static.py``);
+``tests/test_security.py`` checks both.
+
+Why Origin and not cookies or tokens: the live view needs no login, so the
+only thing to stop is a page on *another* site making visitors' browsers
+drive this server's renderer. Browsers always send ``Origin`` on a WebSocket
+handshake and scripts cannot forge it; a client that sends none (a script, a
+test, a benchmark) is not a browser and is let in.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import time
+from urllib.parse import urlsplit
+
+from starlette.datastructures import Headers
+from starlette.middleware.cors import CORSMiddleware
+
+log = logging.getLogger("quatlab.security")
+
+# WebSocket close codes (RFC 6455 section 7.4.1).
+CLOSE_POLICY = 1008  # a rule of this server was broken (rate)
+CLOSE_TRY_AGAIN = 1013  # too many connections right now
+
+#: A Host header we are willing to copy into the CSP (anything else: only 'self').
+_HOST = re.compile(r"^(?:[A-Za-z0-9.-]+|\[[0-9A-Fa-f:.]+\])(?::[0-9]{1,5})?$")
+_DEFAULT_PORTS = {"http": "80", "https": "443", "ws": "80", "wss": "443"}
+
+
+def _split(value: str) -> list[str]:
+    return [v.strip().rstrip("/") for v in value.split(",") if v.strip()]
+
+
+def _strip_port(netloc: str, scheme: str) -> str:
+    port = _DEFAULT_PORTS.get(scheme)
+    if port and netloc.endswith(":" + port):
+        return netloc[: -len(port) - 1]
+    return netloc
+
+
+def origin_allowed(origin: str | None, host: str | None, allowed: str = "") -> bool:
+    """May a page from ``origin`` open a WebSocket to the server the browser calls ``host``?
+
+    - no ``Origin`` (not a browser): yes;
+    - ``origin`` listed in ``allowed`` (comma-separated), or ``allowed`` is ``*``: yes;
+    - ``origin``'s host and port equal the ``Host`` header (the page came from
+      this server, whatever name the students typed): yes;
+    - anything else, ``Origin: null`` included (a sandboxed frame, a file): no.
+
+    >>> origin_allowed("http://lecture.example.edu", "lecture.example.edu")
+    True
+    >>> origin_allowed("https://evil.example", "lecture.example.edu")
+    False
+    """
+    if origin is None:
+        return True
+    extra = _split(allowed)
+    if "*" in extra or origin.rstrip("/") in extra:
+        return True
+    if not host:
+        return False
+    parts = urlsplit(origin)
+    if not parts.netloc:
+        return False
+    scheme = parts.scheme.lower()
+    return _strip_port(parts.netloc.lower(), scheme) == _strip_port(host.lower(), "https" if scheme == "https" else "http")
+
+
+# ------------------------------------------------------------------ headers
+
+def content_security_policy(host: str | None, frame_ancestors: str = "'self'") -> str:
+    """The CSP of QuatLab's pages, for a request that named ``host``.
+
+    ``connect-src`` lists ``ws://host`` and ``wss://host`` besides ``'self'``:
+    current Chromium counts a same-host WebSocket as ``'self'``, older browsers
+    (and Safari until 15.4) do not.
+    """
+    connect = ["'self'"]
+    if host and _HOST.match(host):
+        connect += [f"ws://{host}", f"wss://{host}"]
+    return "; ".join([
+        "default-src 'self'",
+        "script-src 'self'",
+        "style-src 'self' 'unsafe-inline'",  # KaTeX's style="" attributes
+        "font-src 'self'",  # KaTeX's vendored fonts
+        "img-src 'self' blob: data:",  # the view's frames, the lessons' SVG
+        "connect-src " + " ".join(connect),
+        "worker-src 'self' blob:",
+        "object-src 'none'",
+        "base-uri 'self'",
+        "form-action 'self'",
+        "frame-ancestors " + frame_ancestors,
+    ])
+
+
+#: The interactive API docs (FastAPI's Swagger UI and ReDoc pages) load their
+#: scripts and styles from a CDN and start with an inline script: a looser CSP
+#: for those two HTML pages only.
+DOCS_CSP = "; ".join([
+    "default-src 'self'",
+    "script-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net",
+    "style-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net https://fonts.googleapis.com",
+    "font-src 'self' data: https://fonts.gstatic.com",
+    "img-src 'self' data: https://fastapi.tiangolo.com https://cdn.redoc.ly",
+    "worker-src 'self' blob:",
+    "connect-src 'self'",
+    "object-src 'none'",
+    "base-uri 'self'",
+])
+
+
+class SecurityHeaders:
+    """ASGI middleware: the security headers on every HTTP response (a route's own win)."""
+
+    def __init__(self, app, frame_ancestors: str = "'self'", docs_paths=()):
+        self.app = app
+        self.frame_ancestors = frame_ancestors
+        self.docs_paths = frozenset(p for p in docs_paths if p)
+        fixed = {
+            b"x-content-type-options": b"nosniff",
+            b"referrer-policy": b"same-origin",
+            b"cross-origin-opener-policy": b"same-origin",
+            b"permissions-policy": b"camera=(), microphone=(), geolocation=()",
+        }
+        # X-Frame-Options for browsers without frame-ancestors; it can only say these two.
+        xfo = {"'self'": b"SAMEORIGIN", "'none'": b"DENY"}.get(frame_ancestors.strip())
+        if xfo:
+            fixed[b"x-frame-options"] = xfo
+        self.fixed = list(fixed.items())
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        if scope.get("path") in self.docs_paths:
+            csp = DOCS_CSP + "; frame-ancestors " + self.frame_ancestors
+        else:
+            csp = content_security_policy(Headers(scope=scope).get("host"), self.frame_ancestors)
+        added = self.fixed + [(b"content-security-policy", csp.encode("latin-1"))]
+
+        async def send_with_headers(message):
+            if message["type"] == "http.response.start":
+                headers = list(message.get("headers", ()))
+                present = {name.lower() for name, _ in headers}
+                headers += [(k, v) for k, v in added if k not in present]
+                message = {**message, "headers": headers}
+            await send(message)
+
+        await self.app(scope, receive, send_with_headers)
+
+
+# ------------------------------------------------------------------ WebSockets
+
+class _Bucket:
+    """Token bucket: ``rate`` messages a second on average, bursts of up to ``rate``."""
+
+    def __init__(self, rate: float):
+        self.rate = float(rate)
+        self.tokens = float(rate)
+        self.last = time.monotonic()
+
+    def take(self) -> bool:
+        now = time.monotonic()
+        self.tokens = min(self.rate, self.tokens + (now - self.last) * self.rate)
+        self.last = now
+        if self.tokens >= 1:
+            self.tokens -= 1
+            return True
+        return False
+
+
+def _reason(text: str) -> str:
+    # A close reason is at most 123 bytes of UTF-8 (RFC 6455 section 5.5).
+    return text.encode("utf-8")[:123].decode("utf-8", "ignore")
+
+
+class WebSocketGuard:
+    """ASGI middleware for WebSocket connections: Origin, connection cap, message rate.
+
+    ``active`` counts this process's open WebSocket connections (one app, one
+    event loop: a plain integer is safe).
+    """
+
+    def __init__(self, app, allowed_origins: str = "", max_clients: int = 256,
+                 max_messages_per_s: float = 1000):
+        self.app = app
+        self.allowed_origins = allowed_origins
+        self.max_clients = int(max_clients)
+        self.max_messages_per_s = float(max_messages_per_s)
+        self.active = 0
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "websocket":
+            return await self.app(scope, receive, send)
+        headers = Headers(scope=scope)
+        origin, host = headers.get("origin"), headers.get("host")
+        if not origin_allowed(origin, host, self.allowed_origins):
+            log.warning("WebSocket from origin %r to host %r refused (set allowed_origins to allow it)", origin, host)
+            return await self._refuse(scope, receive, send, 403,
+                                      f"origin {origin!r} may not open a WebSocket here: the page must come "
+                                      f"from this server (or be listed in allowed_origins)")
+        if self.active >= self.max_clients:
+            # Accept, then close: a browser shows a close reason, never a refused handshake's body.
+            if (await receive())["type"] != "websocket.connect":
+                return
+            await send({"type": "websocket.accept"})
+            await send({"type": "websocket.close", "code": CLOSE_TRY_AGAIN,
+                        "reason": _reason(f"server full ({self.max_clients} live views), try again in a minute")})
+            return
+        self.active += 1
+        try:
+            await self.app(scope, *self._limited(receive, send))
+        finally:
+            self.active -= 1
+
+    def _limited(self, receive, send):
+        """``receive`` and ``send`` with the per-connection message-rate limit."""
+        bucket = _Bucket(self.max_messages_per_s)
+        closed = None  # our close message, once we have closed the connection
+
+        async def limited_receive():
+            nonlocal closed
+            if closed is not None:
+                return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
+            message = await receive()
+            if message["type"] == "websocket.receive" and not bucket.take():
+                closed = {"type": "websocket.close", "code": CLOSE_POLICY,
+                          "reason": _reason(f"more than {self.max_messages_per_s:g} messages per second; "
+                                            f"send fewer (merge pointer moves)")}
+                try:
+                    await send(closed)
+                except Exception:  # noqa: BLE001 - the client is already gone
+                    pass
+                return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
+            return message
+
+        async def guarded_send(message):
+            if closed is not None:
+                return  # we closed it: whatever the app still sends goes nowhere
+            await send(message)
+
+        return limited_receive, guarded_send
+
+    async def _refuse(self, scope, receive, send, status: int, reason: str) -> None:
+        """Refuse the handshake: HTTP ``status`` with the reason as JSON where the server can send a body."""
+        if (await receive())["type"] != "websocket.connect":
+            return
+        if "websocket.http.response" in scope.get("extensions", {}):
+            import json
+
+            body = json.dumps({"detail": [{"loc": ["header", "origin"], "type": "origin_not_allowed",
+                                           "msg": reason}]}).encode()
+            await send({"type": "websocket.http.response.start", "status": status,
+                        "headers": [(b"content-type", b"application/json"),
+                                    (b"content-length", str(len(body)).encode())]})
+            await send({"type": "websocket.http.response.body", "body": body})
+        else:  # a close before the accept: the server answers 403
+            await send({"type": "websocket.close", "code": CLOSE_POLICY, "reason": _reason(reason)})
+
+
+def cors_origins(settings) -> list[str]:
+    """The CORS origins of ``settings`` (empty: CORS off)."""
+    return _split(settings.cors_origins)
+
+
+def install(app, settings) -> None:
+    """Add the security layers to a FastAPI ``app``; call it after the other middleware."""
+    origins = cors_origins(settings)
+    if origins:
+        app.add_middleware(
+            CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST", "OPTIONS"],
+            allow_headers=["content-type"], expose_headers=["retry-after"], max_age=600)
+    docs = (getattr(app, "docs_url", None), getattr(app, "redoc_url", None),
+            getattr(app, "swagger_ui_oauth2_redirect_url", None))
+    app.add_middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors, docs_paths=docs)
+    app.add_middleware(WebSocketGuard, allowed_origins=settings.allowed_origins,
+                       max_clients=settings.max_view_clients,
+                       max_messages_per_s=settings.ws_max_messages_per_s)
