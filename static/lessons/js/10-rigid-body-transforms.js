@@ -1,0 +1,85 @@
+// Lesson 10: interpolating RBTs (lerp t, slerp r); left- but not right-invariant.
+import { startLesson } from "./lesson.js";
+import { results, latest } from "./api.js";
+import { slider, reporter } from "./controls.js";
+import { tex, texRbt, num } from "./fmt.js";
+import { svgEl, samples } from "./plot.js";
+
+startLesson();
+const $id = (id) => document.getElementById(id);
+const ALPHAS = samples(0, 1, 20);
+const A0 = { t: [-2, 0, 0], r: [1, 0, 0, 0] };
+
+const redraw = () => update();
+const tx = slider("tx", redraw, 1);
+const tz = slider("tz", redraw, 1);
+const turn = slider("turn", redraw, 0);
+const alpha = slider("alpha", redraw);
+const left = slider("left", redraw, 0);
+const lz = slider("lz", redraw, 1);
+const rho = slider("rho", redraw, 1);
+
+const update = latest(async () => {
+  const [r1, rl] = await results([
+    ["quat.make_rotation", { axis: "y", angle_deg: turn() }],
+    ["quat.make_rotation", { axis: "y", angle_deg: left() }],
+  ]);
+  const A1 = { t: [tx(), 0, tz()], r: r1 };
+  const L = { t: [0, 0, lz()], r: rl };
+  const R = { t: [rho(), 0, 0], r: [1, 0, 0, 0] };
+  const f = await results({
+    LA0: ["rbt.multiply", { a: L, b: A0 }], LA1: ["rbt.multiply", { a: L, b: A1 }],
+    A0R: ["rbt.multiply", { a: A0, b: R }], A1R: ["rbt.multiply", { a: A1, b: R }],
+    Linv: ["rbt.inverse", { a: L }], Rinv: ["rbt.inverse", { a: R }],
+  });
+  const as = [...ALPHAS, alpha()];
+  const interp = await results(as.flatMap((a) => [
+    ["rbt.interpolate", { a0: A0, a1: A1, alpha: a }],
+    ["rbt.interpolate", { a0: f.LA0, a1: f.LA1, alpha: a }],
+    ["rbt.interpolate", { a0: f.A0R, a1: f.A1R, alpha: a }],
+  ]));
+  const base = interp.filter((_, i) => i % 3 === 0);
+  const back = await results(as.flatMap((_, k) => [
+    ["rbt.multiply", { a: f.Linv, b: interp[3 * k + 1] }],
+    ["rbt.multiply", { a: interp[3 * k + 2], b: f.Rinv }],
+  ]));
+  const leftBack = back.filter((_, i) => i % 2 === 0);
+  const rightBack = back.filter((_, i) => i % 2 === 1);
+  const now = base[base.length - 1];
+  const [xEnd, zEnd] = await results([
+    ["rbt.apply", { a: now, v: [0.6, 0, 0, 1] }],
+    ["rbt.apply", { a: now, v: [0, 0, 0.6, 1] }],
+  ]);
+  tex($id("a-alpha"), `A_{${num(alpha(), 2)}} = ${texRbt(now)}`, now);
+  drawTopView(base, leftBack, rightBack, now, xEnd, zEnd);
+  const gap = (path) => Math.max(...path.map((p, k) => Math.hypot(...p.t.map((c, i) => c - base[k].t[i]))));
+  const gl = gap(leftBack), gr = gap(rightBack);
+  tex($id("gaps"), `\\max_\\alpha |\\text{origin} - \\text{origin}_L| = ${num(gl, 4)},\\qquad \\max_\\alpha |\\text{origin} - \\text{origin}_R| = ${num(gr, 4)}`,
+    { left: gl, right: gr });
+  $id("top-view").dataset.value = JSON.stringify({ base: base.map((a) => a.t), left: leftBack.map((a) => a.t), right: rightBack.map((a) => a.t) });
+  $id("rbt-status").textContent = "";
+}, reporter("rbt-status"));
+
+function drawTopView(base, leftBack, rightBack, now, xEnd, zEnd) {
+  const svg = $id("top-view");
+  svg.replaceChildren();
+  const S = 45, cx = 200, cy = 150; // 45 px per unit, world origin at the centre
+  const P = (t) => [cx + S * t[0], cy + S * t[2]];
+  for (let g = -4; g <= 4; g++) {
+    svgEl("line", { x1: cx + S * g, x2: cx + S * g, y1: 0, y2: 300, class: "grid" }, svg);
+    svgEl("line", { y1: cy + S * g, y2: cy + S * g, x1: 0, x2: 400, class: "grid" }, svg);
+  }
+  const path = (list, cls) => svgEl("path", {
+    d: list.slice(0, -1).map((a, i) => `${i ? "L" : "M"}${P(a.t).map((v) => v.toFixed(1)).join(",")}`).join(""),
+    class: `series ${cls}`,
+  }, svg);
+  path(rightBack, "c1");
+  path(base, "c0");
+  path(leftBack, "c2 dashed");
+  const [ox, oy] = P(now.t);
+  svgEl("line", { x1: ox, y1: oy, x2: P(xEnd)[0], y2: P(xEnd)[1], class: "axis-x" }, svg);
+  svgEl("line", { x1: ox, y1: oy, x2: P(zEnd)[0], y2: P(zEnd)[1], class: "axis-z" }, svg);
+  svgEl("circle", { cx: ox, cy: oy, r: 4, class: "dot" }, svg);
+}
+
+update();
