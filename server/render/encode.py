@@ -1,8 +1,12 @@
 """Pixels -> image bytes (PNG, JPEG or raw RGB), with Pillow, outside the GL thread.
 
-The GL read-back gives RGB rows bottom-up (GL's window origin is the
+The GL read-back gives RGBA rows bottom-up (GL's window origin is the
 bottom-left); Pillow's raw decoder takes them in that order directly
-(``orientation -1``), so there is no separate flip.
+(``orientation -1``), so there is no separate flip. Four bytes a pixel
+rather than three because that is llvmpipe's own layout: reading RGBA is
+about 4x faster than RGB (0.05 against 0.2 ms at 640x480), and libjpeg-turbo
+encodes RGBX faster than RGB too (see bench/render.py). The alpha byte is
+ignored ("RGBX").
 
 PNG bytes are a function of the pixels alone: fixed zlib level, no
 optimisation pass, no timestamps or other metadata, so the same frame on the
@@ -24,18 +28,22 @@ FORMATS = ("png", "jpeg", "rgb")
 MEDIA_TYPES = {"png": "image/png", "jpeg": "image/jpeg", "rgb": "application/octet-stream"}
 
 
+#: Bytes per pixel of the read-back buffers.
+BYTES_PER_PIXEL = 4
+
+
 def image_from_gl(buffer, width: int, height: int) -> Image.Image:
-    """A top-down Pillow image from bottom-up RGB rows (one copy, done in C)."""
-    return Image.frombuffer("RGB", (width, height), buffer, "raw", "RGB", 0, -1)
+    """A top-down "RGBX" Pillow image from bottom-up RGBA rows (one copy, done in C)."""
+    return Image.frombuffer("RGBX", (width, height), buffer, "raw", "RGBX", 0, -1)
 
 
 def encode_image(im: Image.Image, fmt: str = "png", quality: int = 85) -> bytes:
     """``im`` as PNG, JPEG (``quality`` 1..100) or raw top-down RGB bytes (``"rgb"``)."""
     if fmt == "rgb":
-        return im.tobytes()
+        return im.convert("RGB").tobytes()
     out = io.BytesIO()
     if fmt == "png":
-        im.save(out, "PNG", compress_level=PNG_COMPRESS_LEVEL, optimize=False)
+        im.convert("RGB").save(out, "PNG", compress_level=PNG_COMPRESS_LEVEL, optimize=False)
     elif fmt == "jpeg":
         im.save(out, "JPEG", quality=int(quality), subsampling=JPEG_SUBSAMPLING, optimize=False)
     else:
@@ -44,10 +52,11 @@ def encode_image(im: Image.Image, fmt: str = "png", quality: int = 85) -> bytes:
 
 
 def encode(buffer, width: int, height: int, fmt: str = "png", quality: int = 85, labels=()) -> bytes:
-    """Bottom-up RGB ``buffer`` -> image bytes, with optional text ``labels``
+    """Bottom-up RGBA ``buffer`` -> image bytes, with optional text ``labels``
     ``[(x, y, text, max_width)]`` (top-left pixel coordinates) drawn on first."""
     im = image_from_gl(buffer, width, height)
     if labels:
+        im = im.convert("RGB")
         draw_labels(im, labels)
     return encode_image(im, fmt, quality)
 

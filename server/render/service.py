@@ -295,7 +295,7 @@ class RenderService:
             free = self._buffers.get((width, height))
             if free:
                 return free.pop()
-        return bytearray(width * height * 3)
+        return bytearray(width * height * encode.BYTES_PER_PIXEL)
 
     def _give_buffer(self, width: int, height: int, buffer) -> None:
         with self._buffers_lock:

@@ -1,0 +1,160 @@
+"""Renderer benchmark: per-frame time split into draw, read-back and encode.
+
+    .venv/bin/python bench/render.py [--frames N] [--quick]
+
+For 640x480 and 1280x720, with and without 4x MSAA, it times many frames of
+the course's scene (the cubes turning a little each frame, so nothing is
+cached) and prints the median and 90th percentile of
+
+* draw: clear, draw calls, MSAA resolve, and ``ctx.finish()`` (llvmpipe
+  rasterizes asynchronously; without the finish its work would be billed to
+  the read-back);
+* read-back: ``glReadPixels`` into a reused buffer;
+* PNG and JPEG encode (Pillow, the server's settings);
+* frame: draw + read-back + JPEG, what a moving live view pays per frame;
+* service: the same JPEG frame through ``RenderService`` (queue, GL thread,
+  encoder pool, asyncio future), one at a time, i.e. the latency a client sees;
+* throughput: frames per second through ``RenderService`` with 4 requests in
+  flight (drawing frame N+1 overlaps encoding frame N).
+
+The first lines name the machine (CPU model, cores, GL renderer). Timings on a
+shared machine are noisy: compare figures from the same run only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from quat_core import quat as Q  # noqa: E402
+from quat_core import rbt  # noqa: E402
+from quat_core import scene as S  # noqa: E402
+from server.render import drawlist, encode  # noqa: E402
+from server.render.gl import GLRenderer  # noqa: E402
+from server.render.service import RenderService  # noqa: E402
+from server.settings import Settings  # noqa: E402
+
+SIZES = ((640, 480), (1280, 720))
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
+
+
+def states(n: int):
+    """n scene states, cube 1 turning 1 degree a frame (as while dragging)."""
+    base = S.default_state()
+    out = []
+    for i in range(n):
+        r = Q.make_y_rotation(float(i % 360))
+        out.append(S.SceneState(**{**base.__dict__, "cube1": rbt.RigTForm(base.cube1.t, r)}))
+    return out
+
+
+def stats(samples) -> str:
+    ms = sorted(s * 1e3 for s in samples)
+    p90 = ms[min(len(ms) - 1, int(0.9 * len(ms)))]
+    return f"{statistics.median(ms):7.2f} {p90:7.2f}"
+
+
+def bench_split(renderer: GLRenderer, width: int, height: int, msaa: bool, frames: int) -> dict:
+    buffer = bytearray(width * height * encode.BYTES_PER_PIXEL)
+    t = {k: [] for k in ("build", "draw", "read", "png", "jpeg", "frame")}
+    for i, state in enumerate(states(frames + 5)):
+        t0 = time.perf_counter()
+        frame = drawlist.scene_frame(state, width, height)
+        t1 = time.perf_counter()
+        fbo = renderer.draw(frame, msaa)
+        renderer.ctx.finish()
+        t2 = time.perf_counter()
+        renderer.read_into(fbo, buffer, width, height)
+        t3 = time.perf_counter()
+        jpeg = encode.encode(buffer, width, height, "jpeg", 85)
+        t4 = time.perf_counter()
+        png = encode.encode(buffer, width, height, "png")
+        t5 = time.perf_counter()
+        if i < 5:  # warm-up: framebuffers, shader, caches
+            continue
+        t["build"].append(t1 - t0)
+        t["draw"].append(t2 - t1)
+        t["read"].append(t3 - t2)
+        t["jpeg"].append(t4 - t3)
+        t["png"].append(t5 - t4)
+        t["frame"].append(t4 - t0)
+    t["sizes"] = (len(jpeg), len(png))
+    return t
+
+
+async def bench_service(width: int, height: int, msaa: bool, frames: int):
+    svc = RenderService(Settings())
+    if not svc.available:
+        raise SystemExit(f"cannot render: {svc.reason}")
+    seq = states(frames + 5)
+    try:
+        latency = []
+        for i, state in enumerate(seq):
+            t0 = time.perf_counter()
+            await svc.render(state, width, height, fmt="jpeg", msaa=msaa, client="bench")
+            if i >= 5:
+                latency.append(time.perf_counter() - t0)
+        # throughput: keep 4 frames in flight, as 4 clients would
+        t0 = time.perf_counter()
+        pending = set()
+        for i, state in enumerate(seq):
+            pending.add(asyncio.ensure_future(svc.render(state, width, height, fmt="jpeg", msaa=msaa,
+                                                         client=i % 4)))
+            if len(pending) >= 4:
+                done, pending = await asyncio.wait(pending, return_when=asyncio.FIRST_COMPLETED)
+        await asyncio.gather(*pending)
+        fps = len(seq) / (time.perf_counter() - t0)
+    finally:
+        await svc.close()
+    return latency, fps
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--frames", type=int, default=200, help="frames per configuration (default 200)")
+    ap.add_argument("--quick", action="store_true", help="30 frames, for a smoke run")
+    args = ap.parse_args()
+    frames = 30 if args.quick else args.frames
+
+    renderer = GLRenderer()
+    print(f"machine: {cpu_model()}, {os.cpu_count()} cores; GL: {renderer.renderer_name} "
+          f"({renderer.ctx.info.get('GL_VERSION', '?')}); LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}")
+    print(f"{frames} frames per row; times in ms as 'median p90'. Noisy on a shared machine.")
+    print()
+    head = ("size", "msaa", "build", "draw", "read-back", "PNG", "JPEG q85", "frame (JPEG)", "service", "fps")
+    print(f"| {' | '.join(head)} |")
+    print("|" + "---|" * len(head))
+    for width, height in SIZES:
+        for msaa in (False, True):
+            t = bench_split(renderer, width, height, msaa, frames)
+            latency, fps = asyncio.run(bench_service(width, height, msaa, frames))
+            cells = (f"{width}x{height}", f"{renderer.max_samples}x" if msaa else "off",
+                     stats(t["build"]), stats(t["draw"]), stats(t["read"]), stats(t["png"]),
+                     stats(t["jpeg"]), stats(t["frame"]), stats(latency), f"{fps:.0f}")
+            print(f"| {' | '.join(cells)} |", flush=True)
+    print()
+    print("frame = build + draw + read-back + JPEG on one thread; service = one JPEG request through")
+    print("RenderService (queue, GL thread, encoder pool); fps = RenderService with 4 frames in flight.")
+    renderer.release()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
