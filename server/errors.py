@@ -22,8 +22,11 @@ import logging
 import math
 
 from fastapi import FastAPI, Request
+from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match, Mount
 
 from quat_core.errors import OutOfRangeError, QuatError
 
@@ -92,6 +95,20 @@ async def _on_domain(request: Request, exc: QuatError):
     return unprocessable([domain_detail(exc)])
 
 
+def _api_route_exists(request: Request) -> bool:
+    """Whether some API route has this path (for another method)."""
+    return any(not isinstance(r, Mount) and r.matches(request.scope)[0] != Match.NONE
+               for r in request.app.router.routes)
+
+
+async def _on_http(request: Request, exc: StarletteHTTPException):
+    # The pages' catch-all mount answers any non-GET with 405; under /api/ a path
+    # that no route has is unknown (404), not a known path with the wrong method.
+    if exc.status_code == 405 and request.url.path.startswith("/api/") and not _api_route_exists(request):
+        return JSONResponse({"detail": "Not Found"}, status_code=404)
+    return await http_exception_handler(request, exc)
+
+
 async def _on_unexpected(request: Request, exc: Exception):
     log.exception("unexpected error on %s %s", request.method, request.url.path)
     return JSONResponse({"detail": [{"loc": [], "msg": "internal error: this is a bug in QuatLab, "
@@ -100,7 +117,8 @@ async def _on_unexpected(request: Request, exc: Exception):
 
 
 def install(app: FastAPI) -> None:
-    """Register the handlers: schema errors, quat_core errors, and the catch-all."""
+    """Register the handlers: schema errors, quat_core errors, HTTP errors and the catch-all."""
     app.add_exception_handler(RequestValidationError, _on_validation)
     app.add_exception_handler(QuatError, _on_domain)
+    app.add_exception_handler(StarletteHTTPException, _on_http)
     app.add_exception_handler(Exception, _on_unexpected)
