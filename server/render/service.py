@@ -203,6 +203,8 @@ class RenderService:
         """True when frames can be rendered; starts the GL thread (and waits for its context).
 
         False, with :attr:`reason` saying why and what to install, when EGL cannot be opened.
+        The first call blocks while the context opens (tens of ms); async code may prefer
+        ``await start()``.
         """
         if self.reason is not None:
             return False
@@ -213,6 +215,10 @@ class RenderService:
         if not self._ready.wait(START_TIMEOUT_S):
             return False
         return self.reason is None
+
+    async def start(self) -> bool:
+        """:attr:`available` without blocking the event loop (the first call opens the context)."""
+        return await asyncio.to_thread(lambda: self.available)
 
     async def close(self) -> None:
         """Stop the GL thread; waiting jobs fail with RenderUnavailable."""
