@@ -3,7 +3,10 @@ import { LESSONS, lessonUrl } from "./catalog.js";
 import { carriedQuery, getStr } from "./state.js";
 import { loadProgress } from "./exercise.js";
 
-if (getStr("mode", "") === "projector") document.body.classList.add("projector");
+if (getStr("mode", "") === "projector") {
+    document.documentElement.classList.add("projector");
+    document.body.classList.add("projector");
+  }
 const progress = loadProgress();
 const list = document.getElementById("lesson-list");
 for (const l of LESSONS) {

@@ -55,7 +55,10 @@ function typingInto(target) {
 export function startLesson() {
   const slug = document.body.dataset.lesson;
   const i = lessonIndex(slug);
-  if (getStr("mode", "") === "projector") document.body.classList.add("projector");
+  if (getStr("mode", "") === "projector") {
+    document.documentElement.classList.add("projector");
+    document.body.classList.add("projector");
+  }
   for (const nav of $$("nav.pager")) nav.innerHTML = pagerHtml(i);
   const n = document.getElementById("lesson-number");
   if (n) n.textContent = `Lesson ${i + 1} of ${LESSONS.length}`;

@@ -1,0 +1,154 @@
+// Lesson 11: the arcball — drag on the sphere, [0,v1][0,-v0], twice the arc,
+// closed loops; the live view with the arcball on.
+import { startLesson } from "./lesson.js";
+import { post, results, latest } from "./api.js";
+import { reporter } from "./controls.js";
+import { tex, texQuat, texCol, num } from "./fmt.js";
+import { svgEl } from "./plot.js";
+import { getList, setState } from "./state.js";
+import { embedView } from "./view-embed.js";
+
+startLesson();
+const $id = (id) => document.getElementById(id);
+const SIZE = 400;
+// The eye 4 units in front of the ball's centre, looking down -z: eye
+// coordinates are world coordinates turned by nothing, so the cube's
+// orientation can be composed with the arcball steps directly.
+const EYE = { t: [0, 0, 4], r: [1, 0, 0, 0] };
+const CENTER = [0, 0, 0];
+const CUBE = [-1, 1].flatMap((x) => [-1, 1].flatMap((y) => [-1, 1].map((z) => [x * 0.5, y * 0.5, z * 0.5, 0])));
+const EDGES = [[0, 1], [2, 3], [4, 5], [6, 7], [0, 2], [1, 3], [4, 6], [5, 7], [0, 4], [1, 5], [2, 6], [3, 7]];
+
+let orientation = getList("q", [1, 0, 0, 0]);
+let ball = { center_px: [SIZE / 2 - 0.5, SIZE / 2 - 0.5], radius_px: SIZE / 4 };
+let last = null;    // the last pixel whose step was applied
+let start = null;   // where this drag began, and the orientation then
+let pending = null; // the newest pixel not yet applied
+const svg = $id("ball");
+
+function arcballArgs(from, to) {
+  return { viewport: { width: SIZE, height: SIZE }, eye: EYE, center: CENTER, from, to };
+}
+
+/** Apply the step from `last` to the newest pixel (steps merge exactly, by the cancellation above). */
+const step = latest(async () => {
+  if (!pending || !last) return;
+  const to = pending;
+  const from = last;
+  const [seg, whole] = await Promise.all([
+    post("/arcball", arcballArgs(from, to)),
+    post("/arcball", arcballArgs(start.px, to)),
+  ]);
+  last = to;
+  ball = { center_px: seg.center_px, radius_px: seg.radius_px };
+  const [q, check] = await results([
+    ["quat.multiply", { a: seg.result, b: orientation }],
+    ["quat.multiply", { a: [0, ...whole.v1], b: [0, ...whole.v0.map((c) => -c)] }],
+  ]);
+  orientation = q;
+  await showDrag(start.px, to, whole, check);
+  await drawCube();
+}, reporter("ball-status"));
+
+async function showDrag(from, to, whole, check) {
+  const aa = (await results([["quat.to_axis_angle", { q: whole.result }]]))[0];
+  const arc = (Math.acos(Math.max(-1, Math.min(1, whole.v0.reduce((s, c, i) => s + c * whole.v1[i], 0)))) * 180) / Math.PI;
+  tex($id("vs"), `v_0 = ${texCol(whole.v0)},\\quad v_1 = ${texCol(whole.v1)}`, { from, to, v0: whole.v0, v1: whole.v1 });
+  tex($id("arc-q"), `\\text{/arcball: } q = ${texQuat(whole.result)}`, whole.result);
+  tex($id("product"), `[0, v_1][0, -v_0] = ${texQuat(check)}`, check);
+  tex($id("angles"), `\\text{arc } \\varphi = ${num(arc, 2)}^\\circ,\\quad \\text{rotation } ${num(aa.angle_deg, 2)}^\\circ = ${aa.angle_deg > 1e-9 ? num(aa.angle_deg / arc, 3) : "2"}\\,\\varphi`,
+    { arc_deg: arc, angle_deg: aa.angle_deg });
+}
+
+async function drawCube() {
+  const verts = await results(CUBE.map((v) => ["quat.apply", { q: orientation, v }]));
+  svg.replaceChildren();
+  const [cx, cy] = ball.center_px;
+  const r = ball.radius_px;
+  svgEl("circle", { cx, cy, r, class: "sphere" }, svg);
+  const P = (v) => [cx + v[0] * r, cy - v[1] * r]; // orthographic, y up
+  for (const [a, b] of EDGES) {
+    const [x1, y1] = P(verts[a]);
+    const [x2, y2] = P(verts[b]);
+    svgEl("line", { x1, y1, x2, y2, class: "edge" }, svg);
+  }
+  if (start) {
+    svgEl("circle", { cx: start.px[0], cy: start.px[1], r: 5, class: "dot" }, svg);
+  }
+  svg.dataset.value = JSON.stringify(orientation);
+  setState({ q: orientation.map((c) => +c.toFixed(6)) });
+}
+
+function toPx(ev) {
+  const box = svg.getBoundingClientRect();
+  return [((ev.clientX - box.left) * SIZE) / box.width, ((ev.clientY - box.top) * SIZE) / box.height];
+}
+
+svg.addEventListener("pointerdown", (ev) => {
+  svg.setPointerCapture(ev.pointerId);
+  const px = toPx(ev);
+  start = { px, q: orientation };
+  last = px;
+  pending = null;
+});
+svg.addEventListener("pointermove", (ev) => {
+  if (!start || !svg.hasPointerCapture(ev.pointerId)) return;
+  pending = toPx(ev);
+  step();
+});
+svg.addEventListener("pointerup", (ev) => {
+  svg.releasePointerCapture(ev.pointerId);
+});
+
+// Keyboard: the arrow keys drag a virtual pointer 15 px at a time from the centre.
+let keyPx = null;
+svg.addEventListener("keydown", (ev) => {
+  const d = { ArrowLeft: [-15, 0], ArrowRight: [15, 0], ArrowUp: [0, -15], ArrowDown: [0, 15] }[ev.key];
+  if (!d) return;
+  ev.preventDefault();
+  if (!keyPx) {
+    keyPx = [...ball.center_px];
+    start = { px: keyPx, q: orientation };
+    last = keyPx;
+  }
+  keyPx = [keyPx[0] + d[0], keyPx[1] + d[1]];
+  pending = keyPx;
+  step();
+});
+svg.addEventListener("blur", () => { keyPx = null; });
+
+$id("reset").addEventListener("click", async () => {
+  orientation = [1, 0, 0, 0];
+  start = null;
+  await drawCube();
+});
+
+// A closed loop: 24 steps around a circle through the ball, back to the start.
+$id("run-loop").addEventListener("click", async () => {
+  try {
+    const [cx, cy] = ball.center_px;
+    const pts = Array.from({ length: 25 }, (_, k) => {
+      const t = (2 * Math.PI * k) / 24;
+      return [cx + 60 * Math.cos(t) - 30, cy + 60 * Math.sin(t)];
+    });
+    const before = orientation;
+    const steps = await results(pts.slice(1).map((p, k) => ["arcball", arcballArgs(pts[k], p)]));
+    let q = before;
+    for (const s of steps) {
+      q = (await results([["quat.multiply", { a: s, b: q }]]))[0];
+      orientation = q;
+      await drawCube();
+    }
+    const inv = (await results([["quat.inverse", { q: before }]]))[0];
+    const diff = (await results([["quat.multiply", { a: q, b: inv }]]))[0];
+    const aa = (await results([["quat.to_axis_angle", { q: diff }]]))[0];
+    const deg = Math.min(aa.angle_deg, 360 - aa.angle_deg);
+    tex($id("loop-result"), `\\text{before } ${texQuat(before)}\\quad \\text{after 24 steps } ${texQuat(q)}\\quad \\text{difference } ${num(deg, 6)}^\\circ`,
+      { before, after: q, diff_deg: deg });
+  } catch (e) {
+    reporter("loop-status")(e);
+  }
+});
+
+drawCube().catch(reporter("ball-status"));
+embedView($id("view"), { status: $id("view-status") });

@@ -1,0 +1,42 @@
+// The live view (mountView from /js/view/view.js) inside a lesson, with its
+// scene state kept in the lesson's URL (?scene=<base64url JSON>), so a
+// bookmarked lesson shows the same scene.
+import { mountView } from "/js/view/view.js";
+import { getStr, setState } from "./state.js";
+
+function encode(state) {
+  return btoa(JSON.stringify(state)).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
+}
+
+function decode(text) {
+  const b64 = text.replace(/-/g, "+").replace(/_/g, "/");
+  return JSON.parse(atob(b64 + "=".repeat((4 - (b64.length % 4)) % 4)));
+}
+
+/** Mount the view in `element`; `onState(reply)` gets every state reply
+ *  (reply.state, reply.frames: object, eye, a, modelview). */
+export function embedView(element, { status, onState, label } = {}) {
+  let state;
+  const raw = getStr("scene", null);
+  if (raw) {
+    try { state = decode(raw); } catch { state = undefined; }
+  }
+  const say = (text, error = false) => {
+    if (!status) return;
+    status.textContent = text;
+    status.classList.toggle("error", error);
+  };
+  return mountView(element, {
+    state,
+    label: label || "the Hello World 3D scene: drag to move the selected object; keys v, o, m, a",
+    onState(reply) {
+      setState({ scene: encode(reply.state) });
+      say(reply.message || reply.mode || "");
+      if (onState) onState(reply);
+    },
+    onError: (e) => say(e.msg || String(e), true),
+    onStatus: (text) => say(text),
+  });
+}
+
+export { encode as encodeScene, decode as decodeScene };
