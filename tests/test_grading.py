@@ -1,0 +1,257 @@
+"""Grading: seeded cases, both compare modes, malformed answers, messages, result formats."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from server.api import gen
+from server.api.suites import SUITES
+from server.app import create_app
+from server.settings import Settings
+
+V1 = "/api/v1"
+REQUIRED = ["multiply", "inverse", "apply", "make_rotation", "to_matrix", "pow", "cn", "slerp", "lerp",
+            "rbt_multiply", "rbt_inverse", "rbt_apply", "mixed_frame", "do_m_to_o_wrt_a", "arcball", "motion"]
+
+
+@pytest.fixture(scope="module")
+def api():
+    with TestClient(create_app(Settings())) as c:
+        yield c
+
+
+def cases(api, suite, seed=0, n=10):
+    r = api.get(f"{V1}/grade/{suite}/cases", params={"seed": seed, "n": n})
+    assert r.status_code == 200, r.text
+    return r.json()["cases"]
+
+
+def reference(api, suite, case):
+    """The expected output, asked of the suite's endpoint over HTTP."""
+    endpoint = {s["name"]: s["endpoint"] for s in api.get(V1 + "/grade/suites").json()["suites"]}[suite]
+    r = api.post(V1 + endpoint, json=case["input"])
+    assert r.status_code == 200, (suite, case, r.text)
+    return r.json()["result"]
+
+
+def grade(api, suite, answers, seed=0, n=10, fmt=None, **kw):
+    r = api.post(f"{V1}/grade/{suite}", params={"format": fmt} if fmt else {},
+                 json={"seed": seed, "n": n, "answers": answers, **kw})
+    assert r.status_code == 200, r.text
+    return r.json()
+
+
+def negate(kind, out):
+    if kind == "quat":
+        return [-c for c in out]
+    return {"t": out["t"], "r": [-c for c in out["r"]]}
+
+
+def test_suites_list_every_required_name_with_schemas(api):
+    suites = {s["name"]: s for s in api.get(V1 + "/grade/suites").json()["suites"]}
+    assert set(REQUIRED) <= set(suites)
+    for s in suites.values():
+        assert s["endpoint"].startswith("/") and s["description"]
+        assert s["input_schema"]["type"] == "object" and s["output_schema"]
+
+
+@pytest.mark.parametrize("suite", sorted(SUITES))
+def test_correct_answers_score_full_marks_in_both_modes(api, suite):
+    cs = cases(api, suite, seed=11, n=8)
+    answers = [{"id": c["id"], "output": reference(api, suite, c)} for c in cs]
+    for compare in ("exact", "rotation"):
+        g = grade(api, suite, answers, seed=11, n=8, compare=compare)
+        assert (g["score"], g["max_score"]) == (8, 8), g
+        assert all(c["message"].startswith("correct") for c in g["cases"]) and g["notes"] == []
+
+
+@pytest.mark.parametrize("suite", [s for s in sorted(SUITES) if SUITES[s].kind in ("quat", "rbt")])
+def test_negated_answers_pass_rotation_and_fail_exact_with_the_sign_message(api, suite):
+    cs = cases(api, suite, seed=5, n=6)
+    kind = SUITES[suite].kind
+    answers = [{"id": c["id"], "output": negate(kind, reference(api, suite, c))} for c in cs]
+    rot = grade(api, suite, answers, seed=5, n=6, compare="rotation")
+    assert rot["score"] == 6
+    assert all(c["error"] is not None and c["error"] < 1e-6 for c in rot["cases"])
+    exact = grade(api, suite, answers, seed=5, n=6, compare="exact")
+    assert exact["score"] == 0
+    assert all("wrong sign" in c["message"] and "cn" in c["message"] for c in exact["cases"])
+
+
+def test_perturbed_answers_fail_and_report_the_angle(api):
+    cs = cases(api, "slerp", seed=2, n=4)
+    tilt = np.radians(0.1)  # a tenth of a degree
+    answers = []
+    for c in cs:
+        q = np.asarray(reference(api, "slerp", c))
+        dq = np.array([math.cos(tilt / 2), math.sin(tilt / 2), 0, 0])
+        w1, x1, y1, z1 = dq
+        w2, x2, y2, z2 = q
+        prod = [w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 + y1 * w2 + z1 * x2 - x1 * z2, w1 * z2 + z1 * w2 + x1 * y2 - y1 * x2]
+        answers.append({"id": c["id"], "output": prod})
+    g = grade(api, "slerp", answers, seed=2, n=4, compare="rotation")
+    assert g["score"] == 0
+    for c in g["cases"]:
+        assert math.isclose(c["error"], 0.1, rel_tol=1e-6)
+        assert "0.1°" in c["message"]
+    # with a loose tolerance the same answers pass, and atol/rtol are echoed
+    g = grade(api, "slerp", answers, seed=2, n=4, compare="rotation", atol=1e-2, rtol=0)
+    assert g["score"] == 4 and g["atol"] == 1e-2 and g["rtol"] == 0
+
+
+def test_exact_mode_reports_the_largest_elementwise_difference(api):
+    c = cases(api, "multiply", seed=1, n=1)[0]
+    out = reference(api, "multiply", c)
+    out[2] += 0.25
+    g = grade(api, "multiply", [{"id": c["id"], "output": out}], seed=1, n=1)
+    assert g["cases"][0]["passed"] is False and math.isclose(g["cases"][0]["error"], 0.25, rel_tol=1e-9)
+    assert g["compare"] == "exact" and g["atol"] == 1e-6 and g["rtol"] == 1e-6
+
+
+@pytest.mark.parametrize("output, phrase", [
+    ([1, 2, 3], "4 entries"),
+    ("[1, 0, 0, 0]", "list"),
+    ([1, 0, "x", 0], "number"),
+    ([1, 0, True, 0], "number"),
+    (None, "list"),
+    ({"w": 1}, "list"),
+])
+def test_malformed_answers_fail_their_case_with_a_message(api, output, phrase):
+    cs = cases(api, "multiply", seed=3, n=2)
+    good = {"id": cs[1]["id"], "output": reference(api, "multiply", cs[1])}
+    for compare in ("exact", "rotation"):
+        g = grade(api, "multiply", [{"id": cs[0]["id"], "output": output}, good], seed=3, n=2, compare=compare)
+        bad = g["cases"][0]
+        assert g["score"] == 1 and bad["passed"] is False and bad["error"] is None
+        assert "cannot read" in bad["message"] and phrase in bad["message"]
+
+
+def test_nan_answers_fail_and_are_echoed_as_strings(api):
+    c = cases(api, "cn", n=1)[0]
+    text = json.dumps({"seed": 0, "n": 1, "answers": [{"id": c["id"], "output": [float("nan"), 0, 0, 1e400]}]})
+    r = api.post(V1 + "/grade/cn", content=text, headers={"content-type": "application/json"})
+    assert r.status_code == 200
+    case = r.json()["cases"][0]
+    assert case["passed"] is False and case["got"] == ["NaN", 0, 0, "Infinity"] and "finite" in case["message"]
+
+
+def test_missing_unknown_and_repeated_ids(api):
+    cs = cases(api, "inverse", n=3)
+    right = [{"id": c["id"], "output": reference(api, "inverse", c)} for c in cs]
+    answers = [right[0], {"id": cs[0]["id"], "output": [9, 9, 9, 9]}, right[2], {"id": "inverse-99", "output": 1},
+               "junk", {"output": [1, 0, 0, 0]}]
+    g = grade(api, "inverse", answers, n=3)
+    assert [c["passed"] for c in g["cases"]] == [True, False, True]
+    assert g["cases"][1]["message"] == "no answer for this case"
+    notes = " | ".join(g["notes"])
+    assert "repeated" in notes and "inverse-99" in notes and "answer 4" in notes and "answer 5" in notes
+
+
+@pytest.mark.parametrize("body", [
+    {"seed": -1, "answers": []}, {"seed": 2 ** 63, "answers": []}, {"n": 0, "answers": []},
+    {"n": 1001, "answers": []}, {"answers": {}}, {"compare": "approx", "answers": []},
+    {"atol": -1, "answers": []}, {"rtol": "big", "answers": []}, {"seed": 1},
+])
+def test_only_an_invalid_envelope_is_422(api, body):
+    assert api.post(V1 + "/grade/slerp", json=body).status_code == 422
+
+
+def test_hints_name_typical_mistakes(api):
+    def ask(suite, wrong):
+        c = cases(api, suite, seed=4, n=1)[0]
+        return grade(api, suite, [{"id": c["id"], "output": wrong(c["input"], reference(api, suite, c))}],
+                     seed=4, n=1)["cases"][0]["message"]
+
+    from quat_core import quat as Q
+    assert "not commutative" in ask("multiply", lambda i, e: list(Q.multiply(i["b"], i["a"])))
+    assert "scalar first" in ask("multiply", lambda i, e: e[1:] + e[:1])
+    assert "r1 t2" in ask("rbt_multiply", lambda i, e: {"t": [a + b for a, b in zip(i["a"]["t"], i["b"]["t"])],
+                                                         "r": e["r"]})
+    assert "r is right, t is off" in ask("rbt_inverse", lambda i, e: {"t": [0, 0, 0], "r": e["r"]})
+
+
+def test_slerp_long_way_hint(api):
+    # find a case whose transition needs cn, and answer it without cn
+    from quat_core import quat as Q
+    for c in cases(api, "slerp", seed=9, n=20):
+        t = Q.multiply(c["input"]["q1"], Q.conjugate(c["input"]["q0"]))
+        if t[0] < 0:
+            long_way = list(Q.multiply(Q.pow(t, c["input"]["alpha"]), c["input"]["q0"]))
+            g = grade(api, "slerp", [{"id": c["id"], "output": long_way}], seed=9, n=20, compare="rotation")
+            msg = next(x for x in g["cases"] if x["id"] == c["id"])["message"]
+            assert "long way" in msg and "cn" in msg
+            return
+    pytest.fail("no case with a long-way transition in 20: the generator is not mixing signs")
+
+
+def test_gradescope_and_prairielearn_formats(api):
+    cs = cases(api, "cn", seed=8, n=3)
+    answers = [{"id": c["id"], "output": reference(api, "cn", c)} for c in cs[:2]]
+    gs = grade(api, "cn", answers, seed=8, n=3, fmt="gradescope")
+    assert (gs["score"], gs["max_score"]) == (2, 3) and "2 of 3" in gs["output"]
+    assert [t["score"] for t in gs["tests"]] == [1, 1, 0]
+    assert all(set(t) == {"name", "score", "max_score", "output"} and t["max_score"] == 1 for t in gs["tests"])
+    assert "no answer" in gs["tests"][2]["output"]
+    pl = grade(api, "cn", answers, seed=8, n=3, fmt="prairielearn")
+    assert pl["gradable"] is True and math.isclose(pl["score"], 2 / 3)
+    assert [t["points"] for t in pl["tests"]] == [1, 1, 0] and all(t["max_points"] == 1 for t in pl["tests"])
+    assert pl["message"]
+    assert api.post(V1 + "/grade/cn", params={"format": "moodle"}, json={"answers": []}).status_code == 422
+
+
+def test_cases_are_prefix_stable_and_seed_dependent(api):
+    ten = cases(api, "motion", seed=123, n=10)
+    assert cases(api, "motion", seed=123, n=4) == ten[:4]
+    assert cases(api, "motion", seed=124, n=4) != ten[:4]
+    assert [c["id"] for c in ten] == [f"motion-{i}" for i in range(10)]
+
+
+def test_cases_are_valid_bodies_for_the_endpoint(api):
+    for suite in SUITES:
+        for c in cases(api, suite, seed=77, n=30):
+            reference(api, suite, c)  # asserts a 200
+
+
+def test_no_transition_within_a_degree_of_a_half_turn(api):
+    for suite in ("slerp", "lerp", "rbt_interpolate"):
+        for c in cases(api, suite, seed=1, n=300):
+            i = c["input"]
+            q0, q1 = (i["q0"], i["q1"]) if "q0" in i else (i["a0"]["r"], i["a1"]["r"])
+            half_angle = math.degrees(math.acos(min(1.0, abs(float(np.dot(q0, q1))))))
+            assert half_angle < 89.5, (suite, c)  # the transition turns less than 179 degrees
+    for c in cases(api, "cn", seed=1, n=300):
+        assert abs(c["input"]["q"][0]) >= gen.NEAR_HALF_TURN
+
+
+_DUMP = """
+import json, sys
+from server.api.grade import cases
+from server.api.suites import SUITES
+print(json.dumps({s: cases(SUITES[s], 2**62 + 5, 5) for s in sorted(SUITES)}, sort_keys=True))
+"""
+
+
+def test_cases_are_identical_in_another_process():
+    root = Path(__file__).resolve().parent.parent
+    outs = [subprocess.run([sys.executable, "-c", _DUMP], capture_output=True, text=True, check=True, cwd=root,
+                           env={"PYTHONHASHSEED": str(k), "PATH": ""}).stdout for k in (1, 2)]
+    assert outs[0] == outs[1]
+    from server.api.grade import cases as here
+    assert json.loads(outs[0]) == json.loads(json.dumps({s: here(SUITES[s], 2 ** 62 + 5, 5) for s in sorted(SUITES)}))
+
+
+def test_generator_draws_are_pinned():
+    # The stream is part of the versioned contract ("quatlab-gen-1"): any change must bump GENERATOR.
+    import hashlib
+    digest = hashlib.sha256(b"quatlab-gen-1\0slerp\x007\x000\x000").digest()
+    u = (int.from_bytes(digest[:8], "big") >> 11) / 2 ** 53
+    assert gen.Draws("slerp", 7, 0).uniform() == u
