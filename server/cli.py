@@ -1,11 +1,27 @@
-"""The ``quatlab`` command: ``quatlab serve`` (and more subcommands later)."""
+"""The ``quatlab`` command.
+
+* ``quatlab serve`` runs the web app and the API;
+* ``quatlab cases SUITE --seed S -n N`` prints the test cases of a grading suite;
+* ``quatlab grade SUITE ANSWERS.json`` grades a file of answers.
+
+``cases`` and ``grade`` talk to a running server (``--url``, default
+``http://127.0.0.1:8000``) with nothing but the standard library, so an
+autograder image needs only Python to use them. ``grade`` exits 0 when every
+case passed, 1 when some failed, 2 when the request itself failed.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+import urllib.error
+import urllib.parse
+import urllib.request
 
 from .settings import add_arguments, from_args, to_env
+
+DEFAULT_URL = "http://127.0.0.1:8000"
 
 
 def _serve(args) -> int:
@@ -31,6 +47,75 @@ def _serve(args) -> int:
     return 0
 
 
+class ApiError(Exception):
+    pass
+
+
+def request(url: str, path: str, body=None, params=None, timeout: float = 60.0):
+    """GET (or POST ``body`` as JSON) ``url + /api/v1 + path``; the decoded JSON reply."""
+    full = url.rstrip("/") + "/api/v1" + path
+    if params:
+        full += "?" + urllib.parse.urlencode(params)
+    data = None if body is None else json.dumps(body).encode()
+    req = urllib.request.Request(full, data=data, method="GET" if body is None else "POST",
+                                 headers={"content-type": "application/json", "accept": "application/json"})
+    try:
+        with urllib.request.urlopen(req, timeout=timeout) as reply:
+            return json.loads(reply.read())
+    except urllib.error.HTTPError as exc:
+        text = exc.read().decode(errors="replace")
+        try:
+            detail = json.loads(text).get("detail", text)
+        except ValueError:
+            detail = text
+        raise ApiError(f"{exc.code} from {full}: {json.dumps(detail) if not isinstance(detail, str) else detail}")
+    except (urllib.error.URLError, OSError) as exc:
+        raise ApiError(f"cannot reach {full}: {exc}; is `quatlab serve` running (--url)?")
+
+
+def _cases(args) -> int:
+    try:
+        reply = request(args.url, f"/grade/{urllib.parse.quote(args.suite)}/cases",
+                        params={"seed": args.seed, "n": args.n})
+    except ApiError as exc:
+        print(f"quatlab cases: {exc}", file=sys.stderr)
+        return 2
+    json.dump(reply, sys.stdout, indent=args.indent)
+    print()
+    return 0
+
+
+def _grade(args) -> int:
+    try:
+        with open(args.answers, encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, ValueError) as exc:
+        print(f"quatlab grade: cannot read {args.answers}: {exc}", file=sys.stderr)
+        return 2
+    # Either a whole grading request {seed, n, answers, ...} or just the list of answers.
+    body = dict(data) if isinstance(data, dict) else {"answers": data}
+    if not isinstance(data, dict):
+        body["n"] = len(data) if isinstance(data, list) and data else 10
+    for key in ("seed", "n", "compare", "atol", "rtol"):
+        value = getattr(args, key)
+        if value is not None:
+            body[key] = value
+    params = {} if args.format == "json" else {"format": args.format}
+    try:
+        reply = request(args.url, f"/grade/{urllib.parse.quote(args.suite)}", body, params)
+    except ApiError as exc:
+        print(f"quatlab grade: {exc}", file=sys.stderr)
+        return 2
+    json.dump(reply, sys.stdout, indent=args.indent)
+    print()
+    score, best = reply.get("score"), reply.get("max_score")
+    if args.format == "prairielearn":
+        score, best = reply.get("score"), 1
+    if score is not None and best is not None:
+        print(f"score: {score} / {best}", file=sys.stderr)
+    return 0 if score == best else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="quatlab", description="QuatLab: learn, teach and grade quaternions.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -41,6 +126,29 @@ def build_parser() -> argparse.ArgumentParser:
                        help="processes to run, each with its own renderer (default 1; see docs/deployment.md)")
     add_arguments(serve)  # one flag per Settings field (server/settings.py)
     serve.set_defaults(func=_serve)
+
+    def client(p):
+        p.add_argument("--url", default=DEFAULT_URL, help=f"the QuatLab server (default {DEFAULT_URL})")
+        p.add_argument("--indent", type=int, default=2, help="JSON indentation of the output")
+
+    cases = sub.add_parser("cases", help="print the seeded test cases of a grading suite (JSON)")
+    cases.add_argument("suite", help="a suite name: slerp, rbt_multiply, ... (GET /api/v1/grade/suites)")
+    cases.add_argument("--seed", type=int, default=0, help="0 <= seed < 2**63 (default 0)")
+    cases.add_argument("-n", type=int, default=10, help="number of cases, 1 to 1000 (default 10)")
+    client(cases)
+    cases.set_defaults(func=_cases)
+
+    grade = sub.add_parser("grade", help="grade a JSON file of answers; exit 0 if all passed, 1 if not")
+    grade.add_argument("suite")
+    grade.add_argument("answers", help='a JSON file: {"seed", "n", "answers": [{id, output}]} or just the list')
+    grade.add_argument("--seed", type=int, default=None, help="override the file's seed")
+    grade.add_argument("-n", type=int, default=None, help="override the file's n (default: the number of answers)")
+    grade.add_argument("--compare", choices=["exact", "rotation"], default=None)
+    grade.add_argument("--atol", type=float, default=None)
+    grade.add_argument("--rtol", type=float, default=None)
+    grade.add_argument("--format", choices=["json", "gradescope", "prairielearn"], default="json")
+    client(grade)
+    grade.set_defaults(func=_grade)
     return parser
 
 
