@@ -1,0 +1,138 @@
+// Lesson 12: the book's operations as Python calls and REST calls, with the
+// server's results beside them and copyable examples.
+import { startLesson } from "./lesson.js";
+import { post } from "./api.js";
+import { parseNumbers } from "./exercise.js";
+import { getStr, setState } from "./state.js";
+import { list } from "./fmt.js";
+
+startLesson();
+const $id = (id) => document.getElementById(id);
+
+// One row per operation: the course's C++, quat_core's Python, the REST op and its body.
+const ROWS = [
+  { cpp: "q1 * q2", py: "quat.multiply(q1, q2)", op: "quat.multiply", args: (v) => ({ a: v.q1, b: v.q2 }) },
+  { cpp: "inv(q1)", py: "quat.inverse(q1)", op: "quat.inverse", args: (v) => ({ q: v.q1 }) },
+  { cpp: "q1 * c", py: "quat.apply(q1, c)", op: "quat.apply", args: (v) => ({ q: v.q1, v: v.c }) },
+  { cpp: "Quat::makeXRotation(90)", py: "quat.make_x_rotation(90)", op: "quat.make_rotation", args: () => ({ axis: "x", angle_deg: 90 }) },
+  { cpp: "cn(q1)", py: "quat.cn(q1)", op: "quat.cn", args: (v) => ({ q: v.q1 }) },
+  { cpp: "pow(q1, alpha)", py: "quat.pow(q1, alpha)", op: "quat.pow", args: (v) => ({ q: v.q1, alpha: v.alpha }) },
+  { cpp: "slerp(q1, q2, alpha)", py: "quat.slerp(q1, q2, alpha)", op: "quat.slerp", args: (v) => ({ q0: v.q1, q1: v.q2, alpha: v.alpha }) },
+];
+
+const FIELDS = { q1: 4, q2: 4, c: 4, alpha: 1 };
+
+function readInputs() {
+  const v = {};
+  const problems = [];
+  for (const [k, n] of Object.entries(FIELDS)) {
+    const el = $id(`in-${k}`);
+    const nums = parseNumbers(el.value);
+    if (nums.length !== n) problems.push(`${k} needs ${n} number${n > 1 ? "s" : ""}`);
+    v[k] = n === 1 ? nums[0] : nums;
+  }
+  return { v, problems };
+}
+
+const fmtPy = (x) => (Array.isArray(x) ? `(${x.join(", ")})` : String(x));
+
+async function run() {
+  const { v, problems } = readInputs();
+  const status = $id("code-status");
+  status.classList.remove("error");
+  if (problems.length) {
+    status.textContent = problems.join("; ");
+    status.classList.add("error");
+    return;
+  }
+  setState(Object.fromEntries(Object.keys(FIELDS).map((k) => [k, $id(`in-${k}`).value])));
+  // Raw /batch: one bad op (pow of a non-unit q1, say) must not hide the others.
+  const reply = await post("/batch", { ops: ROWS.map((r) => ({ op: r.op, args: r.args(v) })) });
+  const body = $id("code-table").querySelector("tbody");
+  body.replaceChildren();
+  ROWS.forEach((r, i) => {
+    const res = reply.results[i];
+    const tr = document.createElement("tr");
+    tr.dataset.op = r.op;
+    tr.innerHTML = `<td><code></code></td><td><code></code></td><td class="result"></td>`;
+    tr.children[0].firstChild.textContent = r.cpp;
+    tr.children[1].firstChild.textContent = r.py;
+    const cell = tr.children[2];
+    if (res.error) {
+      cell.textContent = `${res.error.type}: ${res.error.msg}`;
+      cell.classList.add("bad");
+    } else {
+      cell.textContent = list(res.result, 6);
+      cell.dataset.value = JSON.stringify(res.result);
+    }
+    body.appendChild(tr);
+  });
+  status.textContent = "";
+  const host = location.origin;
+  $id("python-code").firstChild.textContent = [
+    "from quat_core import quat",
+    "",
+    `q1 = ${fmtPy(v.q1)}`,
+    `q2 = ${fmtPy(v.q2)}`,
+    `c = ${fmtPy(v.c)}      # a point: the last coordinate is 1`,
+    `alpha = ${v.alpha}`,
+    "",
+    ...ROWS.map((r) => `print(${r.py})`),
+  ].join("\n");
+  $id("curl-code").firstChild.textContent = ROWS.map((r) =>
+    `curl -s -X POST ${host}/api/v1/${r.op.replace(".", "/")} \\\n  -H 'Content-Type: application/json' \\\n  -d '${JSON.stringify(r.args(v))}'`,
+  ).join("\n\n");
+}
+
+$id("grade-code").firstChild.textContent = `import json, urllib.request
+
+BASE = "${location.origin}/api/v1"
+SEED, N = 2024, 10
+
+def my_multiply(a, b):
+    """Your implementation of the book's product [w1 w2 - c1.c2, w1 c2 + w2 c1 + c1 x c2]."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return [w1*w2 - x1*x2 - y1*y2 - z1*z2,
+            w1*x2 + x1*w2 + y1*z2 - z1*y2,
+            w1*y2 - x1*z2 + y1*w2 + z1*x2,
+            w1*z2 + x1*y2 - y1*x2 + z1*w2]
+
+cases = json.load(urllib.request.urlopen(f"{BASE}/grade/multiply/cases?seed={SEED}&n={N}"))["cases"]
+answers = [{"id": c["id"], "output": my_multiply(**c["input"])} for c in cases]
+req = urllib.request.Request(f"{BASE}/grade/multiply", method="POST",
+                             data=json.dumps({"seed": SEED, "n": N, "answers": answers}).encode(),
+                             headers={"Content-Type": "application/json"})
+report = json.load(urllib.request.urlopen(req))
+print(report["score"], "/", report["max_score"])
+for case in report["cases"]:
+    if not case["passed"]:
+        print(case["id"], case["message"])`;
+
+for (const b of document.querySelectorAll("button.copy")) {
+  b.addEventListener("click", async () => {
+    const text = $id(b.dataset.copy).textContent;
+    const say = $id("copy-status");
+    try {
+      await navigator.clipboard.writeText(text);
+      say.textContent = "Copied.";
+    } catch {
+      // No clipboard permission (a plain http page, or a locked-down browser):
+      // select the text so Ctrl+C copies it.
+      const range = document.createRange();
+      range.selectNodeContents($id(b.dataset.copy));
+      const sel = getSelection();
+      sel.removeAllRanges();
+      sel.addRange(range);
+      say.textContent = "Selected: press Ctrl+C (⌘C) to copy.";
+    }
+  });
+}
+
+for (const k of Object.keys(FIELDS)) {
+  const el = $id(`in-${k}`);
+  el.value = getStr(k, el.value);
+  el.addEventListener("change", () => run().catch((e) => { $id("code-status").textContent = e.message; }));
+}
+$id("run").addEventListener("click", () => run().catch((e) => { $id("code-status").textContent = e.message; }));
+run().catch((e) => { $id("code-status").textContent = e.message; });
