@@ -43,14 +43,12 @@ MAX_PIXEL = 1e6
 #: Device pixel ratios outside this range are refused.
 DPR_RANGE = (0.25, 8.0)
 
-# Close codes the server uses (RFC 6455 section 7.4.1); see docs/view-protocol.md.
-CLOSE_NORMAL = 1000
-CLOSE_GOING_AWAY = 1001  # server shutting down
-CLOSE_UNSUPPORTED = 1003  # not used: a binary message gets an error reply instead
-CLOSE_POLICY = 1008  # Origin not allowed, or more messages per second than allowed
+# Close codes of this endpoint (RFC 6455 section 7.4.1); see docs/view-protocol.md.
+# The guard in server/security.py adds 1008 (too many messages per second),
+# 1013 (too many live views on this process) and HTTP 403 (wrong Origin).
+CLOSE_POLICY = 1008  # more messages waiting than MAX_PENDING: the client floods a stuck server
 CLOSE_TOO_BIG = 1009  # a message larger than settings.ws_max_message_bytes
 CLOSE_INTERNAL = 1011  # a bug: the server logged it
-CLOSE_TRY_AGAIN = 1013  # too many view connections on this process
 
 
 class ProtocolError(ValueError):

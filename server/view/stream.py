@@ -2,7 +2,7 @@
 
 Two tasks per connection share one ``ViewSession``:
 
-- the *receiver* reads client messages, checks their size and rate, parses
+- the *receiver* reads client messages, checks their size, parses
   them (``protocol.parse``) and appends them to ``pending``; it never waits
   for a frame, so input is never held up behind rendering;
 - the *worker* takes everything pending as one batch, applies it to the
@@ -59,24 +59,6 @@ class Disconnected(Exception):
     """The client went away while we were sending."""
 
 
-class RateLimit:
-    """A token bucket: ``rate`` messages per second on average, bursts up to ``rate``."""
-
-    def __init__(self, rate: float):
-        self.rate = float(rate)
-        self.tokens = float(rate)
-        self.last = time.monotonic()
-
-    def take(self) -> bool:
-        now = time.monotonic()
-        self.tokens = min(self.rate, self.tokens + (now - self.last) * self.rate)
-        self.last = now
-        if self.tokens >= 1:
-            self.tokens -= 1
-            return True
-        return False
-
-
 class ViewStream:
     """One WebSocket connection of the live view (``run()`` until it ends)."""
 
@@ -90,7 +72,6 @@ class ViewStream:
         self.wake = asyncio.Event()
         self.still_due: float | None = None
         self.shown = None  # the snapshot of the last still sent
-        self.rate = RateLimit(settings.ws_max_messages_per_s)
 
     # ------------------------------------------------------------- main
 
@@ -144,9 +125,6 @@ class ViewStream:
                 size = len(text.encode("utf-8")) if text is not None else len(data or b"")
                 if size > limit:
                     return (protocol.CLOSE_TOO_BIG, f"message of {size} bytes; the limit is {limit}")
-                if not self.rate.take():
-                    return (protocol.CLOSE_POLICY,
-                            f"more than {self.settings.ws_max_messages_per_s} messages per second")
                 if len(self.pending) >= MAX_PENDING:
                     return (protocol.CLOSE_POLICY, "too many messages waiting; slow down")
                 if text is None:

@@ -1,0 +1,344 @@
+"""The live view's WebSocket protocol (docs/view-protocol.md), spoken by a plain client.
+
+A real uvicorn server (the ``live_server`` fixture) and the ``websockets``
+client: every expected state is computed here with ``quat_core.scene`` from
+the same pixels the client sends, so the server must apply the course's
+motion rules in order, keep each connection's scene to itself, and survive
+whatever a client sends.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import time
+
+import pytest
+from PIL import Image
+from websockets.exceptions import ConnectionClosed, InvalidStatus
+from websockets.sync.client import connect
+
+from quat_core import scene
+from server.settings import Settings
+
+from .conftest import need
+
+PNG = b"\x89PNG\r\n\x1a\n"
+JPEG = b"\xff\xd8"
+W, H = 320, 240
+
+
+def open_ws(url, **kw):
+    """A plain client connection (websockets >= 17 asks for legacy=True to return one directly)."""
+    kw.setdefault("proxy", None)
+    try:
+        return connect(url, legacy=True, **kw)
+    except TypeError:  # websockets < 17: no such flag, and no warning
+        return connect(url, **kw)
+
+
+class Client:
+    """A view client: sends messages with increasing ids, reads replies with their images."""
+
+    def __init__(self, url, **kw):
+        self.ws = open_ws(url + "/api/v1/view", compression=None, **kw)
+        self.next_id = 1
+        self.hello = json.loads(self.ws.recv(timeout=10))
+
+    def send(self, **message) -> int:
+        message["id"] = self.next_id
+        self.next_id += 1
+        self.ws.send(json.dumps(message))
+        return message["id"]
+
+    def read(self, timeout=10):
+        """The next reply as (message, image bytes or None)."""
+        reply = json.loads(self.ws.recv(timeout=timeout))
+        image = None
+        if reply.get("type") == "state" and reply.get("image"):
+            image = self.ws.recv(timeout=timeout)
+            assert isinstance(image, bytes)
+        return reply, image
+
+    def until(self, pred, timeout=10):
+        """Read replies until ``pred(reply, image)``; return that one."""
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            assert left > 0, "the expected reply did not come"
+            reply, image = self.read(timeout=left)
+            if pred(reply, image):
+                return reply, image
+
+    def state_for(self, ident, timeout=10):
+        """The first state reply that includes message ``ident`` (replies carry the last id applied)."""
+        return self.until(lambda r, i: r["type"] == "state" and (r["input"] or 0) >= ident, timeout)
+
+    def close(self):
+        self.ws.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+@pytest.fixture()
+def view(live_server):
+    with Client(live_server.ws_url) as c:
+        c.send(type="viewport", width=W, height=H, dpr=1)
+        first, image = c.until(lambda r, i: r["type"] == "state")
+        need(first["image"] is not None,
+             f"the renderer is not available: {first.get('render_error')}")
+        yield c
+
+
+def expected_after(drags, state=None, width=W, height=H):
+    """The state quat_core gives for these drags of one gesture (the scale of its first event kept)."""
+    state = state or scene.default_state()
+    scale = None
+    for button, a, b in drags:
+        result = scene.drag(state, width, height, button, a, b, translation_scale=scale)
+        if scale is None and result.motion is not None:
+            scale = result.motion.translation_scale
+        state = result.state
+    return scene.state_to_dict(state)
+
+
+def close(a, b, tol=1e-12):
+    """Two JSON states equal, numbers within tol."""
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(close(a[k], b[k], tol) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(close(x, y, tol) for x, y in zip(a, b))
+    if isinstance(a, float) or isinstance(b, float):
+        return math.isclose(a, b, rel_tol=0, abs_tol=tol)
+    return a == b
+
+
+# ---------------------------------------------------------------- the basics
+
+def test_hello_then_a_png_still_of_the_initial_scene_at_the_viewport_size(view, live_server):
+    assert view.hello["type"] == "hello" and view.hello["protocol"] == 1
+    assert view.hello["limits"]["max_message_bytes"] == Settings().ws_max_message_bytes
+    view.send(type="viewport", width=200, height=150, dpr=2)
+    reply, image = view.until(lambda r, i: r["type"] == "state" and r["image"])
+    assert reply["state"] == scene.state_to_dict(scene.default_state())
+    assert reply["mode"] == scene.describe(scene.default_state())
+    assert reply["image"]["still"] and reply["image"]["format"] == "png"
+    assert image.startswith(PNG)
+    assert Image.open(io.BytesIO(image)).size == (400, 300)  # device pixels: CSS size x dpr
+
+
+def test_render_size_is_capped_at_the_max_side_keeping_the_aspect(view):
+    view.send(type="viewport", width=3000, height=1500, dpr=1)
+    reply, image = view.until(lambda r, i: r["type"] == "state" and r["image"])
+    side = view.hello["limits"]["max_side"]
+    assert (reply["image"]["width"], reply["image"]["height"]) == (side, side // 2)
+    assert Image.open(io.BytesIO(image)).size == (side, side // 2)
+
+
+@pytest.mark.parametrize("button", ["left", "right", "middle"])
+def test_a_drag_moves_the_object_as_quat_core_says(view, button):
+    drags = [(button, [160, 120], [171, 113]), (button, [171, 113], [185, 104]), (button, [185, 104], [190, 130])]
+    view.send(type="down", button=button, at=[160, 120])
+    for b, a, c in drags:
+        last = view.send(type="drag", button=b, **{"from": a, "to": c})
+    reply, _ = view.state_for(last)
+    assert close(reply["state"], expected_after(drags))
+    assert reply["state"]["cube1"] != scene.state_to_dict(scene.default_state())["cube1"]
+
+
+def test_moving_frames_are_jpeg_and_the_still_after_release_is_png_of_the_same_state(view):
+    ident = view.send(type="drag", button="left", **{"from": [100, 100], "to": [120, 90]})
+    moving, image = view.state_for(ident)
+    assert moving["image"] == {**moving["image"], "format": "jpeg", "still": False}
+    assert image.startswith(JPEG)
+    up = view.send(type="up")
+    still, image = view.state_for(up)
+    assert still["image"]["still"] and still["image"]["format"] == "png" and image.startswith(PNG)
+    assert still["state"] == moving["state"]
+    assert Image.open(io.BytesIO(image)).size == (W, H)
+
+
+def test_a_still_follows_when_input_stops_even_without_release(view):
+    ident = view.send(type="drag", button="left", **{"from": [100, 100], "to": [110, 95]})
+    moving, _ = view.state_for(ident)
+    assert not moving["image"]["still"]
+    still, image = view.read(timeout=5)  # nothing sent: the server's idle timer makes the still
+    assert still["image"]["still"] and image.startswith(PNG) and still["state"] == moving["state"]
+
+
+def test_z_translation_keeps_the_scale_of_its_first_event(view):
+    drags = [("middle", [160, 120], [160, 60]), ("middle", [160, 60], [160, 10]), ("middle", [160, 10], [160, 0])]
+    expected = expected_after(drags)
+    # The scale matters here: recomputing it at each event gives a different cube.
+    naive = scene.default_state()
+    for b, a, c in drags:
+        naive = scene.drag(naive, W, H, b, a, c).state
+    assert not close(expected, scene.state_to_dict(naive), 1e-6)
+    view.send(type="down", button="middle", at=[160, 120])
+    for b, a, c in drags:
+        last = view.send(type="drag", button=b, **{"from": a, "to": c})
+    reply, _ = view.state_for(last)
+    assert close(reply["state"], expected)
+
+
+def test_a_new_gesture_starts_a_new_scale(view):
+    first = [("middle", [160, 120], [160, 40])]
+    second = [("middle", [160, 120], [160, 100])]
+    view.send(type="down", button="middle", at=[160, 120])
+    view.send(type="drag", button="middle", **{"from": [160, 120], "to": [160, 40]})
+    view.send(type="up")
+    view.send(type="down", button="middle", at=[160, 120])
+    last = view.send(type="drag", button="middle", **{"from": [160, 120], "to": [160, 100]})
+    reply, _ = view.state_for(last)
+    after_first = scene.state_from_dict(expected_after(first))
+    assert close(reply["state"], expected_after(second, state=after_first))
+
+
+def test_keys_change_the_state_as_quat_core_key_does(view):
+    state = scene.default_state()
+    for k in "vvomaov":
+        ident = view.send(type="key", key=k)
+        state, message = scene.key(state, k)
+        reply, image = view.state_for(ident)
+        assert reply["state"] == scene.state_to_dict(state)
+        assert reply["message"] == message and reply["mode"] == scene.describe(state)
+        assert reply["image"]["still"]  # a key is not a motion: straight to the still
+
+
+def test_the_sky_cannot_move_while_the_eye_is_a_cube(view):
+    state = scene.default_state()
+    for k in "voo":  # eye: cube 1; object: cube 2, then the sky
+        last = view.send(type="key", key=k)
+        state, _ = scene.key(state, k)
+    assert (state.eye, state.object) == ("cube1", "sky")
+    view.state_for(last)
+    ident = view.send(type="drag", button="left", **{"from": [100, 100], "to": [150, 130]})
+    reply, image = view.state_for(ident)
+    refused = scene.drag(state, W, H, "left", [100, 100], [150, 130])
+    assert refused.motion is None
+    assert reply["state"] == scene.state_to_dict(state)
+    assert reply["message"] == refused.message and "cannot" in reply["message"]
+    assert reply["frames"]["a"] is None
+
+
+def test_frames_report_the_object_eye_aux_frame_and_modelview(view):
+    from quat_core import rbt
+    from quat_core.motion import MODES
+
+    ident = view.send(type="drag", button="left", **{"from": [100, 100], "to": [140, 80]})
+    reply, _ = view.state_for(ident)
+    s = scene.state_from_dict(reply["state"])
+    o, e = s.cube1, s.sky
+    f = reply["frames"]
+    assert f["object"]["name"] == "cube1" and f["eye"]["name"] == "sky"
+    assert close(f["object"]["rbt"], {"t": list(o.t), "r": list(o.r)})
+    assert close(f["a"], {"t": list(o.t), "r": list(e.r)})  # mixed_frame(O, E) = (O.t, E.r)
+    a = MODES["arcball_on_object"].aux(o, e)
+    assert close(f["a"], {"t": list(a.t), "r": list(a.r)})
+    modelview = rbt.to_matrix(rbt.multiply(rbt.inverse(e), o))
+    assert close(f["modelview"], [[float(c) for c in row] for row in modelview])
+
+
+def test_set_state_and_reset(view):
+    state = scene.state_from_dict(expected_after([("right", [10, 10], [60, 30])]))
+    state, _ = scene.key(state, "a")
+    ident = view.send(type="state", state=scene.state_to_dict(state))
+    reply, _ = view.state_for(ident)
+    assert reply["state"] == scene.state_to_dict(state)
+    ident = view.send(type="reset")
+    reply, _ = view.state_for(ident)
+    assert reply["state"] == scene.state_to_dict(scene.default_state())
+
+
+# ---------------------------------------------------------------- flow control
+
+def test_fast_input_is_merged_into_few_frames_and_applied_in_order(view):
+    drags = [("left", [100 + 3 * i, 100 + i], [103 + 3 * i, 101 + i]) for i in range(40)]
+    for b, a, c in drags:  # as fast as the socket takes them, reading nothing meanwhile
+        last = view.send(type="drag", button=b, **{"from": a, "to": c})
+    frames = 0
+    while True:
+        reply, image = view.read()
+        frames += image is not None
+        if reply["type"] == "state" and reply["input"] == last:
+            break
+    assert close(reply["state"], expected_after(drags))
+    assert frames < len(drags) / 2, f"{frames} frames for {len(drags)} drags: input was not merged"
+
+
+def test_two_connections_keep_their_own_scenes(view, live_server):
+    with Client(live_server.ws_url) as other:
+        other.send(type="viewport", width=W, height=H, dpr=1)
+        ident = view.send(type="drag", button="left", **{"from": [100, 100], "to": [160, 140]})
+        moved, _ = view.state_for(ident)
+        ident = other.send(type="key", key="v")
+        reply, _ = other.state_for(ident)
+        assert reply["state"] == scene.state_to_dict(scene.key(scene.default_state(), "v")[0])
+        ident = view.send(type="still")
+        mine, _ = view.state_for(ident)
+        assert mine["state"] == moved["state"] and mine["state"]["eye"] == "sky"
+
+
+# ---------------------------------------------------------------- bad input
+
+NOT_UNIT = {**scene.state_to_dict(scene.default_state()), "cube1": {"t": [0, 0, 0], "r": [1, 1, 0, 0]}}
+
+BAD = [
+    ("not json", "invalid_json"),
+    ("[1, 2]", "bad_message"),
+    ('{"no": "type"}', "unknown_type"),
+    ('{"type": "fly"}', "unknown_type"),
+    ('{"type": "drag", "button": "left", "from": [1, 2]}', "bad_message"),
+    ('{"type": "drag", "button": "up", "from": [1, 2], "to": [3, 4]}', "bad_message"),
+    ('{"type": "drag", "button": "left", "from": [NaN, 2], "to": [3, 4]}', "finite_number"),
+    ('{"type": "drag", "button": "left", "from": [1, 2, 3], "to": [3, 4]}', "bad_message"),
+    ('{"type": "drag", "button": "left", "from": ["1", 2], "to": [3, 4]}', "bad_message"),
+    ('{"type": "drag", "button": "left", "from": [1e300, 2], "to": [3, 4]}', "out_of_range"),
+    ('{"type": "key", "key": "x"}', "bad_message"),
+    ('{"type": "key", "key": "v", "extra": 1}', "bad_message"),
+    ('{"type": "viewport", "width": 0, "height": 10}', "out_of_range"),
+    ('{"type": "viewport", "width": 10.5, "height": 10}', "bad_message"),
+    ('{"type": "viewport", "width": 10, "height": 10, "dpr": 100}', "out_of_range"),
+    ('{"type": "key", "key": "v", "id": -1}', "bad_message"),
+    ('{"type": "state", "state": 5}', "bad_message"),
+    (json.dumps({"type": "state", "state": NOT_UNIT}), "not_unit"),
+    (json.dumps({"type": "state", "state": {**NOT_UNIT, "cube1": {"t": [0, 0, 0], "r": [1, 0, 0, 0]}, "version": 2}}),
+     "out_of_range"),
+    ("[" * 100000, "invalid_json"),  # deep nesting: no RecursionError escapes
+    (b"\x00\x01binary", "bad_message"),
+]
+
+
+@pytest.mark.parametrize("text,error_type", BAD, ids=[str(i) for i in range(len(BAD))])
+def test_a_malformed_message_gets_an_error_and_the_connection_survives(view, text, error_type):
+    if len(text) > 65536:
+        text = text[:60000]
+    view.ws.send(text)
+    reply, _ = view.until(lambda r, i: r["type"] == "error")
+    assert reply["error"]["type"] == error_type and reply["error"]["msg"]
+    ident = view.send(type="key", key="v")
+    reply, _ = view.state_for(ident)
+    assert reply["state"]["eye"] == "cube1"  # the state was not touched by the bad message
+
+
+def test_an_oversized_message_closes_with_1009_and_others_keep_being_served(view, live_server):
+    with Client(live_server.ws_url) as big:
+        big.ws.send(json.dumps({"type": "key", "key": "v", "pad": "x" * 70000}))
+        with pytest.raises(ConnectionClosed) as closed:
+            while True:
+                big.read(timeout=10)
+        assert closed.value.rcvd.code == 1009 and "limit" in closed.value.rcvd.reason
+    ident = view.send(type="key", key="o")
+    reply, _ = view.state_for(ident)
+    assert reply["state"]["object"] == "cube2"
+
+
+def test_a_websocket_to_an_unknown_path_is_closed_not_crashed(live_server):
+    with pytest.raises((InvalidStatus, ConnectionClosed)):
+        ws = open_ws(live_server.ws_url + "/nothing-here")
+        ws.recv(timeout=5)
