@@ -90,6 +90,44 @@ class _Np:
         out = np.stack(cells, axis=-1)
         return out.reshape(out.shape[:-1] + (n, m))
 
+    @staticmethod
+    def map(body, *args):
+        """``join(body(*groups))`` over arrays, a block of elements at a time.
+
+        Each argument is ``(array, n)``: an array of shape ``(..., n)`` split
+        into its n components (``n = 0``: an array of shape ``(...)`` passed
+        whole), or ``(float, None)`` passed as it is. The batch shapes
+        broadcast. Large batches run in blocks of ``CHUNK`` elements: each
+        ufunc in ``body`` then works on contiguous data that stays in the CPU
+        cache, instead of streaming a fresh full-size temporary through memory
+        for every ``+`` and ``*`` (two to three times faster at N = 10^6).
+        Returns an array of shape ``(..., k)`` for the k results of body.
+        """
+        shape = np.broadcast_shapes(*(a.shape[:-1] if n else a.shape
+                                      for a, n in args if n is not None))
+        total = math.prod(shape)
+        if total <= CHUNK:
+            return NP.join(body(*(a if n is None else tuple(np.moveaxis(a, -1, 0)) if n else a
+                                  for a, n in args)))
+        flat = []
+        for a, n in args:
+            if n is not None:
+                a = np.broadcast_to(a, shape + ((n,) if n else ())).reshape((total, n) if n else total)
+            flat.append((a, n))
+        out = None
+        for i in range(0, total, CHUNK):
+            j = min(i + CHUNK, total)
+            res = body(*(a if n is None else tuple(a[i:j].T.copy()) if n else a[i:j]
+                         for a, n in flat))
+            if out is None:
+                out = np.empty((total, len(res)))
+            for k, r in enumerate(res):
+                out[i:j, k] = r
+        return out.reshape(shape + (out.shape[-1],))
+
+
+#: Elements per block in NP.map: small enough that a block's temporaries stay in cache.
+CHUNK = 8192
 
 PY = _Py()
 NP = _Np()
@@ -162,6 +200,17 @@ def scalar(value, name: str, xp):
     return f
 
 
+def matrix_array(value, name: str, sizes=(3, 4)):
+    """(array of shape (..., n, n) of finite floats, n) for n in sizes."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim < 2 or arr.shape[-1] != arr.shape[-2] or arr.shape[-1] not in sizes:
+        shapes = " or ".join(f"(..., {n}, {n})" for n in sizes)
+        raise ShapeError(f"{name} must have shape {shapes}, got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise NonFiniteError(f"{name} contains NaN or infinity; give finite numbers")
+    return arr, arr.shape[-1]
+
+
 def matrix_cells(value, name: str, xp, sizes=(3, 4)) -> tuple:
     """Rows of a 3x3 or 4x4 matrix, each a tuple of components, plus its size."""
     if xp is PY:
@@ -172,10 +221,5 @@ def matrix_cells(value, name: str, xp, sizes=(3, 4)) -> tuple:
         if n not in sizes:
             raise ShapeError(f"{name} must be 3x3 or 4x4, got {n} rows")
         return tuple(_single(row, n, f"{name} row {i}") for i, row in enumerate(value)), n
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim < 2 or arr.shape[-1] != arr.shape[-2] or arr.shape[-1] not in sizes:
-        raise ShapeError(f"{name} must have shape (..., 3, 3) or (..., 4, 4), got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise NonFiniteError(f"{name} contains NaN or infinity; give finite numbers")
-    n = arr.shape[-1]
+    arr, n = matrix_array(value, name, sizes)
     return tuple(tuple(arr[..., i, j] for j in range(n)) for i in range(n)), n

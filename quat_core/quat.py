@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from ._num import PY, backend, components, matrix_cells, scalar
+from ._num import NP, PY, _array, _single, backend, components, matrix_array, matrix_cells, scalar
 from .errors import NotRotationError, NotUnitError, OutOfRangeError, UndefinedAxisError, ZeroNormError
 
 #: ``|q| <= ZERO_NORM`` counts as zero (the course's ``norm2 <= 1e-16``).
@@ -156,6 +156,18 @@ def _matrix3(q):
             (xz - wy, yz + wx, 1.0 - xx - yy))
 
 
+# ---------------------------------------------------------------- arguments for NP.map
+
+def _q(value, name, n=4):
+    """(validated array, n): an argument of NP.map split into n components."""
+    return _array(value, n, name), n
+
+
+def _s(value):
+    """A scalar parameter as an NP.map argument: per-element array, or one float."""
+    return (value, 0) if hasattr(value, "shape") else (value, None)
+
+
 # ---------------------------------------------------------------- basics
 
 def multiply(a, b):
@@ -164,8 +176,9 @@ def multiply(a, b):
     ``[w1, c1][w2, c2] = [w1 w2 - c1.c2, w1 c2 + w2 c1 + c1 x c2]``. Not
     commutative: ``multiply(i, j) = k`` but ``multiply(j, i) = -k``.
     """
-    xp = backend(a, b)
-    return xp.join(_mul(components(a, 4, "a", xp), components(b, 4, "b", xp)))
+    if backend(a, b) is PY:
+        return _mul(_single(a, 4, "a"), _single(b, 4, "b"))
+    return NP.map(_mul, _q(a, "a"), _q(b, "b"))
 
 
 def conjugate(q):
@@ -184,9 +197,9 @@ def norm(q):
 
 def normalize(q):
     """``q / |q|``. Raises ZeroNormError when ``|q| <= 1e-8``."""
-    xp = backend(q)
-    q = components(q, 4, "q", xp)
-    return xp.join(_normalize(q, "q", xp))
+    if backend(q) is PY:
+        return _normalize(_single(q, 4, "q"), "q", PY)
+    return NP.map(lambda c: _normalize(c, "q", NP), _q(q, "q"))
 
 
 def inverse(q):
@@ -195,9 +208,9 @@ def inverse(q):
     For a unit quaternion this is the conjugate ``[cos(theta/2), -sin(theta/2) k]``.
     Raises ZeroNormError for a zero quaternion.
     """
-    xp = backend(q)
-    q = components(q, 4, "q", xp)
-    return xp.join(_inv(q, "q", xp))
+    if backend(q) is PY:
+        return _inv(_single(q, 4, "q"), "q", PY)
+    return NP.map(lambda c: _inv(c, "q", NP), _q(q, "q"))
 
 
 def cn(q):
@@ -218,11 +231,14 @@ def apply(q, c):
     be unit (the inverse cancels its length); ``w = 0`` is a vector, ``w = 1``
     a point, and a rotation moves both alike.
     """
-    xp = backend(q, c)
-    q = components(q, 4, "q", xp)
-    c = components(c, 4, "v", xp)
+    if backend(q, c) is PY:
+        return _apply(_single(q, 4, "q"), _single(c, 4, "v"), PY)
+    return NP.map(lambda u, v: _apply(u, v, NP), _q(q, "q"), _q(c, "v"))
+
+
+def _apply(q, c, xp):
     _check_nonzero(_norm2(q), "q", xp)
-    return xp.join(_rotate(q, c[:3]) + (c[3],))
+    return _rotate(q, c[:3]) + (c[3],)
 
 
 # ---------------------------------------------------------------- making rotations
@@ -305,12 +321,19 @@ def to_matrix(q):
 
     Any non-zero q is accepted; ``q`` and ``-q`` give the same matrix.
     """
-    xp = backend(q)
-    q = components(q, 4, "q", xp)
-    _check_nonzero(_norm2(q), "q", xp)
-    r = _matrix3(q)
-    z = 0.0 * q[0]
-    return xp.join_matrix((r[0] + (z,), r[1] + (z,), r[2] + (z,), (z, z, z, z + 1.0)))
+    if backend(q) is PY:
+        q = _single(q, 4, "q")
+        _check_nonzero(_norm2(q), "q", PY)
+        r = _matrix3(q)
+        return (r[0] + (0.0,), r[1] + (0.0,), r[2] + (0.0,), (0.0, 0.0, 0.0, 1.0))
+    arr = _array(q, 4, "q")
+
+    def cells(q):
+        _check_nonzero(_norm2(q), "q", NP)
+        r = _matrix3(q)
+        return r[0] + (0.0,) + r[1] + (0.0,) + r[2] + (0.0, 0.0, 0.0, 0.0, 1.0)
+
+    return NP.map(cells, (arr, 4)).reshape(arr.shape[:-1] + (4, 4))
 
 
 def rotation_error(m, xp):
@@ -318,9 +341,9 @@ def rotation_error(m, xp):
     r = [row[:3] for row in m[:3]]
     err = 0.0 * r[0][0]
     for i in range(3):
-        for j in range(3):
-            d = r[0][i] * r[0][j] + r[1][i] * r[1][j] + r[2][i] * r[2][j] - (1.0 if i == j else 0.0)
-            err = xp.fmax(err, xp.abs(d))
+        for j in range(i, 3):  # R^T R is symmetric: 6 entries are all of it
+            d = r[0][i] * r[0][j] + r[1][i] * r[1][j] + r[2][i] * r[2][j]
+            err = xp.fmax(err, xp.abs(d - 1.0 if i == j else d))
     det = (r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
            - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
            + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]))
@@ -351,38 +374,43 @@ def from_matrix(m):
     (a 180-degree turn) the first of x, y, z with magnitude > 1e-12 is positive.
     Raises NotRotationError for anything that is not a rotation.
     """
-    xp = backend(m)
-    rows, n = matrix_cells(m, "matrix", xp)
-    check_rotation(rows, n, "matrix", xp)
+    if backend(m) is PY:
+        rows, n = matrix_cells(m, "matrix", PY)
+        check_rotation(rows, n, "matrix", PY)
+        return _from_rows(rows, PY)
+    arr, n = matrix_array(m, "matrix")
+
+    def body(cells):
+        rows = tuple(cells[i * n:(i + 1) * n] for i in range(n))
+        check_rotation(rows, n, "matrix", NP)
+        return _from_rows(rows, NP)
+
+    return NP.map(body, (arr.reshape(arr.shape[:-2] + (n * n,)), n * n))
+
+
+def _from_rows(rows, xp):
+    """Shepperd's method on the rows of a rotation matrix."""
     (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (r[:3] for r in rows[:3])
     t = m00 + m11 + m22
-    cands = (1.0 + t, 1.0 + 2.0 * m00 - t, 1.0 + 2.0 * m11 - t, 1.0 + 2.0 * m22 - t)
-
-    def by(i, big):
-        # big = 4 * (component i)^2; the other three from off-diagonal sums.
-        r = xp.sqrt(xp.fmax(big, 0.0))  # = 2 |component i|
-        h = 0.5 * r
-        f = 0.5 / xp.where(r == 0, 1.0, r)  # 1 / (4 * component i)
-        if i == 0:
-            return (h, (m21 - m12) * f, (m02 - m20) * f, (m10 - m01) * f)
-        if i == 1:
-            return ((m21 - m12) * f, h, (m01 + m10) * f, (m02 + m20) * f)
-        if i == 2:
-            return ((m02 - m20) * f, (m01 + m10) * f, h, (m12 + m21) * f)
-        return ((m10 - m01) * f, (m02 + m20) * f, (m12 + m21) * f, h)
-
+    # K[i][j] = 4 q_i q_j for q = (w, x, y, z): the diagonal from the trace, the rest
+    # from sums and differences of opposite off-diagonal entries.
+    c0, c1, c2, c3 = 1.0 + t, 1.0 + 2.0 * m00 - t, 1.0 + 2.0 * m11 - t, 1.0 + 2.0 * m22 - t
+    d0, d1, d2 = m21 - m12, m02 - m20, m10 - m01  # 4wx, 4wy, 4wz
+    s0, s1, s2 = m01 + m10, m02 + m20, m12 + m21  # 4xy, 4xz, 4yz
+    k = ((c0, d0, d1, d2), (d0, c1, s0, s1), (d1, s0, c2, s2), (d2, s1, s2, c3))
+    # Row i of K divided by 2 sqrt(K_ii) = 4 |q_i| is q (times the sign of q_i), and it is
+    # accurate for the row with the largest diagonal: K_ii >= 1 there, since sum K_ii = 4.
     if xp is PY:
-        i = max(range(4), key=lambda k: cands[k])
-        q = by(i, cands[i])
+        row = k[max(range(4), key=(c0, c1, c2, c3).__getitem__)]
+        big = max(c0, c1, c2, c3)
     else:
-        import numpy as np
-        best = np.argmax(np.stack(np.broadcast_arrays(*cands)), axis=0)
-        q = [0.0] * 4
-        for i in range(4):
-            qi = by(i, cands[i])
-            q = [np.where(best == i, qi[k], q[k]) for k in range(4)]
-    q = _normalize(tuple(q), "matrix", xp)
-    return xp.join(_canonical_sign(q, xp))
+        row, big = k[0], c0
+        for i in (1, 2, 3):
+            take = k[i][i] > big
+            row = tuple(xp.where(take, u, v) for u, v in zip(k[i], row))
+            big = xp.fmax(big, k[i][i])
+    q = _scale(row, 0.5 / xp.sqrt(big))
+    return _canonical_sign(_normalize(q, "matrix", xp), xp)
 
 
 def _canonical_sign(q, xp, eps=1e-12):
@@ -408,10 +436,15 @@ def pow(q, alpha):  # noqa: A001 - the book's name
     not pick the short way: apply ``cn`` first for that.
     """
     xp = backend(q, alpha)
-    q = components(q, 4, "q", xp)
     a = scalar(alpha, "alpha", xp)
+    if xp is PY:
+        return _pow_checked(_single(q, 4, "q"), a, PY)
+    return NP.map(lambda c, s: _pow_checked(c, s, NP), _q(q, "q"), _s(a))
+
+
+def _pow_checked(q, a, xp):
     _check_unit(q, "q", xp)
-    return xp.join(_pow(q, a, "q", xp))
+    return _pow(q, a, "q", xp)
 
 
 def _slerp_power(q0, q1, a, xp):
@@ -446,17 +479,23 @@ def slerp(q0, q1, alpha, method: str = "power"):
     ``q0.q1 < 0``; it gives the same result, sign included (near W = 0 it
     falls back to lerp + normalize). alpha may lie outside [0, 1].
     """
-    xp = backend(q0, q1, alpha)
-    a0 = components(q0, 4, "q0", xp)
-    a1 = components(q1, 4, "q1", xp)
-    a = scalar(alpha, "alpha", xp)
-    _check_unit(a0, "q0", xp)
-    _check_unit(a1, "q1", xp)
     if method == "power":
-        return xp.join(_slerp_power(a0, a1, a, xp))
-    if method == "formula":
-        return xp.join(_slerp_formula(a0, a1, a, xp))
-    raise OutOfRangeError(f'method must be "power" or "formula", got {method!r}')
+        how = _slerp_power
+    elif method == "formula":
+        how = _slerp_formula
+    else:
+        raise OutOfRangeError(f'method must be "power" or "formula", got {method!r}')
+    xp = backend(q0, q1, alpha)
+    a = scalar(alpha, "alpha", xp)
+
+    def body(a0, a1, s):
+        _check_unit(a0, "q0", xp)
+        _check_unit(a1, "q1", xp)
+        return how(a0, a1, s, xp)
+
+    if xp is PY:
+        return body(_single(q0, 4, "q0"), _single(q1, 4, "q1"), a)
+    return NP.map(body, _q(q0, "q0"), _q(q1, "q1"), _s(a))
 
 
 def lerp(q0, q1, alpha, short_way: bool = True):
@@ -467,15 +506,19 @@ def lerp(q0, q1, alpha, short_way: bool = True):
     speed. Raises ZeroNormError where the blend passes through zero.
     """
     xp = backend(q0, q1, alpha)
-    a0 = components(q0, 4, "q0", xp)
-    a1 = components(q1, 4, "q1", xp)
     a = scalar(alpha, "alpha", xp)
-    _check_unit(a0, "q0", xp)
-    _check_unit(a1, "q1", xp)
-    if short_way:
-        a1 = _scale(a1, xp.where(_dot(a0, a1) < 0, -1.0, 1.0))
-    out = tuple((1.0 - a) * u + a * v for u, v in zip(a0, a1))
-    return xp.join(_normalize(out, "(1 - alpha) q0 + alpha q1", xp))
+
+    def body(a0, a1, s):
+        _check_unit(a0, "q0", xp)
+        _check_unit(a1, "q1", xp)
+        if short_way:
+            a1 = _scale(a1, xp.where(_dot(a0, a1) < 0, -1.0, 1.0))
+        out = tuple((1.0 - s) * u + s * v for u, v in zip(a0, a1))
+        return _normalize(out, "(1 - alpha) q0 + alpha q1", xp)
+
+    if xp is PY:
+        return body(_single(q0, 4, "q0"), _single(q1, 4, "q1"), a)
+    return NP.map(body, _q(q0, "q0"), _q(q1, "q1"), _s(a))
 
 
 def blend(quats, weights):

@@ -228,6 +228,7 @@ def test_pow_scales_the_angle_about_the_same_axis(q, a):
 @FAST
 @given(units, alpha, alpha)
 def test_pow_adds_exponents(q, a, b):
+    assume(any(q[1:]) or q[0] > 0)  # [-1, 0, 0, 0] has no axis (tested below)
     assert close(Q.multiply(Q.pow(q, a), Q.pow(q, b)), Q.pow(q, a + b), 1e-9)
 
 
@@ -562,3 +563,44 @@ def test_broadcasting():
     assert Q.pow(np.array(q1), alphas[:, None] * np.ones((1, 2))).shape == (7, 2, 4)
     assert Q.to_matrix(a).shape == (5, 1, 4, 4)
     assert Q.norm(a).shape == (5, 1)
+
+
+def test_large_arrays_run_in_blocks_with_the_same_results():
+    # Past quat_core._num.CHUNK elements the NP path works block by block; the answer
+    # must not change, including at block edges, under broadcasting, and for errors.
+    from quat_core import _num
+
+    n = 2 * _num.CHUNK + 123
+    rng = np.random.default_rng(11)
+    q0 = rng.normal(size=(n, 4))
+    q0 /= np.linalg.norm(q0, axis=-1, keepdims=True)
+    q1 = rng.normal(size=(n, 4))
+    q1 /= np.linalg.norm(q1, axis=-1, keepdims=True)
+    v = rng.normal(size=(n, 4))
+    a = rng.uniform(size=n)
+    pick = [0, _num.CHUNK - 1, _num.CHUNK, n - 1]
+    m = Q.to_matrix(q0)
+    assert m.shape == (n, 4, 4)
+    cases = [
+        (Q.multiply(q0, q1), lambda i: Q.multiply(q0[i].tolist(), q1[i].tolist())),
+        (Q.multiply(q0, Q.IDENTITY), lambda i: Q.multiply(q0[i].tolist(), Q.IDENTITY)),
+        (Q.apply(q0, v), lambda i: Q.apply(q0[i].tolist(), v[i].tolist())),
+        (m, lambda i: Q.to_matrix(q0[i].tolist())),
+        (Q.from_matrix(m), lambda i: Q.from_matrix(m[i].tolist())),
+        (Q.slerp(q0, q1, a), lambda i: Q.slerp(q0[i].tolist(), q1[i].tolist(), a[i])),
+        (Q.slerp(q0, q1, 0.25, method="formula"),
+         lambda i: Q.slerp(q0[i].tolist(), q1[i].tolist(), 0.25, method="formula")),
+        (Q.pow(Q.cn(q0), a), lambda i: Q.pow(Q.cn(q0[i].tolist()), a[i])),
+        (Q.inverse(q0), lambda i: Q.inverse(q0[i].tolist())),
+    ]
+    for got, one in cases:
+        assert got.shape[0] == n
+        for i in pick:
+            assert close(got[i], one(i), 1e-12)
+    assert close(Q.multiply(q0.reshape(n, 1, 4), q1[:2]).reshape(-1, 4)[-1],
+                 Q.multiply(q0[-1].tolist(), q1[1].tolist()), 1e-12)
+    bad = q0.copy()
+    bad[n - 5] *= 1.5
+    with pytest.raises(NotUnitError):
+        Q.slerp(bad, q1, 0.5)
+    assert np.array_equal(bad[:-5], q0[:-5])  # nothing written back
