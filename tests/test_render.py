@@ -84,6 +84,38 @@ def at(img, col_row):
     return img[r, c]
 
 
+# ------------------------------------------------------------ the draw list, without GL
+
+def test_normal_matrix_keeps_normals_perpendicular_to_the_surface():
+    """The inverse transpose N of M: for a tangent t and normal n (t.n = 0), (M t).(N n) = 0."""
+    from server.render.drawlist import normal_matrix
+
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        m = rng.normal(size=(3, 3))
+        n = rng.normal(size=3)
+        t = np.cross(n, rng.normal(size=3))  # perpendicular to n
+        assert abs(np.dot(m @ t, normal_matrix(m) @ n)) < 1e-9 * np.linalg.norm(m @ t) * np.linalg.norm(
+            normal_matrix(m) @ n) + 1e-12
+    singular = np.diag([0.0, 0.0, 1.0])  # matrix lerp halfway to a half turn about z
+    assert np.all(np.isfinite(normal_matrix(singular)))
+
+
+def test_scene_modelview_is_e_inverse_o():
+    from server.render.drawlist import scene_frame
+
+    state = S.state_from_dict(state_dict(sky=rbt_dict((1, 2, 5), Q.make_x_rotation(-15)),
+                                         cube2=rbt_dict((1, 0.5, -1), Q.make_z_rotation(40))))
+    frame = scene_frame(state, W, H)
+    (view,) = frame.views
+    cubes = [d for d in view.draws if d.mesh == "cube"]
+    want = np.array(rbt.to_matrix(rbt.multiply(rbt.inverse(state.sky), state.cube2)))
+    assert np.allclose(cubes[1].modelview, want)
+    assert np.allclose(view.projection, make_projection(60.0, W / H))
+    light = rbt.apply(rbt.inverse(state.sky), (*S.LIGHTS[0], 1.0))[:3]
+    assert np.allclose(view.lights[0], light)
+
+
 # ------------------------------------------------------------ format and size
 
 def test_png_has_the_requested_size_and_is_deterministic(rclient):
@@ -139,6 +171,25 @@ def test_nan_in_the_state_is_a_422(rclient):
             '"eye": "sky", "object": "cube1", "sky_frame": "world-sky"}, "width": 64, "height": 64}')
     reply = rclient.post("/api/v1/render", content=text, headers={"content-type": "application/json"})
     assert reply.status_code == 422
+
+
+def test_msaa_smooths_edges_and_can_be_turned_off(rclient):
+    state = state_dict(arcball=False)
+    smooth, sharp = render(rclient, state), render(rclient, state, msaa=False)
+    assert is_red(at(sharp, pixel_of(state, (-1, 0, 0))))
+    n_colours = [len(np.unique(img.reshape(-1, 3), axis=0)) for img in (smooth, sharp)]
+    assert n_colours[0] > n_colours[1]  # the blended edge pixels are new colours
+    assert np.mean(np.any(smooth != sharp, axis=-1)) < 0.1  # only edges differ
+
+
+def test_raw_rgb_from_the_service_is_top_down_and_matches_the_png(rclient):
+    svc = rclient.app.state.renderer
+    state = S.default_state()
+    raw = rclient.portal.call(lambda: svc.render(state, W, H, fmt="rgb"))
+    img = np.frombuffer(raw, np.uint8).reshape(H, W, 3)
+    assert tuple(img[0, 0]) == (128, 200, 255)  # the sky at the top
+    assert img[-1, 0, 1] > 2 * img[-1, 0, 0]  # the ground at the bottom
+    assert np.array_equal(img, render(rclient, state_dict()))
 
 
 # ------------------------------------------------------------ geometry against quat_core

@@ -70,14 +70,15 @@ def _font(size: int):
 
 def draw_labels(im: Image.Image, labels) -> None:
     """Draw each ``(x, y, text, max_width)`` in dark text on a light box, so it reads on any
-    panel; the font shrinks (down to 7 px) until the text fits ``max_width``."""
+    panel; one font size for all, shrunk (down to 7 px) until every text fits its ``max_width``."""
     draw = ImageDraw.Draw(im)
-    for x, y, text, max_width in labels:
-        size = max(7, min(15, im.height // 12))
+    size = max(7, min(15, im.height // 12))
+    font = _font(size)
+    while size > 7 and any(draw.multiline_textbbox((x, y), text, font=font)[2] - x > max_width
+                           for x, y, text, max_width in labels):
+        size -= 1
         font = _font(size)
-        while size > 7 and draw.multiline_textbbox((x, y), text, font=font)[2] - x > max_width:
-            size -= 1
-            font = _font(size)
+    for x, y, text, _ in labels:
         box = draw.multiline_textbbox((x, y), text, font=font)
         draw.rectangle((box[0] - 2, box[1] - 1, box[2] + 2, box[3] + 1), fill=(255, 255, 255))
         draw.multiline_text((x, y), text, fill=(20, 20, 30), font=font)

@@ -101,8 +101,10 @@ def _gl_matrix(m) -> bytes:
 class GLRenderer:
     """One EGL context, its meshes and framebuffers. Not thread-safe: one thread only."""
 
-    #: Framebuffer sets kept (least recently used dropped first).
+    #: Framebuffer sets kept per size, least recently used dropped first; at most this many
+    #: sizes and this many bytes (a 2048 x 2048 4x-MSAA set alone takes 160 MB).
     FRAMEBUFFER_CACHE = 6
+    FRAMEBUFFER_BUDGET_BYTES = 256 * 1024 * 1024
 
     def __init__(self):
         import moderngl  # imported here: a server without GL never loads it
@@ -145,7 +147,8 @@ class GLRenderer:
         else:
             hit = (plain, plain)
         self._framebuffers[key] = hit
-        while len(self._framebuffers) > self.FRAMEBUFFER_CACHE:
+        while len(self._framebuffers) > 1 and (len(self._framebuffers) > self.FRAMEBUFFER_CACHE or sum(
+                w * h * 8 * (1 + s) for w, h, s in self._framebuffers) > self.FRAMEBUFFER_BUDGET_BYTES):
             _, fbos = self._framebuffers.popitem(last=False)
             for fbo in set(fbos):
                 for attachment in (*fbo.color_attachments, fbo.depth_attachment):

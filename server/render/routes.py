@@ -51,6 +51,7 @@ class RenderBody(BaseModel):
     height: Side
     format: Literal["png", "jpeg"] = "png"
     quality: Quality = 85
+    msaa: bool = Field(True, description="4x anti-aliasing (an extension; off is faster, for moving views)")
 
 
 class InterpolationBody(BaseModel):
@@ -123,7 +124,7 @@ async def render(body: RenderBody, request: Request):
         raise _unprocessable(("state",), str(exc), exc.type) from None
     try:
         data = await request.app.state.renderer.render(state, body.width, body.height, fmt=body.format,
-                                                       quality=body.quality)
+                                                       quality=body.quality, msaa=body.msaa)
     except RenderUnavailable as exc:
         return _unavailable(exc)
     except RenderBusy as exc:

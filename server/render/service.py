@@ -35,6 +35,8 @@ from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
+from quat_core import scene as S
+
 from . import drawlist, encode
 from .gl import EGL_PACKAGES
 
@@ -48,8 +50,9 @@ RENDER_TIMEOUT_S = 30.0
 START_TIMEOUT_S = 30.0
 #: Seconds a client should wait after a RenderBusy.
 RETRY_AFTER_S = 1
-#: Free read-back buffers kept for reuse.
+#: Free read-back buffers kept for reuse: at most this many, and this many bytes.
 BUFFER_POOL = 8
+BUFFER_POOL_BYTES = 64 * 1024 * 1024
 
 
 class RenderUnavailable(Exception):
@@ -305,9 +308,15 @@ class RenderService:
 
     def _give_buffer(self, width: int, height: int, buffer) -> None:
         with self._buffers_lock:
-            if sum(len(v) for v in self._buffers.values()) >= BUFFER_POOL:
-                self._buffers.pop(next(iter(self._buffers)))  # forget the oldest size
-            self._buffers.setdefault((width, height), []).append(buffer)
+            free = self._buffers.setdefault((width, height), [])
+            free.append(buffer)
+            self._buffers[(width, height)] = self._buffers.pop((width, height))  # newest size last
+            while (sum(len(v) for v in self._buffers.values()) > BUFFER_POOL
+                   or sum(len(b) for v in self._buffers.values() for b in v) > BUFFER_POOL_BYTES):
+                oldest = self._buffers[next(iter(self._buffers))]
+                oldest.pop()
+                if not oldest:
+                    del self._buffers[next(iter(self._buffers))]
 
     # ------------------------------------------------------------ asyncio API
 
@@ -322,6 +331,8 @@ class RenderService:
         """Render a prepared draw list (``drawlist.Frame``); the other render methods end here."""
         if fmt not in encode.FORMATS:
             raise ValueError(f"format must be one of {encode.FORMATS}, got {fmt!r}")
+        if isinstance(quality, bool) or not isinstance(quality, int) or not 1 <= quality <= 100:
+            raise ValueError(f"quality must be a whole number from 1 to 100, got {quality!r}")
         self.check_size(frame.width, frame.height)
         if self.reason is not None:
             raise RenderUnavailable(self.reason)
@@ -336,7 +347,8 @@ class RenderService:
             raise RenderUnavailable(f"the renderer did not answer within {self.timeout_s:g} s") from None
 
     async def render(self, state, width, height, *, fmt="png", quality=85, msaa=True, client=None) -> bytes:
-        """The course's scene for ``state`` (a ``quat_core.scene.SceneState``) as image bytes.
+        """The course's scene for ``state`` (a ``quat_core.scene.SceneState``, or its JSON dict,
+        checked by ``state_from_dict``) as image bytes.
 
         ``fmt``: ``"png"`` (lossless, byte-identical for the same input), ``"jpeg"``
         (``quality`` 1..100) or ``"rgb"`` (raw top-down rows, for tests). ``msaa``: 4x
@@ -344,6 +356,8 @@ class RenderService:
         any hashable key; clients share the renderer round-robin.
         """
         self.check_size(width, height)
+        if isinstance(state, dict):  # the JSON form is welcome too
+            state = S.state_from_dict(state)
         frame = drawlist.scene_frame(state, width, height)
         return await self.render_frame(frame, fmt=fmt, quality=quality, msaa=msaa, client=client)
 

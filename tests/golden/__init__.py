@@ -58,6 +58,11 @@ CASES = {
     "interpolation_half_turn": ("/render/interpolation", {
         "r0": [1, 0, 0, 0], "r1": list(Q.make_z_rotation(180)), "alpha": 0.5,
         "methods": ["matrix_lerp", "euler_xyz", "slerp", "lerp"], "width": 320, "height": 100}),
+    # a sheared, shrunk cube (matrix lerp a third of the way through a 150-degree turn): its
+    # shading depends on the normal matrix being the inverse transpose
+    "interpolation_shear": ("/render/interpolation", {
+        "r0": [1, 0, 0, 0], "r1": list(Q.from_axis_angle((1, 1, 0), 150)), "alpha": 0.35,
+        "methods": ["matrix_lerp", "slerp"], "width": 200, "height": 120}),
 }
 
 
