@@ -1,0 +1,64 @@
+"""``quatlab cases`` and ``quatlab grade`` against a live server, in a subprocess (stdlib client)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def quatlab(*args, url):
+    return subprocess.run([sys.executable, "-m", "server.cli", *args, "--url", url],
+                          capture_output=True, text=True, timeout=60)
+
+
+def test_cases_prints_the_apis_cases(live_server):
+    out = quatlab("cases", "slerp", "--seed", "42", "-n", "3", url=live_server.url)
+    assert out.returncode == 0, out.stderr
+    reply = json.loads(out.stdout)
+    assert reply["suite"] == "slerp" and reply["seed"] == 42 and len(reply["cases"]) == 3
+    import httpx
+    same = httpx.get(f"{live_server.url}/api/v1/grade/slerp/cases", params={"seed": 42, "n": 3}).json()
+    assert reply == same
+
+
+def test_grade_exit_codes_and_formats(live_server, tmp_path):
+    cases = json.loads(quatlab("cases", "cn", "--seed", "1", "-n", "4", url=live_server.url).stdout)["cases"]
+
+    def answer(q):
+        return [-c for c in q] if q[0] < 0 else q
+
+    right = [{"id": c["id"], "output": answer(c["input"]["q"])} for c in cases]
+    path = tmp_path / "answers.json"
+    path.write_text(json.dumps(right))
+    out = quatlab("grade", "cn", str(path), "--seed", "1", url=live_server.url)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["score"] == 4 and "score: 4 / 4" in out.stderr
+
+    # a full request file, one answer negated: exact fails it (exit 1), rotation passes it
+    wrong = [dict(a) for a in right]
+    wrong[2]["output"] = [-c for c in wrong[2]["output"]]
+    path.write_text(json.dumps({"seed": 1, "n": 4, "answers": wrong}))
+    out = quatlab("grade", "cn", str(path), url=live_server.url)
+    assert out.returncode == 1
+    reply = json.loads(out.stdout)
+    assert reply["score"] == 3 and "wrong sign" in reply["cases"][2]["message"]
+    assert quatlab("grade", "cn", str(path), "--compare", "rotation", url=live_server.url).returncode == 0
+
+    out = quatlab("grade", "cn", str(path), "--format", "gradescope", url=live_server.url)
+    assert out.returncode == 1 and len(json.loads(out.stdout)["tests"]) == 4
+    out = quatlab("grade", "cn", str(path), "--format", "prairielearn", url=live_server.url)
+    assert json.loads(out.stdout)["score"] == pytest.approx(0.75)
+
+
+def test_errors_are_reported_not_raised(live_server, tmp_path):
+    out = quatlab("cases", "nope", url=live_server.url)
+    assert out.returncode == 2 and "404" in out.stderr and "Traceback" not in out.stderr
+    path = tmp_path / "bad.json"
+    path.write_text("{not json")
+    out = quatlab("grade", "cn", str(path), url=live_server.url)
+    assert out.returncode == 2 and "cannot read" in out.stderr
+    out = quatlab("cases", "cn", url="http://127.0.0.1:9")  # nothing listens on port 9
+    assert out.returncode == 2 and "cannot reach" in out.stderr
