@@ -1,0 +1,92 @@
+// Lesson 2: the motion callback — A = mixed_frame(O, E), O <- A M A^-1 O,
+// eye and ego motion — one drag number by number, and the live view's frames.
+import { startLesson } from "./lesson.js";
+import { get, post, results, latest } from "./api.js";
+import { slider, select, reporter } from "./controls.js";
+import { tex, texRbt } from "./fmt.js";
+import { embedView } from "./view-embed.js";
+
+startLesson();
+const $id = (id) => document.getElementById(id);
+const VIEWPORT = { width: 640, height: 480 };
+const FROM = [320, 240];
+
+const mode = select("mode", () => update());
+const dx = slider("dx", () => update(), 0);
+const dy = slider("dy", () => update(), 0);
+
+let scene = null; // the live view's state, or the default scene until it answers
+let lastMotion = null;
+
+/** The eye is always the sky camera here; object motion moves cube 1, the
+ *  two eye motions move the sky camera itself. */
+function frames(state, m) {
+  return { eye: state.sky, target: m === "arcball_on_object" ? state.cube1 : state.sky };
+}
+
+const update = latest(async () => {
+  if (!scene) scene = (await get("/scene/default")).state;
+  const m = mode();
+  const { eye, target } = frames(scene, m);
+  // Mouse deltas are in GL window coordinates (y up); pixels in the page go down.
+  const to = [FROM[0] + dx(), FROM[1] - dy()];
+  const motion = await post("/motion", { viewport: VIEWPORT, eye, target, mode: m, arcball: false, button: "left", from: FROM, to });
+  lastMotion = { m, motion };
+  const ainv = (await results([["rbt.inverse", { a: motion.a }]]))[0];
+  const am = (await results([["rbt.multiply", { a: motion.a, b: motion.m }]]))[0];
+  const ama = (await results([["rbt.multiply", { a: am, b: ainv }]]))[0];
+  const check = (await results([["rbt.multiply", { a: ama, b: target }]]))[0];
+  tex($id("O"), `O = ${texRbt(target)}`, target);
+  tex($id("E"), `E = ${texRbt(eye)}`, eye);
+  tex($id("A"), `A = ${texRbt(motion.a)}`, motion.a);
+  tex($id("M"), `M = ${texRbt(motion.m)}`, motion.m);
+  tex($id("result"), `O' = ${texRbt(motion.result)}\\quad\\text{(/motion)}`, motion.result);
+  tex($id("check"), `A\\,M\\,A^{-1}\\,O = ${texRbt(check)}\\quad\\text{(rbt.multiply, rbt.inverse)}`, check);
+  $id("drag-status").textContent = "";
+}, reporter("drag-status"));
+
+// --- the live view -------------------------------------------------------
+let previous = null;
+const showLive = latest(async () => {
+  const reply = view.reply;
+  if (!reply) return;
+  const f = reply.frames;
+  $id("live-mode").textContent = reply.mode || "";
+  tex($id("live-O"), `O = ${texRbt(f.object.rbt)}\\ (\\text{${f.object.name}})`, f.object.rbt);
+  tex($id("live-E"), `E = ${texRbt(f.eye.rbt)}\\ (\\text{${f.eye.name}})`, f.eye.rbt);
+  if (f.a) tex($id("live-A"), `A = ${texRbt(f.a)}`, f.a);
+  else $id("live-A").textContent = "No drag possible now (see the message).";
+  const before = previous;
+  previous = f;
+  if (before && before.a && before.object.name === f.object.name && before.drag_mode === f.drag_mode) {
+    // O' = A M A^-1 O  =>  M = A^-1 O' O^-1 A, with the A the drag used.
+    const [ainv, oinv] = await results([["rbt.inverse", { a: before.a }], ["rbt.inverse", { a: before.object.rbt }]]);
+    const x = (await results([["rbt.multiply", { a: ainv, b: f.object.rbt }]]))[0];
+    const y = (await results([["rbt.multiply", { a: x, b: oinv }]]))[0];
+    const mm = (await results([["rbt.multiply", { a: y, b: before.a }]]))[0];
+    tex($id("live-M"), `M = A^{-1}O'O^{-1}A = ${texRbt(mm)}`, mm);
+  }
+}, reporter("view-status"));
+
+const view = embedView($id("view"), {
+  status: $id("view-status"),
+  onState(reply) {
+    scene = reply.state;
+    showLive();
+    update();
+  },
+});
+
+$id("apply-drag").addEventListener("click", () => {
+  if (!lastMotion || !scene) return;
+  const next = structuredClone(scene);
+  if (lastMotion.m === "arcball_on_object") {
+    next.cube1 = lastMotion.motion.result;
+    next.object = "cube1";
+  } else {
+    next.sky = lastMotion.motion.result;
+  }
+  view.setState(next);
+});
+
+update();
