@@ -174,7 +174,13 @@ def multiply(a, b):
     """The quaternion product ``a b`` (rotation ``a`` after rotation ``b``).
 
     ``[w1, c1][w2, c2] = [w1 w2 - c1.c2, w1 c2 + w2 c1 + c1 x c2]``. Not
-    commutative: ``multiply(i, j) = k`` but ``multiply(j, i) = -k``.
+    commutative: ``multiply(i, j) = k`` but ``multiply(j, i) = -k``. Any
+    quaternions (unit or not); ``|a b| = |a| |b|``.
+
+    >>> multiply([0, 1, 0, 0], [0, 0, 1, 0])    # i j = k
+    (0, 0, 0, 1)
+    >>> multiply(make_z_rotation(90), make_z_rotation(90))[3]   # 90 + 90 degrees about z
+    1.0
     """
     if backend(a, b) is PY:
         return _mul(_single(a, 4, "a"), _single(b, 4, "b"))
@@ -206,7 +212,10 @@ def inverse(q):
     """``conj(q) / |q|^2``: the multiplicative inverse, for unit and non-unit q.
 
     For a unit quaternion this is the conjugate ``[cos(theta/2), -sin(theta/2) k]``.
-    Raises ZeroNormError for a zero quaternion.
+    Raises ZeroNormError for a zero quaternion (``|q| <= 1e-8``).
+
+    >>> inverse([2, 0, 0, 2])          # conj / |q|^2 = [2, 0, 0, -2] / 8
+    (0.25, 0.0, 0.0, -0.25)
     """
     if backend(q) is PY:
         return _inv(_single(q, 4, "q"), "q", PY)
@@ -229,7 +238,10 @@ def apply(q, c):
 
     The 3-vector part is the vector part of ``q [0, c] q^-1``. ``q`` need not
     be unit (the inverse cancels its length); ``w = 0`` is a vector, ``w = 1``
-    a point, and a rotation moves both alike.
+    a point, and a rotation moves both alike. Raises ZeroNormError for a zero q.
+
+    >>> [round(c, 12) for c in apply(make_z_rotation(90), [1, 0, 0, 1])]   # x -> y
+    [0.0, 1.0, 0.0, 1]
     """
     if backend(q, c) is PY:
         return _apply(_single(q, 4, "q"), _single(c, 4, "v"), PY)
@@ -319,7 +331,15 @@ def to_axis_angle(q):
 def to_matrix(q):
     """The 4x4 rotation matrix (row-major, column vectors) of the rotation ``q/|q|``.
 
-    Any non-zero q is accepted; ``q`` and ``-q`` give the same matrix.
+    Any non-zero q is accepted; ``q`` and ``-q`` give the same matrix. With
+    ``s = 2/|q|^2`` the 3x3 part is::
+
+        [1 - s(y^2 + z^2)   s(xy - wz)          s(xz + wy)       ]
+        [s(xy + wz)         1 - s(x^2 + z^2)    s(yz - wx)       ]
+        [s(xz - wy)         s(yz + wx)          1 - s(x^2 + y^2) ]
+
+    >>> to_matrix([0, 0, 0, 1])[0]       # 180 degrees about z: x -> -x
+    (-1.0, 0.0, 0.0, 0.0)
     """
     if backend(q) is PY:
         q = _single(q, 4, "q")
@@ -372,7 +392,12 @@ def from_matrix(m):
     4z^2 is largest (never a small, inaccurate one), the other components by
     division. The sign is fixed so that ``w >= 0``; where ``|w| <= 1e-12``
     (a 180-degree turn) the first of x, y, z with magnitude > 1e-12 is positive.
-    Raises NotRotationError for anything that is not a rotation.
+    Raises NotRotationError for anything that is not a rotation
+    (``max |R^T R - I| > 1e-6``, ``det R <= 0``, or a 4x4 bottom row other
+    than ``[0, 0, 0, 1]``).
+
+    >>> from_matrix([[-1, 0, 0], [0, -1, 0], [0, 0, 1]])   # 180 degrees about z
+    (0.0, 0.0, 0.0, 1.0)
     """
     if backend(m) is PY:
         rows, n = matrix_cells(m, "matrix", PY)
@@ -433,7 +458,13 @@ def pow(q, alpha):  # noqa: A001 - the book's name
     ``[cos(alpha phi), sin(alpha phi) k]``. With no axis (x = y = z = 0) the
     identity stays the identity, and ``[-1, 0, 0, 0]`` (a 360-degree turn)
     raises UndefinedAxisError unless alpha is a whole number. ``pow`` does
-    not pick the short way: apply ``cn`` first for that.
+    not pick the short way: apply ``cn`` first for that. Raises NotUnitError
+    for a non-unit q (it is not normalized for you).
+
+    >>> [round(c, 12) for c in pow(make_x_rotation(90), 0.5)]   # half of 90 degrees
+    [0.923879532511, 0.382683432365, 0.0, 0.0]
+    >>> pow([-1, 0, 0, 0], 3)                                   # cos(3 pi)
+    (-1.0, 0.0, 0.0, 0.0)
     """
     xp = backend(q, alpha)
     a = scalar(alpha, "alpha", xp)
@@ -472,12 +503,40 @@ def _slerp_formula(q0, q1, a, xp):
 def slerp(q0, q1, alpha, method: str = "power"):
     """Spherical linear interpolation of unit quaternions, the short way.
 
-    ``method="power"`` is the book's definition ``pow(cn(q1 q0^-1), alpha) q0``:
-    turn from q0 about the single axis of the transition, at constant angular
-    speed. ``method="formula"`` is the great-circle form
-    ``sin((1-alpha) W)/sin W q0 + sin(alpha W)/sin W q1`` with q1 negated when
-    ``q0.q1 < 0``; it gives the same result, sign included (near W = 0 it
-    falls back to lerp + normalize). alpha may lie outside [0, 1].
+    The frames in between two orientations q0 and q1 should turn about one
+    fixed axis at constant speed, whatever the world frame (left invariance)
+    and the object frame (right invariance). The *transition* ``q1 q0^-1``
+    is the rotation that takes q0 to q1; doing a fraction alpha of it gives
+
+        slerp(q0, q1, alpha) = pow(cn(q1 q0^-1), alpha) q0      (method="power")
+
+    ``cn`` (conditional negation, ``w >= 0``) picks the short way: of the two
+    quaternions of the transition, the one that turns at most 180 degrees.
+    alpha = 0 gives q0, alpha = 1 gives q1 (or -q1, the same rotation);
+    alpha may lie outside [0, 1] (extrapolation).
+
+    The same frames lie on the great circle through q0 and q1 on the unit
+    sphere of R^4: with ``W`` the angle between q0 and q1 (after negating q1
+    when ``q0 . q1 < 0``),
+
+        sin((1 - alpha) W) / sin W  q0  +  sin(alpha W) / sin W  q1     (method="formula")
+
+    gives the same quaternion, sign included; near ``W = 0`` it falls back to
+    lerp + normalize, which is exact there to O(W^3).
+
+    Edge cases: ``slerp(q, q, a) = q``; ``slerp(q, -q, a) = q`` (the same
+    rotation: no turn at all); a transition of exactly 180 degrees (``w = 0``,
+    left alone by cn) turns the way its vector part points; tiny angles survive
+    (pow uses atan2). q0 and q1 must be unit (NotUnitError otherwise).
+    Arrays ``(..., 4)`` and an alpha of shape ``(...)`` broadcast.
+
+    >>> q = slerp(make_z_rotation(0), make_z_rotation(90), 0.5)
+    >>> [round(c, 12) for c in q]            # a 45-degree turn about z
+    [0.923879532511, 0.0, 0.0, 0.382683432365]
+    >>> [round(c, 12) for c in slerp(make_z_rotation(0), make_z_rotation(90), 0.5, "formula")]
+    [0.923879532511, 0.0, 0.0, 0.382683432365]
+    >>> slerp([1, 0, 0, 0], [-1, 0, 0, 0], 0.5)  # -1 is the identity: stay put
+    (1.0, 0.0, 0.0, 0.0)
     """
     if method == "power":
         how = _slerp_power

@@ -604,3 +604,16 @@ def test_large_arrays_run_in_blocks_with_the_same_results():
     with pytest.raises(NotUnitError):
         Q.slerp(bad, q1, 0.5)
     assert np.array_equal(bad[:-5], q0[:-5])  # nothing written back
+
+
+def test_docstring_examples_run():
+    # The examples in help(quat_core.slerp) and friends are part of the documentation:
+    # they must stay true.
+    import doctest
+
+    import quat_core
+    from quat_core import euler, interpolation, quat, rbt
+
+    for module in (quat_core, quat, rbt, euler, interpolation):
+        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+        assert result.failed == 0, module.__name__
