@@ -1,0 +1,336 @@
+"""The lecture page at ``/`` in headless Chromium, and the static files behind it.
+
+Each drag is made with Playwright's mouse at whole-pixel page positions; the
+state the page shows must be what ``quat_core.scene.drag`` gives for those
+pixels (relative to the view's top-left corner, in the view's CSS size). The
+``page`` fixture fails any test whose page logs a console error or warning.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+
+import pytest
+
+from quat_core import scene
+from server import static
+
+from .test_view_ws import close, expected_after
+
+DEFAULT = scene.state_to_dict(scene.default_state())
+
+
+def open_view(page, live_server, path="/"):
+    page.goto(live_server.url + path)
+    page.wait_for_function("() => window.__viewStats && window.__viewStats.stills >= 1 && window.__view.state")
+    return page
+
+
+def view_box(page):
+    """The view's top-left corner in the page and its size in CSS pixels (what the page sends)."""
+    return page.evaluate("""() => {
+        const canvas = document.querySelector('[data-testid="view"]');
+        const r = canvas.getBoundingClientRect();
+        return {x: r.left, y: r.top, w: canvas.parentElement.clientWidth, h: canvas.parentElement.clientHeight};
+    }""")
+
+
+# Deep equality in the page (JSON text would differ: Python writes 1.0, JavaScript 1).
+EQUAL = """(a, b) => {
+    const eq = (x, y) => {
+        if (x && y && typeof x === "object" && typeof y === "object") {
+            const kx = Object.keys(x), ky = Object.keys(y);
+            return kx.length === ky.length && kx.every((k) => eq(x[k], y[k]));
+        }
+        return x === y;
+    };
+    return eq(a, b);
+}"""
+
+
+def wait_state(page, state):
+    """Wait until the page shows ``state`` (a JSON state object)."""
+    page.wait_for_function(f"(s) => window.__view && window.__view.state && ({EQUAL})(window.__view.state, s)",
+                           arg=state)
+
+
+def page_state(page):
+    return page.evaluate("() => window.__view.state")
+
+
+def wait_for_still_of_new_state(page, stills_before, old_state):
+    page.wait_for_function(
+        f"([n, old]) => window.__viewStats.stills > n && !({EQUAL})(window.__view.state, old)"
+        " && window.__view.reply.image && window.__view.reply.image.still",
+        arg=[stills_before, old_state])
+
+
+def mouse_drag(page, button, start, end, shift=False):
+    """Drag from start to end (offsets in the view) in one move; return the drag as the view saw it."""
+    box = view_box(page)
+    x0, y0 = round(box["x"] + start[0]), round(box["y"] + start[1])
+    x1, y1 = round(box["x"] + end[0]), round(box["y"] + end[1])
+    if shift:
+        page.keyboard.down("Shift")
+    page.mouse.move(x0, y0)
+    page.mouse.down(button=button)
+    page.mouse.move(x1, y1)
+    page.mouse.up(button=button)
+    if shift:
+        page.keyboard.up("Shift")
+    return box, [x0 - box["x"], y0 - box["y"]], [x1 - box["x"], y1 - box["y"]]
+
+
+# ---------------------------------------------------------------- the page
+
+def test_the_page_loads_with_the_mode_line_and_a_still(page, live_server):
+    requests = []
+    page.on("request", lambda r: requests.append(r.url))
+    open_view(page, live_server)
+    assert page.get_by_test_id("mode").text_content() == scene.describe(scene.default_state())
+    assert page_state(page) == DEFAULT
+    reply = page.evaluate("() => window.__view.reply")
+    assert reply["image"]["still"] and reply["image"]["format"] == "png"
+    # Everything comes from this server: no CDN.
+    assert requests and all(u.startswith(live_server.url) or u.startswith("ws://127.0.0.1") for u in requests)
+    # The canvas is kept at device pixels: its bitmap is the CSS size times devicePixelRatio.
+    box, dpr = view_box(page), page.evaluate("devicePixelRatio")
+    size = page.evaluate("() => { const c = document.querySelector('[data-testid=view]'); return [c.width, c.height]; }")
+    assert size == [round(box["w"] * dpr), round(box["h"] * dpr)]
+
+
+@pytest.mark.parametrize("button,expect", [("left", "left"), ("right", "right"), ("middle", "middle")])
+def test_a_drag_with_each_button_moves_the_cube_as_quat_core_says(page, live_server, button, expect):
+    open_view(page, live_server)
+    before = page.evaluate("window.__viewStats.stills")
+    box, a, b = mouse_drag(page, button, (300, 250), (340, 215))
+    wait_for_still_of_new_state(page, before, DEFAULT)
+    expected = expected_after([(expect, a, b)], width=box["w"], height=box["h"])
+    assert close(page_state(page), expected, 1e-9)
+    assert page.evaluate("window.__viewStats.stillDelays.length") >= 1  # the still came after the release
+
+
+def test_shift_left_drag_translates_in_z_like_the_middle_button(page, live_server):
+    open_view(page, live_server)
+    before = page.evaluate("window.__viewStats.stills")
+    box, a, b = mouse_drag(page, "left", (300, 250), (300, 180), shift=True)
+    wait_for_still_of_new_state(page, before, DEFAULT)
+    expected = expected_after([("middle", a, b)], width=box["w"], height=box["h"])
+    assert close(page_state(page), expected, 1e-9)
+    assert expected["cube1"]["r"] == DEFAULT["cube1"]["r"]  # a translation: no rotation
+
+
+def test_the_view_has_no_context_menu(page, live_server):
+    open_view(page, live_server)
+    prevented = page.evaluate("""() => {
+        const e = new MouseEvent('contextmenu', {bubbles: true, cancelable: true});
+        document.querySelector('[data-testid="view"]').dispatchEvent(e);
+        return e.defaultPrevented;
+    }""")
+    assert prevented
+
+
+def test_keys_and_buttons_cycle_eye_object_and_frame(page, live_server):
+    open_view(page, live_server)
+    state = scene.default_state()
+    for k, how in [("v", "key"), ("o", "key"), ("m", "key"), ("a", "button"), ("v", "button"), ("o", "button")]:
+        state, message = scene.key(state, k)
+        if how == "key":
+            page.keyboard.press(k)
+        else:
+            page.locator(f'button[data-key="{k}"]').click()
+        wait_state(page, scene.state_to_dict(state))
+        assert page.get_by_test_id("mode").text_content() == scene.describe(state)
+        assert page.get_by_test_id("message").text_content() == message
+    page.keyboard.press("r")
+    wait_state(page, DEFAULT)
+
+
+def test_a_sky_move_while_the_eye_is_a_cube_is_refused_with_a_message(page, live_server):
+    open_view(page, live_server)
+    state = scene.default_state()
+    for k in "voo":
+        page.keyboard.press(k)
+        state, _ = scene.key(state, k)
+    wait_state(page, scene.state_to_dict(state))
+    box, a, b = mouse_drag(page, "left", (300, 250), (360, 200))
+    refused = scene.drag(state, box["w"], box["h"], "left", a, b)
+    assert refused.motion is None
+    message = page.get_by_test_id("message")
+    message.filter(has_text="cannot").wait_for()
+    assert message.text_content() == refused.message
+    assert page_state(page) == scene.state_to_dict(state)
+
+
+def fragment_state(url):
+    fragment = url.split("#", 1)[1]
+    assert fragment.startswith("s=")
+    data = fragment[2:]
+    return json.loads(base64.urlsafe_b64decode(data + "=" * (-len(data) % 4)))
+
+
+def test_a_reload_restores_the_state_from_the_url(page, live_server):
+    open_view(page, live_server)
+    before = page.evaluate("window.__viewStats.stills")
+    mouse_drag(page, "left", (250, 250), (330, 290))
+    wait_for_still_of_new_state(page, before, DEFAULT)
+    moved = page_state(page)
+    page.wait_for_function("() => location.hash.startsWith('#s=')")
+    page.wait_for_timeout(300)  # the URL follows the state a few times a second
+    assert fragment_state(page.url) == moved  # the contract's state object, version 1
+    assert moved["version"] == 1
+    page.reload()
+    page.wait_for_function("() => window.__view && window.__view.state && window.__viewStats.stills >= 1")
+    assert page_state(page) == moved
+
+
+def test_a_shared_link_opens_the_same_view_in_a_new_page(page, live_server):
+    state, _ = scene.key(scene.state_from_dict(expected_after([("right", [10, 10], [90, 60])])), "m")
+    data = base64.urlsafe_b64encode(json.dumps(scene.state_to_dict(state)).encode()).decode().rstrip("=")
+    page.goto(f"{live_server.url}/#s={data}")
+    wait_state(page, scene.state_to_dict(state))
+    assert page.get_by_test_id("mode").text_content() == scene.describe(state)
+
+
+def test_a_broken_link_shows_the_initial_scene_and_says_why(page, live_server):
+    page.goto(f"{live_server.url}/#s=not-base64-json")
+    page.wait_for_function("() => window.__view && window.__view.state")
+    assert page_state(page) == DEFAULT
+    assert "not readable" in page.get_by_test_id("message").text_content()
+
+
+def test_two_pages_at_once_do_not_affect_each_other(page, browser, live_server):
+    other_context = browser.new_context(viewport={"width": 900, "height": 700})
+    other = other_context.new_page()
+    problems = []
+    other.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning") else None)
+    try:
+        open_view(page, live_server)
+        open_view(other, live_server)
+        before = page.evaluate("window.__viewStats.stills")
+        mouse_drag(page, "left", (250, 250), (320, 300))
+        wait_for_still_of_new_state(page, before, DEFAULT)
+        other.keyboard.press("v")
+        after_v = scene.state_to_dict(scene.key(scene.default_state(), "v")[0])
+        wait_state(other, after_v)
+        assert page_state(page)["eye"] == "sky" and page_state(page)["cube1"] != DEFAULT["cube1"]
+        assert page_state(other)["cube1"] == DEFAULT["cube1"]
+    finally:
+        other_context.close()
+    assert not problems
+
+
+def test_the_numbers_beside_the_view_follow_the_state(page, live_server):
+    open_view(page, live_server)
+    before = page.evaluate("window.__viewStats.stills")
+    mouse_drag(page, "left", (250, 250), (300, 230))
+    wait_for_still_of_new_state(page, before, DEFAULT)
+    frames = page.evaluate("() => window.__view.reply.frames")
+    shown = page.get_by_test_id("frame-object").text_content()
+    w = frames["object"]["rbt"]["r"][0]
+    assert f"{w:.3f}" in shown and shown.startswith("cube 1")
+    cells = page.locator('[data-testid="modelview"] td').all_text_contents()
+    assert len(cells) == 16
+    assert [float(c.replace("\u2212", "-")) for c in cells] == pytest.approx(
+        [x for row in frames["modelview"] for x in row], abs=6e-4)
+
+
+def test_download_png_gets_a_server_rendered_still(page, live_server):
+    open_view(page, live_server)
+    with page.expect_download() as download:
+        page.get_by_test_id("download").click()
+    path = download.value.path()
+    with open(path, "rb") as f:
+        data = f.read()
+    assert data.startswith(b"\x89PNG\r\n\x1a\n")
+
+
+def test_copy_link_offers_the_link_of_this_view(page, live_server):
+    open_view(page, live_server)
+    page.keyboard.press("o")
+    page.wait_for_function("() => window.__view.state.object === 'cube2'")
+    page.wait_for_function("() => location.hash.length > 3")
+    page.wait_for_timeout(300)
+    page.get_by_test_id("copy-link").click()
+    link = page.get_by_test_id("link")
+    link.wait_for()
+    assert fragment_state(link.input_value())["object"] == "cube2"
+
+
+def test_help_opens_with_h_and_closes_with_escape(page, live_server):
+    open_view(page, live_server)
+    page.keyboard.press("h")
+    assert page.locator("#help").is_visible()
+    page.keyboard.press("Escape")
+    assert not page.locator("#help").is_visible()
+
+
+def test_projector_mode_has_large_type(page, live_server):
+    open_view(page, live_server)
+    normal = page.evaluate("parseFloat(getComputedStyle(document.body).fontSize)")
+    open_view(page, live_server, "/?mode=projector")
+    assert page.evaluate("document.documentElement.classList.contains('projector')")
+    big = page.evaluate("parseFloat(getComputedStyle(document.body).fontSize)")
+    assert big >= 24 and big >= 1.5 * normal
+
+
+def test_every_button_has_a_label_and_takes_the_keyboard_focus(page, live_server):
+    open_view(page, live_server)
+    buttons = page.locator("button:visible")
+    assert buttons.count() >= 8
+    for i in range(buttons.count()):
+        b = buttons.nth(i)
+        assert (b.text_content() or b.get_attribute("aria-label") or "").strip()
+        b.focus()
+        assert b.evaluate("el => document.activeElement === el")
+    view = page.get_by_test_id("view")
+    view.focus()
+    assert view.evaluate("el => document.activeElement === el")
+
+
+# ---------------------------------------------------------------- static files
+
+@pytest.fixture()
+def pages(tmp_path):
+    from fastapi import FastAPI
+
+    (tmp_path / "index.html").write_text("<p>home</p>")
+    (tmp_path / "lessons").mkdir()
+    (tmp_path / "lessons" / "index.html").write_text("<p>lessons</p>")
+    (tmp_path / "css").mkdir()
+    (tmp_path / "css" / "a.css").write_text("p{}")
+    (tmp_path.parent / "secret.txt").write_text("secret")
+    app = FastAPI()
+    static.mount(app, tmp_path)
+    return app
+
+
+def _get(app, path):
+    from fastapi.testclient import TestClient
+
+    with TestClient(app) as c:
+        return c.get(path, follow_redirects=False)
+
+
+def test_static_serves_index_lessons_and_files_only_inside_the_folder(pages):
+    app = pages
+    assert _get(app, "/").text == "<p>home</p>"
+    assert _get(app, "/lessons/").text == "<p>lessons</p>"
+    assert _get(app, "/lessons").status_code in (301, 307)  # to /lessons/
+    assert _get(app, "/css/a.css").headers["content-type"].startswith("text/css")
+    assert _get(app, "/css/").status_code == 404  # a folder without index.html: no listing
+    assert _get(app, "/../secret.txt").status_code == 404
+    assert _get(app, "/%2e%2e/secret.txt").status_code == 404
+    assert _get(app, "/missing.js").status_code == 404
+
+
+def test_the_real_static_folder_has_the_page_and_a_favicon(app):
+    from fastapi.testclient import TestClient
+
+    client = TestClient(app)
+    r = client.get("/favicon.ico")
+    assert r.status_code == 200 and r.headers["content-type"].startswith("image/")
+    home = client.get("/")
+    assert home.status_code == 200 and 'data-testid="mode"' in home.text
+    assert client.get("/js/view/view.js").headers["content-type"].startswith(("text/javascript", "application/javascript"))
