@@ -145,7 +145,13 @@ def suites_reply() -> dict:
     return _SUITES_REPLY
 
 
-@router.get("/suites", response_model=SuitesReply, summary="the grading suites")
+_SUITES_EXAMPLE = {"suites": [{"name": "slerp", "endpoint": "/quat/slerp", "description": SUITES["slerp"].description,
+                               "input_schema": {"type": "object", "...": "the body schema of /quat/slerp"},
+                               "output_schema": {"type": "array", "items": {"type": "number"}}}]}
+
+
+@router.get("/suites", response_model=SuitesReply, summary="the grading suites",
+            responses={200: {"content": {"application/json": {"example": _SUITES_EXAMPLE}}}})
 async def list_suites() -> dict:
     """Every suite: its name, the endpoint whose ``result`` it expects, and JSON schemas of a
     case's ``input`` and of the expected output."""
@@ -214,8 +220,15 @@ def prairielearn(g: dict) -> dict:
                        "message": _case_text(c)} for c in g["cases"]]}
 
 
+def _grade_example() -> dict:
+    body = GradeBody.model_validate(GradeBody.model_config["json_schema_extra"]["examples"][0])
+    return grade(SUITES["slerp"], body)
+
+
 @router.post("/{suite}", response_model=GradeReply | GradescopeReply | PrairieLearnReply,
-             summary="grade a submission", responses={404: {"description": "unknown suite"}})
+             summary="grade a submission",
+             responses={404: {"description": "unknown suite"},
+                        200: {"content": {"application/json": {"example": _grade_example()}}}})
 async def post_grade(suite: str, body: GradeBody,
                      format: Literal["json", "gradescope", "prairielearn"] = "json"):  # noqa: A002
     """Grade ``answers`` to the cases of ``(suite, seed, n)``: one point per case.
