@@ -66,9 +66,10 @@ def states(n: int):
 
 
 def stats(samples) -> str:
+    """'median / p90 (min)' in ms; the minimum shows the uncontended cost on a busy machine."""
     ms = sorted(s * 1e3 for s in samples)
     p90 = ms[min(len(ms) - 1, int(0.9 * len(ms)))]
-    return f"{statistics.median(ms):7.2f} {p90:7.2f}"
+    return f"{statistics.median(ms):.2f} / {p90:.2f} ({ms[0]:.2f})"
 
 
 def bench_split(renderer: GLRenderer, width: int, height: int, msaa: bool, frames: int) -> dict:
@@ -136,7 +137,7 @@ def main() -> int:
     renderer = GLRenderer()
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores; GL: {renderer.renderer_name} "
           f"({renderer.ctx.info.get('GL_VERSION', '?')}); LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}")
-    print(f"{frames} frames per row; times in ms as 'median p90'. Noisy on a shared machine.")
+    print(f"{frames} frames per row; times in ms as 'median / p90 (min)'. Noisy on a shared machine.")
     print()
     head = ("size", "msaa", "build", "draw", "read-back", "PNG", "JPEG q85", "frame (JPEG)", "service", "fps")
     print(f"| {' | '.join(head)} |")
