@@ -166,16 +166,21 @@ def fmt(x):
     return "-" if x is None else (f"{x:,.0f}" if x >= 100 else f"{x:.1f}")
 
 
+SHORT = {"quat_core": "quat_core", "scipy": "scipy", "numpy-quaternion": "npquat", "py loop": "py loop"}
+
+
 def report(rows) -> str:
-    head = (f"{'op':<12}{'N':>9} | " + "".join(f"{lib:>17}" for lib in LIBS)
-            + " | " + "".join(f"{'qc vs ' + lib:>14}" for lib in LIBS[1:]))
-    lines = ["ns per element (lower is better); 'qc vs X' = time(X) / time(quat_core)", head,
+    head = (f"{'op':<12}{'N':>10} |" + "".join(f"{SHORT[lib]:>11}" for lib in LIBS)
+            + " |" + "".join(f"{SHORT[lib] + '/qc':>12}" for lib in LIBS[1:]))
+    lines = ["ns per element, best of several runs (lower is better); "
+             "X/qc = time(X) / time(quat_core), above 1: quat_core is faster;",
+             "npquat = numpy-quaternion; py loop = quat_core single calls in a loop", head,
              "-" * len(head)]
     for op, n, t in rows:
         qc = t.get("quat_core")
         ratios = [None if lib not in t or not qc else t[lib] / qc for lib in LIBS[1:]]
-        lines.append(f"{op:<12}{n:>9,} | " + "".join(f"{fmt(t.get(lib)):>17}" for lib in LIBS)
-                     + " | " + "".join(f"{'-' if r is None else f'{r:.2f}x':>14}" for r in ratios))
+        lines.append(f"{op:<12}{n:>10,} |" + "".join(f"{fmt(t.get(lib)):>11}" for lib in LIBS)
+                     + " |" + "".join(f"{'-' if r is None else f'{r:.2f}x':>12}" for r in ratios))
     return "\n".join(lines)
 
 

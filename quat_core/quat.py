@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from ._num import NP, PY, _array, _single, backend, components, matrix_array, matrix_cells, scalar
+from ._num import _PLAIN, NP, PY, _array, _single, backend, components, matrix_array, matrix_cells, scalar
 from .errors import NotRotationError, NotUnitError, OutOfRangeError, UndefinedAxisError, ZeroNormError
 
 #: ``|q| <= ZERO_NORM`` counts as zero (the course's ``norm2 <= 1e-16``).
@@ -113,8 +113,8 @@ def _pow(q, alpha, name, xp):
     w, x, y, z = q
     s2 = x * x + y * y + z * z
     no_axis = s2 == 0.0
-    undefined = no_axis & (w < 0) & (alpha != xp.floor(alpha))
-    if xp.any(undefined):
+    undefined = no_axis & (w < 0)
+    if xp.any(undefined) and xp.any(undefined & (alpha != xp.floor(alpha))):
         raise UndefinedAxisError(
             f"{name} = [-1, 0, 0, 0] is a full turn about no particular axis, so "
             f"q^alpha is only defined for whole-number alpha; apply cn first "
@@ -182,7 +182,8 @@ def multiply(a, b):
     >>> multiply(make_z_rotation(90), make_z_rotation(90))[3]   # 90 + 90 degrees about z
     1.0
     """
-    if backend(a, b) is PY:
+    # The single-value path, tested inline first: it is the hot case.
+    if (type(a) in _PLAIN and type(b) in _PLAIN) or backend(a, b) is PY:
         return _mul(_single(a, 4, "a"), _single(b, 4, "b"))
     return NP.map(_mul, _q(a, "a"), _q(b, "b"))
 
@@ -243,7 +244,7 @@ def apply(q, c):
     >>> [round(c, 12) for c in apply(make_z_rotation(90), [1, 0, 0, 1])]   # x -> y
     [0.0, 1.0, 0.0, 1]
     """
-    if backend(q, c) is PY:
+    if (type(q) in _PLAIN and type(c) in _PLAIN) or backend(q, c) is PY:
         return _apply(_single(q, 4, "q"), _single(c, 4, "v"), PY)
     return NP.map(lambda u, v: _apply(u, v, NP), _q(q, "q"), _q(c, "v"))
 
@@ -546,15 +547,15 @@ def slerp(q0, q1, alpha, method: str = "power"):
         raise OutOfRangeError(f'method must be "power" or "formula", got {method!r}')
     xp = backend(q0, q1, alpha)
     a = scalar(alpha, "alpha", xp)
-
-    def body(a0, a1, s):
-        _check_unit(a0, "q0", xp)
-        _check_unit(a1, "q1", xp)
-        return how(a0, a1, s, xp)
-
     if xp is PY:
-        return body(_single(q0, 4, "q0"), _single(q1, 4, "q1"), a)
-    return NP.map(body, _q(q0, "q0"), _q(q1, "q1"), _s(a))
+        return _slerp_checked(_single(q0, 4, "q0"), _single(q1, 4, "q1"), a, how, PY)
+    return NP.map(lambda u, v, s: _slerp_checked(u, v, s, how, NP), _q(q0, "q0"), _q(q1, "q1"), _s(a))
+
+
+def _slerp_checked(q0, q1, alpha, how, xp):
+    _check_unit(q0, "q0", xp)
+    _check_unit(q1, "q1", xp)
+    return how(q0, q1, alpha, xp)
 
 
 def lerp(q0, q1, alpha, short_way: bool = True):
