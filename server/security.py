@@ -34,6 +34,7 @@ test, a benchmark) is not a browser and is let in.
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import re
 import time
@@ -194,6 +195,31 @@ class _Bucket:
         return False
 
 
+#: Longest wait for the client to answer our close frame.
+CLOSE_WAIT_S = 5.0
+
+
+async def _close(receive, send, message) -> None:
+    """Send ``message`` (a ``websocket.close``) while reading what the client still sends.
+
+    Why read: the app has stopped reading, and a server whose incoming queue is
+    full (uvicorn's legacy ``websockets`` protocol) cannot read the client's
+    answer to our close frame, so the close would wait its full timeout.
+    """
+    async def drain():
+        while (await receive())["type"] != "websocket.disconnect":
+            pass
+
+    drainer = asyncio.ensure_future(drain())
+    try:
+        await send(message)
+        await asyncio.wait_for(drainer, CLOSE_WAIT_S)
+    except Exception:  # noqa: BLE001 - the client is gone, or too slow to say goodbye
+        pass
+    finally:
+        drainer.cancel()
+
+
 def _reason(text: str) -> str:
     # A close reason is at most 123 bytes of UTF-8 (RFC 6455 section 5.5).
     return text.encode("utf-8")[:123].decode("utf-8", "ignore")
@@ -252,10 +278,7 @@ class WebSocketGuard:
                 closed = {"type": "websocket.close", "code": CLOSE_POLICY,
                           "reason": _reason(f"more than {self.max_messages_per_s:g} messages per second; "
                                             f"send fewer (merge pointer moves)")}
-                try:
-                    await send(closed)
-                except Exception:  # noqa: BLE001 - the client is already gone
-                    pass
+                await _close(receive, send, closed)
                 return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
             return message
 
