@@ -58,7 +58,7 @@ function pick(r, c, write = true) {
   if (write) setState({ cell: `${r},${c}` });
 }
 
-buildTable().catch(reporter("table-status"));
+latest(buildTable, reporter("table-status"))();
 
 const aAxis = select("a-axis", () => order());
 const bAxis = select("b-axis", () => order());

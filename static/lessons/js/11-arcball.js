@@ -117,15 +117,16 @@ svg.addEventListener("keydown", (ev) => {
 });
 svg.addEventListener("blur", () => { keyPx = null; });
 
-$id("reset").addEventListener("click", async () => {
+const reset = latest(async () => {
   orientation = [1, 0, 0, 0];
   start = null;
   await drawCube();
-});
+}, reporter("ball-status"));
+$id("reset").addEventListener("click", () => reset());
 
 // A closed loop: 24 steps around a circle through the ball, back to the start.
-$id("run-loop").addEventListener("click", async () => {
-  try {
+const closedLoop = latest(async () => {
+  {
     const [cx, cy] = ball.center_px;
     const pts = Array.from({ length: 25 }, (_, k) => {
       const t = (2 * Math.PI * k) / 24;
@@ -145,10 +146,9 @@ $id("run-loop").addEventListener("click", async () => {
     const deg = Math.min(aa.angle_deg, 360 - aa.angle_deg);
     tex($id("loop-result"), `\\text{before } ${texQuat(before)}\\quad \\text{after 24 steps } ${texQuat(q)}\\quad \\text{difference } ${num(deg, 6)}^\\circ`,
       { before, after: q, diff_deg: deg });
-  } catch (e) {
-    reporter("loop-status")(e);
   }
-});
+}, reporter("loop-status"));
+$id("run-loop").addEventListener("click", () => closedLoop());
 
-drawCube().catch(reporter("ball-status"));
+latest(drawCube, reporter("ball-status"))();
 embedView($id("view"), { status: $id("view-status") });

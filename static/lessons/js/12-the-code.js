@@ -1,7 +1,7 @@
 // Lesson 12: the book's operations as Python calls and REST calls, with the
 // server's results beside them and copyable examples.
 import { startLesson } from "./lesson.js";
-import { post } from "./api.js";
+import { post, latest } from "./api.js";
 import { parseNumbers } from "./exercise.js";
 import { getStr, setState } from "./state.js";
 import { list } from "./fmt.js";
@@ -36,7 +36,7 @@ function readInputs() {
 
 const fmtPy = (x) => (Array.isArray(x) ? `(${x.join(", ")})` : String(x));
 
-async function run() {
+const run = latest(async () => {
   const { v, problems } = readInputs();
   const status = $id("code-status");
   status.classList.remove("error");
@@ -82,7 +82,7 @@ async function run() {
   $id("curl-code").firstChild.textContent = ROWS.map((r) =>
     `curl -s -X POST ${host}/api/v1/${r.op.replace(".", "/")} \\\n  -H 'Content-Type: application/json' \\\n  -d '${JSON.stringify(r.args(v))}'`,
   ).join("\n\n");
-}
+}, (e) => { $id("code-status").textContent = e.message; });
 
 $id("grade-code").firstChild.textContent = `import json, urllib.request
 
@@ -132,7 +132,7 @@ for (const b of document.querySelectorAll("button.copy")) {
 for (const k of Object.keys(FIELDS)) {
   const el = $id(`in-${k}`);
   el.value = getStr(k, el.value);
-  el.addEventListener("change", () => run().catch((e) => { $id("code-status").textContent = e.message; }));
+  el.addEventListener("change", () => run());
 }
-$id("run").addEventListener("click", () => run().catch((e) => { $id("code-status").textContent = e.message; }));
-run().catch((e) => { $id("code-status").textContent = e.message; });
+$id("run").addEventListener("click", () => run());
+run();

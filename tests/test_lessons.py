@@ -1,0 +1,312 @@
+"""The tutorial pages (static/lessons/) in headless Chromium.
+
+Every lesson loads without a console error or warning (the ``page`` fixture
+fails the test on any), typesets its formulas, links to its neighbours and
+mounts a graded exercise; an exercise answered right and wrong gets the
+grader's verdict and message; PageUp/PageDown walk the steps and then the
+lessons; ``?mode=projector`` shows one step at a time; a bookmarked URL
+brings a widget back. The per-lesson widgets are checked against quat_core
+in test_lesson_widgets.py.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+
+from quat_core import quat, rbt
+
+STATIC = Path(__file__).resolve().parent.parent / "static"
+
+LESSONS = [
+    "01-hello-world-3d", "02-moving-things", "03-quaternion-units", "04-why-not-matrices-or-euler",
+    "05-representation", "06-operations", "07-power-and-cycles", "08-slerp", "09-lerp",
+    "10-rigid-body-transforms", "11-arcball", "12-the-code",
+]
+
+
+# --- helpers shared with test_lesson_widgets.py -------------------------------
+
+def wait_js(page, fn: str, arg=None, timeout: float = 15.0) -> None:
+    """Poll a JS predicate until it is true.
+
+    Playwright's own wait_for_function compiles its predicate in the page with
+    eval, which the pages' Content-Security-Policy (script-src 'self') forbids;
+    page.evaluate goes through the DevTools protocol and is not affected.
+    """
+    deadline = time.monotonic() + timeout
+    while not page.evaluate(fn, arg):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {fn} ({arg!r})")
+        time.sleep(0.02)
+
+
+def settle(page, timeout: float = 15.0) -> None:
+    """Wait until every widget update the page started has answered."""
+    wait_js(page, "() => document.documentElement.dataset.pending === '0'", timeout=timeout)
+
+
+def open_lesson(page, server, slug: str, query: str = "", exercises: bool = True) -> None:
+    page.goto(f"{server.url}/lessons/{slug}.html{query}")
+    settle(page)
+    if exercises:
+        wait_js(page, "() => [...document.querySelectorAll('.exercise')].every(e => e.dataset.ready === '1')")
+
+
+def value(page, selector: str):
+    """The exact numbers a widget shows, from its data-value attribute."""
+    raw = page.locator(selector).first.get_attribute("data-value")
+    assert raw is not None, f"{selector} shows no value"
+    return json.loads(raw)
+
+
+def set_range(page, element_id: str, v) -> None:
+    """Move a slider as a user does (value, then an input event) and wait for the server."""
+    page.evaluate(
+        """([id, v]) => { const el = document.getElementById(id); el.value = String(v);
+                          el.dispatchEvent(new Event('input', {bubbles: true})); }""",
+        [element_id, v])
+    settle(page)
+
+
+def set_select(page, element_id: str, v: str) -> None:
+    page.select_option(f"#{element_id}", v)
+    settle(page)
+
+
+def as_rbt(d) -> "rbt.RigTForm":
+    """The API's {"t", "r"} as quat_core's RigTForm."""
+    return rbt.RigTForm(tuple(d["t"]), tuple(d["r"]))
+
+
+def same(a, b, tol: float = 1e-9) -> bool:
+    return np.allclose(np.asarray(a, float), np.asarray(b, float), atol=tol, rtol=0)
+
+
+def query_of(page) -> dict:
+    from urllib.parse import parse_qs, urlparse
+
+    return {k: v[0] for k, v in parse_qs(urlparse(page.url).query).items()}
+
+
+def wait_query(page, key: str, expected: str) -> None:
+    wait_js(page, "([k, v]) => new URLSearchParams(location.search).get(k) === v", [key, expected], timeout=5)
+
+
+# --- every lesson ------------------------------------------------------------
+
+def test_every_lesson_has_a_page_and_the_index_lists_them_in_order(page, live_server):
+    for slug in LESSONS:
+        assert (STATIC / "lessons" / f"{slug}.html").is_file()
+        assert (STATIC / "lessons" / "js" / f"{slug}.js").is_file()
+    page.goto(f"{live_server.url}/lessons/")
+    items = page.locator("#lesson-list li")
+    assert items.count() == len(LESSONS)
+    hrefs = [items.nth(i).locator("a").get_attribute("href") for i in range(len(LESSONS))]
+    assert hrefs == [f"/lessons/{s}.html" for s in LESSONS]
+    for i in range(len(LESSONS)):
+        assert len(items.nth(i).locator(".summary").text_content()) > 40
+
+
+@pytest.mark.parametrize("slug", LESSONS)
+def test_lesson_loads_typeset_with_neighbours_and_an_exercise(page, live_server, slug):
+    open_lesson(page, live_server, slug)
+    i = LESSONS.index(slug)
+    assert page.locator(".katex").count() >= 3, "formulas are typeset by KaTeX"
+    assert page.locator(".katex-error").count() == 0, "no formula failed to parse"
+    assert page.locator("section.step").count() >= 3
+    assert page.locator("#lesson-number").text_content() == f"Lesson {i + 1} of {len(LESSONS)}"
+    prev = page.locator("header nav.pager a[rel=prev]")
+    nxt = page.locator("header nav.pager a[rel=next]")
+    assert prev.count() == (1 if i > 0 else 0)
+    assert nxt.count() == (1 if i < len(LESSONS) - 1 else 0)
+    if i > 0:
+        assert prev.get_attribute("href") == f"/lessons/{LESSONS[i - 1]}.html"
+    if i < len(LESSONS) - 1:
+        assert nxt.get_attribute("href") == f"/lessons/{LESSONS[i + 1]}.html"
+    exercises = page.locator(".exercise[data-suite]")
+    assert exercises.count() >= 1
+    for k in range(exercises.count()):
+        ex = exercises.nth(k)
+        case = json.loads(ex.get_attribute("data-case"))
+        cases = httpx.get(f"{live_server.url}/api/v1/grade/{ex.get_attribute('data-suite')}/cases",
+                          params={"seed": ex.get_attribute("data-seed"), "n": 1}).json()["cases"]
+        assert case == cases[0], "the question shown is the grader's seeded case"
+    # No widget reported a server error.
+    assert page.locator(".status.error, .feedback.error").count() == 0
+
+
+def test_no_page_refers_to_anything_off_the_server():
+    """Offline and CSP-ready: no CDN, no inline script or handler, no inline style in the HTML."""
+    for html in (STATIC / "lessons").glob("*.html"):
+        text = html.read_text()
+        assert "http://" not in text and "https://" not in text and "//cdn" not in text, html.name
+        assert not re.search(r"<script(?![^>]*\bsrc=)[^>]*>", text), f"inline script in {html.name}"
+        assert not re.search(r"\son[a-z]+=", text), f"inline handler in {html.name}"
+        assert " style=" not in text, f"inline style in {html.name}"
+    for js in (STATIC / "lessons" / "js").glob("*.js"):
+        assert "https://" not in js.read_text(), js.name
+    assert (STATIC / "vendor" / "katex" / "LICENSE").is_file()
+
+
+# --- exercises ---------------------------------------------------------------
+
+def fill_answer(exercise, *texts: str) -> None:
+    inputs = exercise.locator("form.answer input[type=text]")
+    for k, text in enumerate(texts):
+        inputs.nth(k).fill(text)
+    exercise.locator("button.check").click()
+
+
+def feedback(page, exercise) -> str:
+    exercise.locator(".feedback").element_handle()
+    wait_js(page, "(id) => document.querySelector(`.exercise[data-suite='${id}'] .feedback`).textContent.length > 0",
+            exercise.get_attribute("data-suite"))
+    return exercise.locator(".feedback").text_content()
+
+
+def as_text(v) -> str:
+    return ", ".join(repr(float(x)) for x in v)
+
+
+def test_exercise_answered_right_and_wrong_with_the_graders_message(page, live_server):
+    open_lesson(page, live_server, "07-power-and-cycles")
+    cn_ex = page.locator('.exercise[data-suite="cn"]')
+    case = json.loads(cn_ex.get_attribute("data-case"))
+    right = quat.cn(case["input"]["q"])
+    wrong = [-c for c in right]
+
+    fill_answer(cn_ex, as_text(wrong))
+    text = feedback(page, cn_ex)
+    graded = httpx.post(f"{live_server.url}/api/v1/grade/cn", json={
+        "seed": int(cn_ex.get_attribute("data-seed")), "n": 1, "compare": "exact",
+        "answers": [{"id": case["id"], "output": wrong}]}).json()["cases"][0]
+    assert not graded["passed"]
+    assert text.startswith("Not yet") and graded["message"] in text, "the grader's own words are shown"
+    assert "cn" in text and cn_ex.get_attribute("data-passed") == "0"
+
+    cn_ex.locator(".feedback").evaluate("el => { el.textContent = ''; }")
+    fill_answer(cn_ex, as_text(right))
+    assert feedback(page, cn_ex).startswith("Right")
+    assert cn_ex.get_attribute("data-passed") == "1"
+
+    # A badly shaped answer is caught before it is sent, with what is missing.
+    pow_ex = page.locator('.exercise[data-suite="pow"]')
+    fill_answer(pow_ex, "1, 2")
+    assert "needs 4 numbers" in feedback(page, pow_ex)
+    case = json.loads(pow_ex.get_attribute("data-case"))
+    pow_ex.locator(".feedback").evaluate("el => { el.textContent = ''; }")
+    fill_answer(pow_ex, as_text(quat.pow(case["input"]["q"], case["input"]["alpha"])))
+    assert feedback(page, pow_ex).startswith("Right")
+
+    # Progress is kept in localStorage and the index shows it.
+    progress = json.loads(page.evaluate("localStorage.getItem('quatlab.lessons.progress')"))
+    assert progress["07-power-and-cycles"]["cn"] == {"solved": 1, "tried": 2}
+    page.goto(f"{live_server.url}/lessons/")
+    done = page.locator("#lesson-list li").nth(6).locator(".done")
+    assert done.text_content().strip() == "✓ 2"
+
+
+def test_rbt_and_matrix_answers_are_read_into_the_right_shape(page, live_server):
+    open_lesson(page, live_server, "10-rigid-body-transforms")
+    ex = page.locator('.exercise[data-suite="rbt_multiply"]')
+    case = json.loads(ex.get_attribute("data-case"))
+    got = rbt.multiply(as_rbt(case["input"]["a"]), as_rbt(case["input"]["b"]))
+    fill_answer(ex, as_text(got.t), as_text(got.r))
+    assert feedback(page, ex).startswith("Right")
+
+    open_lesson(page, live_server, "04-why-not-matrices-or-euler")
+    ex = page.locator('.exercise[data-suite="to_matrix"]')
+    case = json.loads(ex.get_attribute("data-case"))
+    m = np.asarray(quat.to_matrix(case["input"]["q"]), float)
+    fill_answer(ex, " ".join(repr(float(x)) for x in m.ravel()))
+    assert feedback(page, ex).startswith("Right")
+    fill_answer(ex, " ".join(repr(float(x)) for x in m.T.ravel()))
+    assert feedback(page, ex).startswith("Not yet")
+
+
+def test_new_question_gives_new_numbers_and_the_seed_is_bookmarkable(page, live_server):
+    open_lesson(page, live_server, "03-quaternion-units", "?ex-multiply=123")
+    ex = page.locator('.exercise[data-suite="multiply"]')
+    assert ex.get_attribute("data-seed") == "123"
+    first = json.loads(ex.get_attribute("data-case"))
+    expected = httpx.get(f"{live_server.url}/api/v1/grade/multiply/cases", params={"seed": 123, "n": 1}).json()
+    assert first == expected["cases"][0]
+    ex.locator("button.new-question").click()
+    wait_js(page, "() => { const e = document.querySelector('.exercise'); return e.dataset.ready === '1' && e.dataset.seed !== '123'; }")
+    seed = ex.get_attribute("data-seed")
+    assert json.loads(ex.get_attribute("data-case")) != first
+    wait_query(page, "ex-multiply", seed)
+    # Reloading the bookmarked URL asks the same question again.
+    case = ex.get_attribute("data-case")
+    page.reload()
+    wait_js(page, "() => document.querySelector('.exercise').dataset.ready === '1'")
+    assert page.locator(".exercise").get_attribute("data-case") == case
+
+
+# --- navigation --------------------------------------------------------------
+
+def current_step(page) -> int:
+    return int(page.evaluate("document.body.dataset.step"))
+
+
+def test_pagedown_and_pageup_walk_the_steps_then_the_lessons(page, live_server):
+    open_lesson(page, live_server, "05-representation")
+    n = page.locator("section.step").count()
+    assert current_step(page) == 1
+    # A focused slider does not swallow the clicker's keys (nor move).
+    page.focus("#theta")
+    before = page.input_value("#theta")
+    for k in range(2, n + 1):
+        page.keyboard.press("PageDown")
+        assert current_step(page) == k
+        assert page.locator("section.step.current").count() == 1
+        assert page.url.endswith(f"#step-{k}")
+    assert page.input_value("#theta") == before
+    page.keyboard.press("PageUp")
+    assert current_step(page) == n - 1
+    page.keyboard.press("PageDown")
+    with page.expect_navigation():
+        page.keyboard.press("PageDown")
+    assert page.url.startswith(f"{live_server.url}/lessons/06-operations.html")
+    settle(page)
+    assert current_step(page) == 1
+    with page.expect_navigation():
+        page.keyboard.press("PageUp")
+    assert "/lessons/05-representation.html" in page.url
+    settle(page)
+    assert current_step(page) == n, "PageUp from a lesson's start lands on the previous lesson's last step"
+
+
+def test_projector_mode_shows_one_step_and_follows_the_links(page, live_server):
+    open_lesson(page, live_server, "08-slerp", "?mode=projector")
+    assert page.evaluate("document.documentElement.classList.contains('projector')")
+    steps = page.locator("section.step")
+    visible = [steps.nth(i).is_visible() for i in range(steps.count())]
+    assert visible == [True] + [False] * (steps.count() - 1)
+    page.keyboard.press("PageDown")
+    assert not steps.nth(0).is_visible() and steps.nth(1).is_visible()
+    big = page.evaluate("parseFloat(getComputedStyle(document.body).fontSize)")
+    assert big >= 22, "projector type is large"
+    assert page.locator("header nav.pager a[rel=next]").get_attribute("href") == \
+        "/lessons/09-lerp.html?mode=projector"
+
+
+def test_a_bookmarked_url_restores_the_widgets(page, live_server):
+    open_lesson(page, live_server, "08-slerp", "?ax1=y&deg1=100&deg0=-40&alpha=0.8#step-2")
+    assert page.input_value("#k1-axis") == "y"
+    assert page.input_value("#k1-deg") == "100" and page.input_value("#alpha") == "0.8"
+    assert current_step(page) == 2
+    q0 = quat.from_axis_angle([1, 0, 0], -40)
+    q1 = quat.from_axis_angle([0, 1, 0], 100)
+    assert same(value(page, "#slerp-power"), quat.slerp(q0, q1, 0.8))
+    # Moving a widget writes its state back into the URL.
+    set_range(page, "alpha", 0.35)
+    wait_query(page, "alpha", "0.35")
+    assert same(value(page, "#slerp-power"), quat.slerp(q0, q1, 0.35))
