@@ -469,15 +469,49 @@ def test_a_failed_render_resets_the_context_and_the_next_one_works(monkeypatch):
     assert len(data) == 32 * 32 * 3 and calls["n"] == 2
 
 
+def test_a_dead_render_thread_is_replaced(monkeypatch):
+    import time
+
+    from server.render.gl import GLRenderer
+
+    real = GLRenderer.render
+    calls = {"n": 0}
+
+    def dies_once(self, frame, buffer, msaa=True):
+        calls["n"] += 1
+        if calls["n"] == 1:
+            raise SystemExit("the thread goes down")  # not an Exception: the thread itself ends
+        return real(self, frame, buffer, msaa)
+
+    monkeypatch.setattr(GLRenderer, "render", dies_once)
+    svc = RenderService(Settings())
+    need(svc.available, f"EGL rendering unavailable: {svc.reason}")
+    first_thread = svc._thread
+
+    async def main():
+        try:
+            t0 = time.monotonic()
+            with pytest.raises(RenderUnavailable, match="thread died"):
+                await svc.render(S.default_state(), 32, 32)
+            assert time.monotonic() - t0 < 5  # failed at once, not by the timeout
+            first_thread.join(5)
+            return await svc.render(S.default_state(), 32, 32, fmt="rgb")
+        finally:
+            await svc.close()
+
+    assert len(asyncio.run(main())) == 32 * 32 * 3
+    assert svc._thread is not first_thread
+
+
 def test_a_hung_renderer_times_out_instead_of_hanging(monkeypatch):
     import time
 
     from server.render.gl import GLRenderer
 
-    monkeypatch.setattr(GLRenderer, "render", lambda self, frame, buffer, msaa=True: time.sleep(1.0))
+    monkeypatch.setattr(GLRenderer, "render", lambda self, frame, buffer, msaa=True: time.sleep(0.6))
     svc = RenderService(Settings())
     need(svc.available, f"EGL rendering unavailable: {svc.reason}")
-    svc.timeout_s = 0.2
+    svc.timeout_s = 0.1
 
     async def main():
         t0 = time.monotonic()
@@ -488,7 +522,7 @@ def test_a_hung_renderer_times_out_instead_of_hanging(monkeypatch):
         finally:
             await svc.close()
 
-    assert asyncio.run(main()) < 0.9
+    assert asyncio.run(main()) < 0.5
 
 
 def test_the_service_is_cheap_until_used():

@@ -99,6 +99,7 @@ class FairQueue:
         self._by_client: dict = {}
         self._turns: deque = deque()  # clients with waiting jobs, in the order they get a turn
         self._size = 0
+        self._closed = False
         self._cond = threading.Condition()
 
     def __len__(self) -> int:
@@ -121,7 +122,8 @@ class FairQueue:
     def get(self, timeout: float):
         """The next job in round-robin order, or None after ``timeout`` seconds without one."""
         with self._cond:
-            if not self._size and not self._cond.wait_for(lambda: self._size > 0, timeout):
+            self._cond.wait_for(lambda: self._size > 0 or self._closed, timeout)
+            if not self._size:
                 return None
             client = self._turns.popleft()
             backlog = self._by_client[client]
@@ -141,8 +143,10 @@ class FairQueue:
             self._size = 0
             return jobs
 
-    def wake(self) -> None:
+    def close(self) -> None:
+        """Wake every waiting ``get`` for good (it returns None when nothing is left)."""
         with self._cond:
+            self._closed = True
             self._cond.notify_all()
 
 
@@ -230,7 +234,7 @@ class RenderService:
             thread = self._thread
         for job in self.queue.drain():
             _send(job, error=RenderUnavailable("the server is shutting down"))
-        self.queue.wake()
+        self.queue.close()
         if thread is not None and thread.is_alive():
             await asyncio.to_thread(thread.join, 10)
         if self._encoder is not None:
@@ -246,7 +250,7 @@ class RenderService:
         return renderer
 
     def _run(self) -> None:
-        renderer = None
+        renderer = job = None
         try:
             try:
                 renderer = self._open()
@@ -280,10 +284,11 @@ class RenderService:
                     continue
                 self.frames_rendered += 1
                 self._encoder.submit(self._encode, job, buffer)
+                job = None
         except BaseException as exc:  # noqa: BLE001 - the thread is dying: fail what is waiting
             log.exception("render thread died")
-            for job in self.queue.drain():
-                _send(job, error=RenderUnavailable(f"the render thread died: {exc}"))
+            for waiting in ([job] if job is not None else []) + self.queue.drain():
+                _send(waiting, error=RenderUnavailable(f"the render thread died: {exc}"))
         finally:
             if renderer is not None:
                 renderer.release()
@@ -341,6 +346,9 @@ class RenderService:
         job = _Job(frame, bool(msaa), fmt, int(quality), tuple(labels), loop, loop.create_future(), client)
         key = ("anonymous", next(self._anonymous)) if client is None else client
         self.queue.put(key, job)
+        if self.reason is not None:  # EGL failed while this job was being queued: fail it now
+            for waiting in self.queue.drain():
+                _send(waiting, error=RenderUnavailable(self.reason))
         try:
             return await asyncio.wait_for(job.future, self.timeout_s)
         except asyncio.TimeoutError:
