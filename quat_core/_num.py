@@ -28,6 +28,7 @@ class _Py:
 
     array = False
     sqrt = staticmethod(math.sqrt)
+    hypot3 = staticmethod(math.hypot)
     sin = staticmethod(math.sin)
     cos = staticmethod(math.cos)
     atan2 = staticmethod(math.atan2)
@@ -65,6 +66,11 @@ class _Np:
 
     array = True
     sqrt = staticmethod(np.sqrt)
+
+    @staticmethod
+    def hypot3(x, y, z):
+        return np.hypot(np.hypot(x, y), z)
+
     sin = staticmethod(np.sin)
     cos = staticmethod(np.cos)
     atan2 = staticmethod(np.arctan2)

@@ -111,23 +111,23 @@ def _cn(q, xp):
 def _pow(q, alpha, name, xp):
     """q^alpha for a unit q: half-angle by atan2 (never acos), so tiny angles survive."""
     w, x, y, z = q
-    s2 = x * x + y * y + z * z
-    no_axis = s2 == 0.0
+    # |xyz| by hypot, which does not underflow: only an exactly zero vector part has no axis.
+    s = xp.hypot3(x, y, z)
+    no_axis = s == 0.0
     undefined = no_axis & (w < 0)
     if xp.any(undefined) and xp.any(undefined & (alpha != xp.floor(alpha))):
         raise UndefinedAxisError(
             f"{name} = [-1, 0, 0, 0] is a full turn about no particular axis, so "
             f"q^alpha is only defined for whole-number alpha; apply cn first "
             f"if you meant the identity")
-    s = xp.sqrt(s2)
     phi = xp.atan2(s, w)  # half-angle in [0, pi]
     a = alpha * phi
-    # Where the vector part is exactly zero there is no axis; the result is
-    # [cos(alpha*phi), 0, 0, 0] (the identity for w > 0, cos(alpha*pi) for w = -1).
+    # Axis first (each |x / s| <= 1), then its length sin(a): sin(a) / s would overflow
+    # for a subnormal s. With no axis (x = y = z = 0) the result is [cos(alpha phi), 0, 0, 0]:
+    # the identity for w > 0, cos(alpha pi) for w = -1.
     safe = xp.where(no_axis, 1.0, s)
-    k = xp.sin(a) / safe
-    k = xp.where(no_axis, 0.0, k)
-    return (xp.cos(a), x * k, y * k, z * k)
+    sa = xp.sin(a)
+    return (xp.cos(a), x / safe * sa, y / safe * sa, z / safe * sa)
 
 
 def _rotate(q, v):
@@ -317,14 +317,12 @@ def to_axis_angle(q):
     q = components(q, 4, "q", xp)
     _check_unit(q, "q", xp)
     w, x, y, z = q
-    s2 = x * x + y * y + z * z
-    s = xp.sqrt(s2)
+    s = xp.hypot3(x, y, z)  # no underflow: a subnormal vector part still has its axis
     angle = xp.degrees(2.0 * xp.atan2(s, w))
     if xp is PY:
-        return (None if s2 == 0.0 else (x / s, y / s, z / s)), angle
-    safe = xp.where(s2 == 0.0, 1.0, s)
-    k = xp.where(s2 == 0.0, 0.0, 1.0 / safe)
-    return xp.join((x * k, y * k, z * k)), angle
+        return (None if s == 0.0 else (x / s, y / s, z / s)), angle
+    safe = xp.where(s == 0.0, 1.0, s)
+    return xp.join((x / safe, y / safe, z / safe)), angle
 
 
 # ---------------------------------------------------------------- matrices

@@ -406,6 +406,18 @@ def test_tiny_angles_survive_pow_axis_angle_and_slerp():
     assert math.isclose(arr[0, 3], half[3], rel_tol=1e-12)
 
 
+@pytest.mark.parametrize("tiny", [1e-160, 2.2e-313, 1e-320])
+def test_a_subnormal_vector_part_still_has_an_axis(tiny):
+    # Its square underflows to 0, so |xyz| must not be computed as sqrt(x^2 + y^2 + z^2).
+    assert Q.to_axis_angle((1.0, 0.0, 0.0, tiny))[0] == (0.0, 0.0, 1.0)
+    assert Q.to_axis_angle(np.array([[1.0, 0.0, 0.0, tiny]]))[0].tolist() == [[0.0, 0.0, 1.0]]
+    assert Q.pow((1.0, 0.0, 0.0, tiny), 0.5)[3] > 0.0
+    # Close to a full turn about z: half of it is a half turn about z, not "no axis".
+    half = Q.pow((-1.0, 0.0, 0.0, tiny), 0.5)
+    assert close(half, (0.0, 0.0, 0.0, 1.0), 1e-15)
+    assert close(Q.pow(np.array([-1.0, 0.0, 0.0, tiny]), 0.5), half, 1e-15)
+
+
 # ---------------------------------------------------------------- errors
 
 @pytest.mark.parametrize("call", [
