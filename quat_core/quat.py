@@ -130,11 +130,11 @@ def _pow(q, alpha, name, xp):
     return (xp.cos(a), x / safe * sa, y / safe * sa, z / safe * sa)
 
 
-def _rotate(q, v):
-    """Vector part of q [0,v] q^-1, for any non-zero q (rotation by q/|q|)."""
+def _rotate(q, v, n2=None):
+    """Vector part of q [0,v] q^-1, for any non-zero q (rotation by q/|q|); n2 = |q|^2 if known."""
     w, x, y, z = q
     vx, vy, vz = v
-    s = 2.0 / _norm2(q)
+    s = 2.0 / (_norm2(q) if n2 is None else n2)
     # t = s (u x v);  v' = v + w t + u x t   (expanded q v q^-1)
     tx = s * (y * vz - z * vy)
     ty = s * (z * vx - x * vz)
@@ -250,8 +250,9 @@ def apply(q, c):
 
 
 def _apply(q, c, xp):
-    _check_nonzero(_norm2(q), "q", xp)
-    return _rotate(q, c[:3]) + (c[3],)
+    n2 = _norm2(q)
+    _check_nonzero(n2, "q", xp)
+    return _rotate(q, c[:3], n2) + (c[3],)
 
 
 # ---------------------------------------------------------------- making rotations
