@@ -192,6 +192,27 @@ def test_raw_rgb_from_the_service_is_top_down_and_matches_the_png(rclient):
     assert np.array_equal(img, render(rclient, state_dict()))
 
 
+@pytest.mark.parametrize("changes", [
+    {"sky": rbt_dict((0, 0.25, 1e300)), "cube2": rbt_dict((1e300, 0, 0))},
+    {"sky": rbt_dict((1.7e308, -1.7e308, 1.7e308)), "cube1": rbt_dict((-1.7e308, 0, 0)), "object": "sky"},
+    {"sky": rbt_dict((0, 0, 0)), "cube1": rbt_dict((0, 0, 0))},  # eye inside a cube
+    {"cube1": rbt_dict((1e-300, 0, 4.0))},  # the arcball centre at the eye
+])
+def test_extreme_but_finite_states_still_render(rclient, changes):
+    img = render(rclient, state_dict(**changes), 32, 32)
+    assert img.shape == (32, 32, 3)
+
+
+@pytest.mark.parametrize("alpha, status", [(1e308, 422), (-1e10, 200), (1e6, 200)])
+def test_huge_alpha_in_the_panels_is_refused_or_drawn(rclient, alpha, status):
+    body = {"r0": [1, 0, 0, 0], "r1": [0.6, 0.8, 0, 0], "alpha": alpha,
+            "methods": ["matrix_lerp", "euler_xyz", "slerp", "lerp"], "width": 128, "height": 32}
+    reply = rclient.post("/api/v1/render/interpolation", json=body)
+    assert reply.status_code == status, reply.text
+    if status == 422:
+        assert reply.json()["detail"][0]["loc"] == ["body", "alpha"]
+
+
 # ------------------------------------------------------------ geometry against quat_core
 
 def test_each_cube_centre_has_its_colour(rclient):

@@ -23,6 +23,7 @@ import numpy as np
 from quat_core import quat as Q
 from quat_core import rbt
 from quat_core import scene as S
+from quat_core.errors import OutOfRangeError
 from quat_core.interpolation import interpolate
 from quat_core.projection import course_fovy, make_projection
 
@@ -81,17 +82,35 @@ def normal_matrix(linear: np.ndarray) -> np.ndarray:
     normals for what is left of the surface, so the picture is drawn, not a 500.
     """
     linear = np.asarray(linear, dtype=float)
-    try:
-        if abs(np.linalg.det(linear)) > 1e-12:
-            return np.linalg.inv(linear).T
-    except np.linalg.LinAlgError:
-        pass
-    return np.linalg.pinv(linear).T
+    with np.errstate(all="ignore"):
+        try:
+            if abs(np.linalg.det(linear)) > 1e-12:
+                return np.linalg.inv(linear).T
+            return np.linalg.pinv(linear).T
+        except (np.linalg.LinAlgError, ValueError):  # no finite answer: any normal will do
+            return np.eye(3)
 
 
-def _draw(mesh, eye_inv, model, colour, shading="lit") -> Draw:
-    mvm = eye_inv @ model
+#: Largest coordinate handed to GL (it computes in float32, whose range ends near 3.4e38).
+MAX_GL_COORD = 1e30
+
+
+def _gl_safe(m: np.ndarray) -> bool:
+    return bool(np.all(np.isfinite(m)) and np.max(np.abs(m)) < MAX_GL_COORD)
+
+
+def _draw(mesh, eye_inv, model, colour, shading="lit"):
+    """The Draw of ``mesh`` with modelview ``E^-1 O``, or None if the numbers are out of GL's range
+    (an object 1e300 units away is simply not drawn; the request still gets its picture)."""
+    with np.errstate(all="ignore"):
+        mvm = eye_inv @ model
+    if not _gl_safe(mvm):
+        return None
     return Draw(mesh, mvm, normal_matrix(mvm[:3, :3]), tuple(colour), shading)
+
+
+def _drawable(*draws) -> tuple:
+    return tuple(d for d in draws if d is not None)
 
 
 def _matrix(a) -> np.ndarray:
@@ -103,8 +122,12 @@ def _scale(s: float) -> np.ndarray:
 
 
 def _eye_lights(eye_inv: np.ndarray, lights) -> tuple:
-    """World light positions in eye coordinates, ``E^-1 p`` (the shader works in eye space)."""
-    return tuple(tuple(float(c) for c in (eye_inv @ np.array([*p, 1.0]))[:3]) for p in lights)
+    """World light positions in eye coordinates, ``E^-1 p`` (the shader works in eye space),
+    clamped to GL's float range."""
+    with np.errstate(all="ignore"):
+        eye = [np.nan_to_num(eye_inv @ np.array([*p, 1.0]), posinf=MAX_GL_COORD, neginf=-MAX_GL_COORD)
+               for p in lights]
+    return tuple(tuple(float(np.clip(c, -MAX_GL_COORD, MAX_GL_COORD)) for c in e[:3]) for e in eye)
 
 
 def scene_frame(state, width: int, height: int) -> Frame:
@@ -130,9 +153,10 @@ def scene_frame(state, width: int, height: int) -> Frame:
         # radius: the arcball scale (eye units per pixel at the centre's depth) times the
         # screen radius 0.25 min(w, h), so its outline is the disc a drag grabs
         radius = S.arcball_radius(state, width, height, fovy)
-        model = np.array(rbt.to_matrix(rbt.RigTForm(tuple(center), Q.IDENTITY)), dtype=float) @ _scale(radius)
+        with np.errstate(all="ignore"):  # a centre 1e300 away: _draw drops what overflows
+            model = np.array(rbt.to_matrix(rbt.RigTForm(tuple(center), Q.IDENTITY)), dtype=float) @ _scale(radius)
         draws.append(_draw("sphere", eye_inv, model, ARCBALL_COLOUR, "solid"))
-    view = View((0, 0, width, height), projection, _eye_lights(eye_inv, S.LIGHTS), tuple(draws))
+    view = View((0, 0, width, height), projection, _eye_lights(eye_inv, S.LIGHTS), _drawable(*draws))
     return Frame(width, height, (view,))
 
 
@@ -182,6 +206,10 @@ def interpolation_frame(r0, r1, alpha, methods, width: int, height: int):
     views, results = [], []
     for (x, w), method in zip(panel_layout(width, len(methods)), methods):
         result = interpolate(r0, r1, alpha, method)
+        if not _gl_safe(np.array(result.matrix, dtype=float)):
+            raise OutOfRangeError(
+                f"alpha = {float(alpha):g} makes the {method} matrix too large to draw (it overflows); "
+                f"use an alpha of moderate size, such as one between 0 and 1")
         model = np.eye(4)
         model[:3, :3] = np.array(result.matrix, dtype=float) * PANEL_CUBE_SIZE
         projection = np.array(make_projection(panel_fovy(w, height), w / height), dtype=float)
@@ -189,8 +217,8 @@ def interpolation_frame(r0, r1, alpha, methods, width: int, height: int):
         # cube visible even where it has no area left (a segment at det = 0).
         edges = model @ _scale(1.004)
         views.append(View((x, 0, w, height), projection, lights,
-                          (_draw("face_cube", eye_inv, model, (1.0, 1.0, 1.0)),
-                           _draw("cube_edges", eye_inv, edges, EDGE_COLOUR, "solid"))))
+                          _drawable(_draw("face_cube", eye_inv, model, (1.0, 1.0, 1.0)),
+                                    _draw("cube_edges", eye_inv, edges, EDGE_COLOUR, "solid"))))
         results.append(result)
     return Frame(width, height, tuple(views), clear_colour=PANEL_CLEAR_COLOUR), results
 
