@@ -62,13 +62,26 @@ def _inv(a, xp):
 
 
 def multiply(a, b):
-    """``(t1, r1)(t2, r2) = (t1 + r1 t2, r1 r2)``: do b, then a."""
+    """``(t1, r1)(t2, r2) = (t1 + r1 t2, r1 r2)``: do b, then a.
+
+    It is the product of the 4x4 matrices ``T(t1) R(r1) T(t2) R(r2)``: b's
+    translation is turned by a's rotation before a's translation is added.
+
+    >>> a = RigTForm((1.0, 0.0, 0.0), Q.make_z_rotation(90))
+    >>> b = RigTForm((1.0, 0.0, 0.0), Q.IDENTITY)
+    >>> [round(c, 12) for c in multiply(a, b).t]    # (1,0,0) + Rz(90) (1,0,0)
+    [1.0, 1.0, 0.0]
+    """
     xp = _backend(a, b)
     return _make(*_mul(_parts(a, "a", xp), _parts(b, "b", xp)), xp)
 
 
 def inverse(a):
-    """``(t, r)^-1 = (-r^-1 t, r^-1)``."""
+    """``(t, r)^-1 = (-r^-1 t, r^-1)``: undo the translation, then the rotation.
+
+    >>> inverse(RigTForm((1.0, 2.0, 3.0), Q.IDENTITY)).t
+    (-1.0, -2.0, -3.0)
+    """
     xp = _backend(a)
     return _make(*_inv(_parts(a, "a", xp), xp), xp)
 
@@ -131,14 +144,38 @@ def mixed_frame(o, e):
 
 
 def do_m_to_o_wrt_a(m, o, a):
-    """``A M A^-1 O``: apply the motion M to the frame O, as expressed in the frame A."""
+    """``A M A^-1 O``: apply the motion M to the frame O, as expressed in the frame A.
+
+    Read right to left: ``A^-1 O`` is O's matrix relative to A, M moves it
+    there, and A brings the result back to world coordinates. With
+    ``A = mixed_frame(O, E)`` a rotation M spins O about its own origin, along
+    the eye's axes: the course's way of moving an object with the mouse.
+
+    >>> o = RigTForm((2.0, 0.0, 0.0), Q.IDENTITY)
+    >>> spin = RigTForm((0.0, 0.0, 0.0), Q.make_z_rotation(90))
+    >>> do_m_to_o_wrt_a(spin, o, mixed_frame(o, IDENTITY)).t      # turns in place
+    (2.0, 0.0, 0.0)
+    >>> [round(c, 12) for c in do_m_to_o_wrt_a(spin, o, IDENTITY).t]  # swings about the world origin
+    [0.0, 2.0, 0.0]
+    """
     xp = _backend(m, o, a)
     m, o, a = _parts(m, "m", xp), _parts(o, "o", xp), _parts(a, "a", xp)
     return _make(*_mul(_mul(a, m), _mul(_inv(a, xp), o)), xp)
 
 
 def interpolate(a0, a1, alpha):
-    """Frames in between: lerp of ``t`` and slerp of ``r`` (left- but not right-invariant)."""
+    """Frames in between: ``((1 - alpha) t0 + alpha t1, slerp(r0, r1, alpha))``.
+
+    Left-invariant: ``interpolate(L a0, L a1) = L interpolate(a0, a1)`` for
+    any RBT L (a change of world frame). Not right-invariant: the origin moves
+    on a straight line, so a change of object frame (a different point taken
+    as "the origin") changes the path.
+
+    >>> a1 = RigTForm((2.0, 0.0, 0.0), Q.make_z_rotation(90))
+    >>> mid = interpolate(IDENTITY, a1, 0.5)
+    >>> mid.t, [round(c, 12) for c in mid.r]
+    ((1.0, 0.0, 0.0), [0.923879532511, 0.0, 0.0, 0.382683432365])
+    """
     xp = _backend(a0, a1, alpha)
     (t0, r0), (t1, r1) = _parts(a0, "a0", xp), _parts(a1, "a1", xp)
     s = scalar(alpha, "alpha", xp)
