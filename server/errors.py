@@ -57,7 +57,8 @@ def _entry(err: dict) -> dict:
     """One pydantic error as a sendable detail entry (no url, safe input/ctx)."""
     out = {"loc": list(err.get("loc", ())), "msg": str(err.get("msg", "")), "type": str(err.get("type", ""))}
     if "input" in err:
-        echo = safe_json(err["input"])
+        raw = err["input"]
+        echo = safe_json(raw.decode("utf-8", "replace") if isinstance(raw, (bytes, bytearray)) else raw)
         try:
             if len(json.dumps(echo)) <= MAX_ECHO_CHARS:
                 out["input"] = echo

@@ -1,5 +1,8 @@
 """Request limits (and, later, security headers), as plain ASGI middleware.
 
+``install`` also puts the API's fast path for operations (``server.api._ops.FastPath``)
+inside the limits.
+
 :class:`BodyLimit` answers ``413`` to a request body larger than
 ``settings.max_body_bytes``: at once when ``Content-Length`` says so, and by
 counting the bytes as they arrive when it does not (a chunked upload), so a
@@ -69,5 +72,10 @@ class BodyLimit:
 
 
 def install(app, settings) -> None:
-    """Add the request limits to ``app`` (outermost middleware first)."""
+    """Add the middleware to ``app``. Each ``add_middleware`` wraps the ones before it,
+    so the last added runs first: the body limit sees every request before the
+    API's fast path (``server.api._ops.FastPath``) answers any."""
+    from .api._ops import FastPath
+
+    app.add_middleware(FastPath)
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)

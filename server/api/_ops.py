@@ -25,7 +25,7 @@ from typing import Callable
 
 from fastapi import APIRouter
 from fastapi.responses import Response
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from quat_core.errors import OutOfRangeError, QuatError
 
@@ -43,6 +43,8 @@ class Op:
 
 #: Every batchable operation by name ("quat.multiply", "rbt.do_m_to_o_wrt_a", "motion").
 OPS: dict[str, Op] = {}
+#: Every operation (batchable or not) by its path under /api/v1 ("/quat/multiply", "/scene/drag").
+ROUTES: dict[str, Op] = {}
 
 
 class Overflow(OutOfRangeError):
@@ -79,8 +81,8 @@ def operation(router: APIRouter, path: str, body: type[BaseModel], reply: type[B
 
     def register(handler):
         example = body.model_config["json_schema_extra"]["examples"][0]
-        example_reply = handler(body.model_validate(example))
-        json.loads(dumps(example_reply))  # the example must render (fails at import if not)
+        # The reply example is the handler's own answer, as JSON carries it.
+        example_reply = json.loads(dumps(handler(body.model_validate(example))))
 
         async def route(payload):
             return Response(dumps(call(handler, payload)), media_type="application/json")
@@ -92,12 +94,77 @@ def operation(router: APIRouter, path: str, body: type[BaseModel], reply: type[B
             path, route, methods=["POST"], response_model=reply, summary=summary,
             description=inspect.cleandoc(handler.__doc__ or ""),
             operation_id=(router.prefix + path).strip("/").replace("/", "_"),
-            responses={200: {"content": {"application/json": {"example": json.loads(dumps(example_reply))}}},
+            responses={200: {"content": {"application/json": {"example": example_reply}}},
                        413: {"description": "request body too large"}})
+        full = router.prefix + path
+        name = full.strip("/").replace("/", ".")
+        ROUTES[full] = Op(name, full, body, reply, handler, example, example_reply)
         if batch:
-            full = router.prefix + path
-            name = full.strip("/").replace("/", ".")
-            OPS[name] = Op(name, full, body, reply, handler, example, example_reply)
+            OPS[name] = ROUTES[full]
         return handler
 
     return register
+
+
+# ---------------------------------------------------------------- the fast path
+
+class FastPath:
+    """ASGI middleware: ``POST /api/v1/<operation>`` straight to its handler.
+
+    Why: FastAPI (0.16x) matches routes one by one at a few microseconds each, so
+    an operation far down the list (``/quat/slerp`` is the 14th of its router)
+    spent more time being found than computed. This finds the operation with one
+    dict lookup, validates the body with pydantic's JSON parser
+    (``model_validate_json``: parse and check in one pass) and answers with the
+    handler's reply -- the same model, the same handler, the same 422 bodies as the
+    FastAPI route, which stays registered to document the operation in OpenAPI
+    and to serve what this declines (a body that is not ``application/json``).
+    """
+
+    def __init__(self, app, prefix: str = "/api/v1"):
+        self.app = app
+        self.prefix = prefix
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http" or scope["method"] != "POST" or not scope["path"].startswith(self.prefix):
+            return await self.app(scope, receive, send)
+        op = ROUTES.get(scope["path"][len(self.prefix):])
+        if op is None or not _is_json(scope):
+            return await self.app(scope, receive, send)
+        chunks = []
+        while True:
+            message = await receive()
+            if message["type"] != "http.request":
+                return  # the client went away
+            chunks.append(message.get("body", b""))
+            if not message.get("more_body", False):
+                break
+        status, content = answer(op, b"".join(chunks))
+        await send({"type": "http.response.start", "status": status,
+                    "headers": [(b"content-type", b"application/json"),
+                                (b"content-length", str(len(content)).encode())]})
+        await send({"type": "http.response.body", "body": content})
+
+
+def _is_json(scope) -> bool:
+    for name, value in scope["headers"]:
+        if name == b"content-type":
+            return value.split(b";")[0].strip().lower() == b"application/json"
+    return False
+
+
+def answer(op: Op, raw: bytes) -> tuple[int, bytes]:
+    """(status, body) of one operation on a raw JSON request body."""
+    from ..errors import domain_detail, validation_detail  # server.errors imports nothing of ours
+
+    try:
+        body = op.body.model_validate_json(raw)
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        for e in errors:
+            e["loc"] = ("body", *e["loc"])
+        return 422, dumps({"detail": validation_detail(errors)})
+    try:
+        return 200, dumps(call(op.handler, body))
+    except QuatError as exc:
+        return 422, dumps({"detail": [domain_detail(exc)]})
