@@ -152,8 +152,10 @@ def interpolate(r0, r1, alpha, method, left=None, right=None) -> InterpolationRe
     s = scalar(alpha, "alpha", xp)
     Q._check_unit(a0, "r0", xp)
     Q._check_unit(a1, "r1", xp)
-    q0 = change_frames(a0, left, right)
-    q1 = change_frames(a1, left, right)
+    # Each input may be off unit by up to 1e-6; their product by three times that, so
+    # it is normalized before a method that checks for unit input sees it.
+    q0 = Q._normalize(change_frames(a0, left, right), "left r0 right", xp)
+    q1 = Q._normalize(change_frames(a1, left, right), "left r1 right", xp)
     if method == "matrix_lerp":
         m = matrix_lerp(Q._matrix3(q0), Q._matrix3(q1), s)
     else:
@@ -164,7 +166,8 @@ def interpolate(r0, r1, alpha, method, left=None, right=None) -> InterpolationRe
         else:
             q = E.euler_lerp(q0, q1, s)
         m = Q._matrix3(q)
-    # Back to the original frames: R = L^-1 R' R^-1 (conjugates: left, right are unit).
+    # Back to the original frames: R = L^-1 R' R^-1. The matrix of conj(q) is exactly the
+    # inverse rotation of the matrix of q, even for a q a little off unit length.
     if left is not None:
         m = _mat_mul(Q._matrix3(Q._conj(left)), m)
     if right is not None:

@@ -118,6 +118,16 @@ def test_result_is_plain_json_ready_values():
     assert r._fields == ("matrix", "is_rotation", "det", "orthogonality_error", "quat")
 
 
+@pytest.mark.parametrize("method", I.METHODS)
+def test_inputs_just_inside_the_unit_tolerance_are_accepted(method):
+    # Each of left, r0, right off unit by 0.9e-6: their product is off by 2.7e-6.
+    k = 1.0 + 0.9e-6
+    r0, r1 = [k * c for c in Q.make_x_rotation(10)], [k * c for c in Q.make_y_rotation(70)]
+    left, right = [k * c for c in Q.make_z_rotation(30)], [k * c for c in Q.make_x_rotation(-20)]
+    r = I.interpolate(r0, r1, 0.5, method, left=left, right=right)
+    assert np.isfinite(np.array(r.matrix)).all()
+
+
 def test_errors():
     with pytest.raises(OutOfRangeError) as e:
         I.interpolate(Q.IDENTITY, Q.IDENTITY, 0.5, "squad")
