@@ -1,0 +1,389 @@
+"""Each lesson's widgets, moved as a reader moves them, against quat_core.
+
+A widget keeps the exact numbers it shows in ``data-value``; each test moves a
+slider, drags, or clicks, then asserts those numbers equal quat_core's answer
+for the same input (quat_core is the oracle here: the pages get every number
+from the server, and the server must be quat_core's answer, so a page that
+re-did the math wrongly, or showed stale numbers, fails).
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+
+import numpy as np
+
+from quat_core import interpolation, motion, quat, rbt
+from quat_core.arcball import arcball, arcball_quat
+
+from .test_lessons import (as_rbt, open_lesson, query_of, same, set_range, set_select, settle, value,
+                           wait_js, wait_query)
+
+
+def neg(q):
+    return [-c for c in q]
+
+
+def rot_deg(q, p) -> float:
+    """The angle of the rotation between unit quaternions q and p, by quat_core."""
+    _, angle = quat.to_axis_angle(quat.normalize(quat.multiply(p, quat.inverse(q))))
+    return min(angle, 360 - angle)
+
+
+# --- 1 and 2: the live view and the motion callback ---------------------------
+
+def scene_of(page) -> dict:
+    raw = query_of(page)["scene"]
+    return json.loads(base64.urlsafe_b64decode(raw + "=" * (-len(raw) % 4)))
+
+
+def test_hello_world_modelview_follows_the_view(page, live_server):
+    open_lesson(page, live_server, "01-hello-world-3d")
+    wait_js(page, "() => document.getElementById('mvm').dataset.value !== undefined")
+    wait_js(page, "() => new URLSearchParams(location.search).has('scene')", timeout=5)
+    state = scene_of(page)
+
+    def expected(name):
+        s = state
+        return rbt.to_matrix(rbt.multiply(rbt.inverse(as_rbt(s[s["eye"]])), as_rbt(s[name])))
+
+    assert same(value(page, "#mvm"), expected("cube1"))
+    assert same(value(page, "#nmvm"), np.asarray(quat.to_matrix(as_rbt(state["cube1"]).r))[:3, :3])
+    set_select(page, "which", "cube2")
+    assert same(value(page, "#mvm"), expected("cube2"))
+
+    # Drag cube 1 in the view: the modelview of cube 1 changes, and still is E^-1 O.
+    set_select(page, "which", "cube1")
+    before = value(page, "#mvm")
+    canvas = page.locator("#view canvas")
+    canvas.scroll_into_view_if_needed()
+    box = canvas.bounding_box()
+    x, y = box["x"] + box["width"] * 0.3, box["y"] + box["height"] * 0.5
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, 6):
+        page.mouse.move(x + 8 * k, y + 3 * k)
+    page.mouse.up()
+    wait_js(page, "(b) => document.getElementById('mvm').dataset.value !== b", json.dumps(before))
+    settle(page)
+    page.wait_for_timeout(400)  # the URL is written 150 ms after the last state
+    settle(page)
+    state = scene_of(page)
+    assert same(value(page, "#mvm"), expected("cube1"))
+    assert not same(value(page, "#mvm"), before)
+
+
+def test_hello_world_lighting_terms(page, live_server):
+    open_lesson(page, live_server, "01-hello-world-3d", "?light=40&viewer=-35&shine=10")
+    t = value(page, "#light-values")
+    assert math.isclose(t["diffuse"], math.cos(math.radians(40)), abs_tol=1e-12)
+    # The mirror of a light at +40 degrees is at -40: the viewer at -35 is 5 degrees off it.
+    assert math.isclose(t["specular"], math.cos(math.radians(5)) ** 10, abs_tol=1e-12)
+    set_range(page, "light", -90)
+    assert value(page, "#light-values") == {"diffuse": 0, "specular": 0} or \
+        abs(value(page, "#light-values")["diffuse"]) < 1e-12
+
+
+def test_moving_things_one_drag_is_a_m_a_inverse_o(page, live_server):
+    open_lesson(page, live_server, "02-moving-things", "?dx=25&dy=-15")
+    default = {"eye": rbt.RigTForm((0.0, 0.25, 4.0), (1.0, 0, 0, 0)), "cube1": rbt.RigTForm((-1.0, 0, 0), (1.0, 0, 0, 0))}
+    for mode, target in (("arcball_on_object", default["cube1"]), ("arcball_on_world", default["eye"]),
+                         ("ego", default["eye"])):
+        set_select(page, "mode", mode)
+        o, a, m = as_rbt(value(page, "#O")), as_rbt(value(page, "#A")), as_rbt(value(page, "#M"))
+        assert same(o.t, target.t) and same(o.r, target.r)
+        ref = motion.motion(640, 480, default["eye"], target, mode, "left", (320, 240), (345, 255), arcball=False)
+        assert same(m.r, ref.m.r) and same(a.t, ref.a.t) and same(a.r, ref.a.r)
+        if mode == "arcball_on_object":
+            assert same(a.t, o.t) and same(a.r, default["eye"].r), "A = (O)_T (E)_R"
+            assert same(m.r, quat.multiply(quat.make_x_rotation(15), quat.make_y_rotation(25)))
+        else:
+            # Eye motion: M is inverted.
+            assert same(m.r, quat.inverse(quat.multiply(quat.make_x_rotation(15), quat.make_y_rotation(25))))
+        moved = rbt.do_m_to_o_wrt_a(m, o, a)
+        for sel in ("#result", "#check"):
+            got = as_rbt(value(page, sel))
+            assert same(got.t, moved.t) and same(got.r, moved.r)
+    wait_query(page, "motion", "ego")
+
+
+# --- 3: units ------------------------------------------------------------------
+
+def test_unit_table_and_both_orders(page, live_server):
+    open_lesson(page, live_server, "03-quaternion-units")
+    units = {"1": (1, 0, 0, 0), "i": (0, 1, 0, 0), "j": (0, 0, 1, 0), "k": (0, 0, 0, 1)}
+    for r, qr in units.items():
+        for c, qc in units.items():
+            cell = page.locator(f'#units-table button[data-row="{r}"][data-col="{c}"]')
+            assert json.loads(cell.get_attribute("data-value")) == list(quat.multiply(qr, qc))
+    assert page.locator('#units-table button[data-row="j"][data-col="i"]').text_content() == "−k"
+    page.click('#units-table button[data-row="k"][data-col="j"]')
+    assert value(page, "#cell-formula") == list(quat.multiply(units["k"], units["j"])) == [0, -1, 0, 0]
+    wait_query(page, "cell", "k,j")
+
+    set_range(page, "a-angle", 60)
+    set_select(page, "b-axis", "y")
+    a, b = quat.make_rotation("z", 60), quat.make_rotation("y", 90)
+    assert same(value(page, "#q-ab"), quat.multiply(a, b))
+    assert same(value(page, "#q-ba"), quat.multiply(b, a))
+    assert same(value(page, "#v-ab"), quat.apply(quat.multiply(a, b), (1, 0, 0, 0)))
+    assert same(value(page, "#v-ba"), quat.apply(quat.multiply(b, a), (1, 0, 0, 0)))
+    assert not same(value(page, "#v-ab"), value(page, "#v-ba"), 1e-3)
+
+
+# --- 4: why not matrices or Euler ------------------------------------------------
+
+def canvas_pixels(page) -> str:
+    return page.evaluate("() => document.getElementById('panels').toDataURL()")
+
+
+def test_why_not_panels_numbers_and_invariance(page, live_server):
+    open_lesson(page, live_server, "04-why-not-matrices-or-euler")
+    wait_js(page, "() => document.getElementById('panels').dataset.alpha === '0.5'")
+    first = canvas_pixels(page)
+    set_range(page, "alpha", 0.8)
+    wait_js(page, "() => document.getElementById('panels').dataset.alpha === '0.8'")
+    assert canvas_pixels(page) != first, "the server-rendered panels follow the slider"
+    r0, r1 = quat.from_axis_angle((1, 0, 0), 0), quat.from_axis_angle((0, 1, 0), 160)
+    for m in interpolation.METHODS:
+        row = json.loads(page.locator(f'#methods-table tr[data-method="{m}"]').get_attribute("data-value"))
+        ref = interpolation.interpolate(r0, r1, 0.8, m)
+        assert same(row["matrix"], ref.matrix) and math.isclose(row["det"], ref.det, abs_tol=1e-12)
+        assert math.isclose(row["orthogonality_error"], ref.orthogonality_error, abs_tol=1e-12)
+        assert row["is_rotation"] == (m != "matrix_lerp")
+    det_text = page.locator('#methods-table tr[data-method="matrix_lerp"] td.det').text_content()
+    assert float(det_text) == round(interpolation.interpolate(r0, r1, 0.8, "matrix_lerp").det, 4)
+
+    set_range(page, "left", 50)
+    set_range(page, "right", -30)
+    L, R = quat.make_rotation("y", 50), quat.make_rotation("x", -30)
+    moved = {}
+    for m in ("euler_xyz", "slerp", "lerp"):
+        row = json.loads(page.locator(f'#invariance-table tr[data-method="{m}"]').get_attribute("data-value"))
+        ref = interpolation.interpolate(r0, r1, 0.8, m, left=L, right=R)
+        assert same(row["changed"], ref.quat)
+        moved[m] = row["moved_deg"]
+    assert moved["euler_xyz"] > 1, "Euler interpolation depends on the frames"
+    assert moved["slerp"] < 1e-5 and moved["lerp"] < 1e-5, "slerp and lerp do not"
+
+
+# --- 5, 6, 7: representation, operations, power ------------------------------
+
+def test_representation_half_angle_and_antipodes(page, live_server):
+    open_lesson(page, live_server, "05-representation")
+    set_range(page, "kx", 0.5)
+    set_range(page, "theta", 250)
+    axis = (0.5, 0, 1)
+    q = quat.from_axis_angle(axis, 250)
+    assert same(value(page, "#q"), q)
+    assert same(value(page, "#q360"), neg(q)), "theta + 360 negates"
+    assert same(value(page, "#q720"), q), "theta + 720 does not"
+    assert math.isclose(value(page, "#norm"), 1, abs_tol=1e-12)
+    assert same(value(page, "#m"), quat.to_matrix(q)) and same(value(page, "#m360"), quat.to_matrix(q))
+    page.click("#flip")
+    settle(page)
+    assert page.input_value("#theta") == "180"
+    assert abs(value(page, "#q")[0]) < 1e-12, "a half turn has w = 0"
+    page.click("#identity")
+    settle(page)
+    assert same(value(page, "#q"), (1, 0, 0, 0))
+
+
+def test_operations_composition_inverse_and_the_sandwich(page, live_server):
+    open_lesson(page, live_server, "06-operations")
+    set_range(page, "q1-deg", 70)
+    set_select(page, "q2-axis", "z")
+    q1, q2 = quat.make_rotation("y", 70), quat.make_rotation("z", 45)
+    c = (1, 2, 3, 0)
+    assert same(value(page, "#q12"), quat.multiply(q1, q2))
+    comp = value(page, "#compose")
+    assert same(comp["c21"], quat.apply(q1, quat.apply(q2, c))) and same(comp["c12"], quat.apply(quat.multiply(q1, q2), c))
+    assert same(value(page, "#inv"), quat.inverse(q1))
+    set_range(page, "cx", -1.5)
+    page.check("#point")
+    settle(page)
+    chat = (-1.5, 2, 3)
+    s1 = quat.multiply(q1, (0, *chat))
+    assert same(value(page, "#s1"), s1)
+    assert same(value(page, "#s2"), quat.multiply(s1, quat.inverse(q1)))
+    assert same(value(page, "#s2")[1:], quat.apply(q1, (*chat, 1))[:3])
+    assert value(page, "#s3")[3] == 1, "the fourth coordinate is copied"
+    assert same(value(page, "#s3"), quat.apply(q1, (*chat, 1)))
+    wait_query(page, "point", "1")
+
+
+def test_power_atan2_and_cn(page, live_server):
+    open_lesson(page, live_server, "07-power-and-cycles")
+    set_range(page, "theta", 300)
+    set_range(page, "alpha", 0.4)
+    q = quat.from_axis_angle((1, 1, 0), 300)
+    assert same(value(page, "#qa"), quat.pow(q, 0.4))
+    _, half2 = quat.to_axis_angle(q)
+    assert math.isclose(value(page, "#phi"), half2 / 2, abs_tol=1e-9)
+    assert value(page, "#phi") > 90, "w < 0 puts the half angle past 90 degrees"
+
+    set_range(page, "z0", 20)
+    set_range(page, "z1", 290)
+    set_range(page, "beta", 0.3)
+    q0, q1 = quat.make_rotation("z", 20), quat.make_rotation("z", 290)
+    t = quat.multiply(q1, quat.inverse(q0))
+    tr = value(page, "#transition")
+    assert same(tr["t"], t) and same(tr["cn"], quat.cn(t)) and t[0] < 0
+    assert same(value(page, "#long"), quat.multiply(quat.pow(t, 0.3), q0))
+    assert same(value(page, "#short"), quat.multiply(quat.pow(quat.cn(t), 0.3), q0))
+    assert same(value(page, "#short"), quat.slerp(q0, q1, 0.3))
+    # The long way turns 270 * 0.3 degrees, the short way 90 * 0.3 the other way.
+    assert math.isclose(rot_deg(q0, value(page, "#long")), 81, abs_tol=1e-6)
+    assert math.isclose(rot_deg(q0, value(page, "#short")), 27, abs_tol=1e-6)
+    page.click("#play")
+    wait_js(page, "() => document.getElementById('beta').value === '1'", timeout=10)
+    settle(page)
+    assert same(value(page, "#short"), quat.slerp(q0, q1, 1.0))
+
+
+# --- 8, 9: slerp and lerp ------------------------------------------------------
+
+def test_slerp_forms_agree_on_a_great_circle_at_constant_speed(page, live_server):
+    open_lesson(page, live_server, "08-slerp", "?ax0=z&deg0=40&ax1=xy&deg1=-120")
+    set_range(page, "alpha", 0.65)
+    q0, q1 = quat.from_axis_angle((0, 0, 1), 40), quat.from_axis_angle((1, 1, 0), -120)
+    assert same(value(page, "#slerp-power"), quat.slerp(q0, q1, 0.65))
+    assert same(value(page, "#slerp-formula"), quat.slerp(q0, q1, 0.65, method="formula"))
+    assert same(value(page, "#slerp-power"), value(page, "#slerp-formula"), 1e-12)
+    transition = quat.cn(quat.multiply(q1, quat.inverse(q0)))
+    _, angle = quat.to_axis_angle(transition)
+    assert math.isclose(value(page, "#omega")["omega_deg"], angle / 2, abs_tol=1e-9)
+    speeds = [s for _, s in value(page, "#speed-plot")]
+    assert max(speeds) - min(speeds) < 1e-4, "slerp turns at a constant rate"
+    assert math.isclose(speeds[0], angle, rel_tol=1e-6), "at the transition's angle per unit alpha"
+    # The plot's samples: rot_deg (quat_core) of neighbours over the step equals the plotted speed.
+    path = [quat.slerp(q0, q1, k / 40) for k in range(41)]
+    assert math.isclose(rot_deg(path[10], path[11]) * 40, speeds[10], rel_tol=1e-6)
+
+
+def test_lerp_against_slerp_and_blending(page, live_server):
+    open_lesson(page, live_server, "09-lerp", "?deg1=170")
+    q0, q1 = quat.from_axis_angle((1, 0, 0), 30), quat.from_axis_angle((1, 1, 1), 170)
+    set_range(page, "alpha", 0.3)
+    assert same(value(page, "#lerp-q"), quat.lerp(q0, q1, 0.3))
+    assert same(value(page, "#slerp-q"), quat.slerp(q0, q1, 0.3))
+    assert math.isclose(value(page, "#gap"), rot_deg(quat.lerp(q0, q1, 0.3), quat.slerp(q0, q1, 0.3)), abs_tol=1e-6)
+    speeds = value(page, "#speed-plot")
+    lerp_speed = [s for _, s in speeds["lerp"]]
+    assert max(lerp_speed) - min(lerp_speed) > 10, "lerp's speed varies"
+    assert lerp_speed[len(lerp_speed) // 2] > lerp_speed[0], "fastest in the middle"
+
+    set_range(page, "w1", 0.2)
+    set_range(page, "w3", 0.9)
+    quats = [quat.make_rotation(a, 90) for a in "xyz"]
+    assert same(value(page, "#blend-q"), quat.blend(quats, [0.2, 0.5, 0.9]))
+    for w in ("w1", "w2", "w3"):
+        set_range(page, w, 0)
+    assert "out_of_range" in page.locator("#blend-status").text_content() or \
+        "weight" in page.locator("#blend-status").text_content()
+
+
+# --- 10: RBTs ---------------------------------------------------------------
+
+def test_rbt_interpolation_is_left_but_not_right_invariant(page, live_server):
+    open_lesson(page, live_server, "10-rigid-body-transforms")
+    set_range(page, "turn", 150)
+    set_range(page, "alpha", 0.7)
+    a0 = rbt.RigTForm((-2.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+    a1 = rbt.RigTForm((2.0, 0.0, 1.0), quat.make_rotation("y", 150))
+    got = as_rbt(value(page, "#a-alpha"))
+    ref = rbt.interpolate(a0, a1, 0.7)
+    assert same(got.t, ref.t) and same(got.r, ref.r)
+    gaps = value(page, "#gaps")
+    assert gaps["left"] < 1e-9, "left-invariant"
+    assert gaps["right"] > 0.1, "not right-invariant"
+    paths = value(page, "#top-view")
+    R = rbt.RigTForm((1.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+    ref_right = rbt.multiply(rbt.interpolate(rbt.multiply(a0, R), rbt.multiply(a1, R), 0.5), rbt.inverse(R))
+    assert same(paths["right"][10], ref_right.t)
+    set_range(page, "rho", 0)
+    assert value(page, "#gaps")["right"] < 1e-9, "with the same object frame nothing changes"
+
+
+# --- 11: arcball --------------------------------------------------------------
+
+EYE = rbt.RigTForm((0.0, 0.0, 4.0), (1.0, 0.0, 0.0, 0.0))
+
+
+def test_arcball_drag_twice_the_arc_and_a_closed_loop(page, live_server):
+    open_lesson(page, live_server, "11-arcball")
+    ball = page.locator("#ball")
+    ball.scroll_into_view_if_needed()
+    box = ball.bounding_box()
+    x0, y0 = box["x"] + 180, box["y"] + 210
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for k in range(1, 9):
+        page.mouse.move(x0 + 7 * k, y0 - 4 * k)
+    page.mouse.up()
+    settle(page)
+    vs = value(page, "#vs")
+    assert same(vs["from"], (180, 210), 1.0) and same(vs["to"], (236, 178), 1.0)
+    ref = arcball(400, 400, EYE, (0, 0, 0), vs["from"], vs["to"])
+    assert same(vs["v0"], ref.v0) and same(vs["v1"], ref.v1)
+    assert same(value(page, "#arc-q"), ref.quat)
+    assert same(value(page, "#product"), arcball_quat(ref.v0, ref.v1))
+    angles = value(page, "#angles")
+    assert math.isclose(angles["angle_deg"], 2 * angles["arc_deg"], rel_tol=1e-6), "twice the arc"
+    # The steps composed equal the one rotation from start to end (they telescope).
+    assert rot_deg(value(page, "#ball"), ref.quat) < 1e-6
+    page.wait_for_timeout(300)  # URL writes are gathered for 150 ms
+    assert same([float(c) for c in query_of(page)["q"].split(",")], value(page, "#ball"), 1e-5)
+
+    # Back to the start: the orientation returns (up to rounding).
+    before = value(page, "#ball")
+    page.click("#run-loop")
+    settle(page)
+    loop = value(page, "#loop-result")
+    assert same(loop["before"], before) and loop["diff_deg"] < 1e-6
+    # Keyboard: arrow keys drag too.
+    ball.focus()
+    page.keyboard.press("ArrowRight")
+    page.keyboard.press("ArrowRight")
+    settle(page)
+    assert rot_deg(before, value(page, "#ball")) > 1
+
+
+def test_arcball_orientation_is_restored_from_the_url(page, live_server):
+    q = quat.make_rotation("x", 40)
+    open_lesson(page, live_server, "11-arcball", "?q=" + ",".join(repr(float(c)) for c in q))
+    assert same(value(page, "#ball"), q, 1e-6)
+
+
+# --- 12: the code ------------------------------------------------------------
+
+def test_code_lesson_python_prints_what_the_rest_calls_return(page, live_server, capsys):
+    open_lesson(page, live_server, "12-the-code", "?alpha=0.6")
+    page.fill("#in-q2", "0.8, 0, 0.6, 0")
+    page.locator("#in-q2").dispatch_event("change")
+    settle(page)
+    code = page.locator("#python-code").text_content()
+    assert "alpha = 0.6" in code
+    exec(compile(code, "lesson-12", "exec"), {})
+    printed = [json.loads(line.replace("(", "[").replace(")", "]")) for line in capsys.readouterr().out.splitlines()]
+    rows = page.locator("#code-table tbody tr")
+    assert rows.count() == len(printed) == 7
+    for k in range(rows.count()):
+        shown = json.loads(rows.nth(k).locator("td.result").get_attribute("data-value"))
+        assert same(shown, printed[k], 1e-12), rows.nth(k).get_attribute("data-op")
+    # The curl lines are real requests: run the first one's body through the API.
+    curl = page.locator("#curl-code").text_content()
+    body = json.loads(curl.split("-d '", 1)[1].split("'", 1)[0])
+    import httpx
+
+    reply = httpx.post(f"{live_server.url}/api/v1/quat/multiply", json=body).json()["result"]
+    assert same(reply, printed[0], 1e-12)
+    # A non-unit q1 makes pow and slerp refuse, with the API's own reason, and the rest still answer.
+    page.fill("#in-q1", "1, 1, 0, 0")
+    page.locator("#in-q1").dispatch_event("change")
+    settle(page)
+    pow_row = page.locator('#code-table tr[data-op="quat.pow"] td.result')
+    assert "not_unit" in pow_row.text_content()
+    assert page.locator('#code-table tr[data-op="quat.multiply"] td.result').get_attribute("data-value")
