@@ -551,3 +551,19 @@ def test_the_service_is_cheap_until_used():
     assert svc._thread is None and svc.reason is None
     asyncio.run(svc.close())
     assert svc._thread is None  # closing an unused service starts nothing either
+
+
+def test_a_closed_service_starts_again_on_the_next_render():
+    svc = RenderService(Settings())
+    need(svc.available, f"EGL rendering unavailable: {svc.reason}")
+
+    async def main():
+        first = await svc.render(S.default_state(), 24, 24, fmt="rgb")
+        await svc.close()
+        assert svc._thread is None
+        again = await svc.render(S.default_state(), 24, 24, fmt="rgb")
+        await svc.close()
+        return first, again
+
+    first, again = asyncio.run(main())
+    assert first == again

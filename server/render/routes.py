@@ -96,11 +96,16 @@ def _busy(exc: RenderBusy) -> JSONResponse:
                         headers={"Retry-After": str(exc.retry_after)})
 
 
+_MESSAGE = {"type": "object", "properties": {"detail": {"type": "string"}}, "required": ["detail"]}
 _IMAGE_RESPONSES = {
     200: {"content": {"image/png": {}, "image/jpeg": {}}, "description": "the image"},
-    413: {"description": "an image side larger than max_image_side"},
-    503: {"description": "rendering unavailable (no EGL: the reply names the packages) or busy "
-                         "(Retry-After)"},
+    413: {"description": "an image side larger than max_image_side",
+          "content": {"application/json": {"schema": _MESSAGE}}},
+    503: {"description": "rendering unavailable (no EGL: `install` names the packages) or busy "
+                         "(with a Retry-After header)",
+          "content": {"application/json": {"schema": {
+              "type": "object", "required": ["detail"],
+              "properties": {"detail": {"type": "string"}, "install": {"type": "string"}}}}}},
 }
 
 

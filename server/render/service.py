@@ -144,10 +144,14 @@ class FairQueue:
             return jobs
 
     def close(self) -> None:
-        """Wake every waiting ``get`` for good (it returns None when nothing is left)."""
+        """Wake every waiting ``get`` (it returns None when nothing is left) until ``reopen``."""
         with self._cond:
             self._closed = True
             self._cond.notify_all()
+
+    def reopen(self) -> None:
+        with self._cond:
+            self._closed = False
 
 
 def _resolve(future: asyncio.Future, value=None, error: BaseException | None = None) -> None:
@@ -228,17 +232,25 @@ class RenderService:
         return await asyncio.to_thread(lambda: self.available)
 
     async def close(self) -> None:
-        """Stop the GL thread; waiting jobs fail with RenderUnavailable."""
+        """Stop the GL thread and release its context; waiting jobs fail with RenderUnavailable.
+
+        Not final: a later render starts a new thread (an app's lifespan may run more than once,
+        as under a test client)."""
         with self._lock:
             self._closing = True
-            thread = self._thread
+            thread, encoder = self._thread, self._encoder
         for job in self.queue.drain():
             _send(job, error=RenderUnavailable("the server is shutting down"))
         self.queue.close()
         if thread is not None and thread.is_alive():
             await asyncio.to_thread(thread.join, 10)
-        if self._encoder is not None:
-            self._encoder.shutdown(wait=False, cancel_futures=False)
+        if encoder is not None:
+            encoder.shutdown(wait=False, cancel_futures=False)
+        with self._lock:
+            if thread is None or not thread.is_alive():  # a thread stuck in GL keeps it closed
+                self._thread, self._encoder = None, None
+                self.queue.reopen()
+                self._closing = False
 
     # ------------------------------------------------------------ the GL thread
 
