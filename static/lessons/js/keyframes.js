@@ -34,9 +34,9 @@ export function keyframes(onChange, defaults = {}, hostId = "keyframes") {
 const KEYFRAME_HTML = `
   <div class="row">
     <label>q₀ about <select id="k0-axis" data-key="ax0" class="axis-preset" data-default="@ax0"></select></label>
-    <label for="k0-deg">by</label><input type="range" id="k0-deg" data-key="deg0" min="-180" max="180" step="1" value="@deg0"><output for="k0-deg"></output>°
+    <span class="ctl"><label for="k0-deg">by</label><input type="range" id="k0-deg" data-key="deg0" min="-180" max="180" step="1" value="@deg0"><output for="k0-deg"></output>°</span>
   </div>
   <div class="row">
     <label>q₁ about <select id="k1-axis" data-key="ax1" class="axis-preset" data-default="@ax1"></select></label>
-    <label for="k1-deg">by</label><input type="range" id="k1-deg" data-key="deg1" min="-180" max="180" step="1" value="@deg1"><output for="k1-deg"></output>°
+    <span class="ctl"><label for="k1-deg">by</label><input type="range" id="k1-deg" data-key="deg1" min="-180" max="180" step="1" value="@deg1"><output for="k1-deg"></output>°</span>
   </div>`;

@@ -25,7 +25,7 @@ function showStep(i, scroll = true) {
     s.setAttribute("aria-current", k === i ? "step" : "false");
   });
   const marker = document.getElementById("step-marker");
-  if (marker) marker.textContent = `step ${i + 1} of ${all.length}`;
+  if (marker) marker.textContent = `step ${i + 1} of ${all.length} · PageDown / PageUp (or → / ←) for the next / previous step`;
   document.body.dataset.step = String(i + 1);
   history.replaceState(history.state, "", `${location.pathname}${location.search}#step-${i + 1}`);
   if (scroll && all[i]) all[i].scrollIntoView({ block: "start" });
@@ -70,8 +70,11 @@ export function startLesson() {
 
   document.addEventListener("keydown", (ev) => {
     if (ev.altKey || ev.ctrlKey || ev.metaKey || typingInto(ev.target)) return;
-    const fwd = ev.key === "PageDown";
-    const back = ev.key === "PageUp";
+    // Clickers send PageDown/PageUp; the arrow keys do the same when no
+    // control has the focus (a slider or the arcball uses them itself).
+    const arrows = !ev.defaultPrevented && (ev.target === document.body || ev.target === document.documentElement);
+    const fwd = ev.key === "PageDown" || (arrows && ev.key === "ArrowRight");
+    const back = ev.key === "PageUp" || (arrows && ev.key === "ArrowLeft");
     if (!fwd && !back) return;
     ev.preventDefault();
     const k = currentStep();
