@@ -309,6 +309,19 @@ def test_arcball_radius_is_the_arcball_scale_times_a_quarter_of_the_window(rclie
     assert arcball_fraction(img, px, 0.25 * H, 1.12, 3.0) == 0.0
 
 
+def test_a_kept_arcball_scale_keeps_the_balls_world_size(rclient):
+    # the course keeps the scale a z-drag started with: twice the scale, twice the screen radius
+    svc = rclient.app.state.renderer
+    state = S.default_state()
+    z = rbt.apply(rbt.inverse(state.sky), (-1.0, 0.0, 0.0, 1.0))[2]
+    scale = 2 * screen_to_eye_scale(z, 60, H)
+    raw = rclient.portal.call(lambda: svc.render(state, W, H, fmt="rgb", arcball_scale=scale))
+    img = np.frombuffer(raw, np.uint8).reshape(H, W, 3)
+    px = pixel_of(state_dict(), (-1, 0, 0))
+    assert arcball_fraction(img, px, 0.5 * H, 1.4, 3.0) == 0.0  # (a big ball: more perspective)
+    assert arcball_fraction(img, px, 0.25 * H, 1.25, 1.7) > 0.02  # beyond the usual ball
+
+
 @pytest.mark.parametrize("changes", [
     {"arcball": False},                                   # switched off
     {"object": "cube1", "eye": "cube1"},                  # ego motion: no arcball

@@ -23,6 +23,7 @@ import numpy as np
 from quat_core import quat as Q
 from quat_core import rbt
 from quat_core import scene as S
+from quat_core.arcball import screen_radius
 from quat_core.errors import OutOfRangeError
 from quat_core.interpolation import interpolate
 from quat_core.projection import course_fovy, make_projection
@@ -130,12 +131,14 @@ def _eye_lights(eye_inv: np.ndarray, lights) -> tuple:
     return tuple(tuple(float(np.clip(c, -MAX_GL_COORD, MAX_GL_COORD)) for c in e[:3]) for e in eye)
 
 
-def scene_frame(state, width: int, height: int) -> Frame:
+def scene_frame(state, width: int, height: int, arcball_scale=None) -> Frame:
     """The draw list of the course's scene for ``state`` (a ``quat_core.scene.SceneState``).
 
     Ground, the two cubes, and the arcball where the course shows it: around
     ``arcball_center(state)`` (none in ego motion or with the arcball off),
-    only when that centre is in front of the eye.
+    only when that centre is in front of the eye. ``arcball_scale`` (eye units per
+    pixel), when given, replaces the one computed at the centre's depth: the course keeps
+    the scale a z-drag started with, so the ball keeps its world size while it moves.
     """
     eye = S.frame(state, state.eye)
     eye_inv = _matrix(rbt.inverse(eye))
@@ -152,7 +155,10 @@ def scene_frame(state, width: int, height: int) -> Frame:
     if center is not None:
         # radius: the arcball scale (eye units per pixel at the centre's depth) times the
         # screen radius 0.25 min(w, h), so its outline is the disc a drag grabs
-        radius = S.arcball_radius(state, width, height, fovy)
+        if arcball_scale is None:
+            radius = S.arcball_radius(state, width, height, fovy)
+        else:
+            radius = float(arcball_scale) * screen_radius(width, height)
         with np.errstate(all="ignore"):  # a centre 1e300 away: _draw drops what overflows
             model = np.array(rbt.to_matrix(rbt.RigTForm(tuple(center), Q.IDENTITY)), dtype=float) @ _scale(radius)
         draws.append(_draw("sphere", eye_inv, model, ARCBALL_COLOUR, "solid"))

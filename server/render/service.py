@@ -366,19 +366,25 @@ class RenderService:
         except asyncio.TimeoutError:
             raise RenderUnavailable(f"the renderer did not answer within {self.timeout_s:g} s") from None
 
-    async def render(self, state, width, height, *, fmt="png", quality=85, msaa=True, client=None) -> bytes:
+    async def render(self, state, width, height, *, fmt="png", quality=85, msaa=True, client=None,
+                     arcball_scale=None) -> bytes:
         """The course's scene for ``state`` (a ``quat_core.scene.SceneState``, or its JSON dict,
         checked by ``state_from_dict``) as image bytes.
 
         ``fmt``: ``"png"`` (lossless, byte-identical for the same input), ``"jpeg"``
         (``quality`` 1..100) or ``"rgb"`` (raw top-down rows, for tests). ``msaa``: 4x
         anti-aliasing (still frames; a moving view may turn it off for speed). ``client``:
-        any hashable key; clients share the renderer round-robin.
+        any hashable key; clients share the renderer round-robin. ``arcball_scale``: the
+        arcball's eye units per pixel, to keep the one a z-drag started with (default: computed
+        at the centre's depth, as ``quat_core.scene.arcball_radius`` does).
         """
         self.check_size(width, height)
         if isinstance(state, dict):  # the JSON form is welcome too
             state = S.state_from_dict(state)
-        frame = drawlist.scene_frame(state, width, height)
+        if arcball_scale is not None and not (isinstance(arcball_scale, (int, float))
+                                              and 0 < arcball_scale < drawlist.MAX_GL_COORD):
+            raise ValueError(f"arcball_scale must be a positive number, got {arcball_scale!r}")
+        frame = drawlist.scene_frame(state, width, height, arcball_scale)
         return await self.render_frame(frame, fmt=fmt, quality=quality, msaa=msaa, client=client)
 
     async def render_interpolation(self, r0, r1, alpha, methods, width, height, *, fmt="png",
