@@ -73,6 +73,7 @@ class DragBody(Body):
     translation_scale: Optional[Num] = Field(
         None, description="eye units per pixel for translations; send the one a drag started with "
                           "to keep it through a z-drag (default: the arcball's, else 0.01)")
+    fovy_deg: Optional[Num] = Field(None, description="vertical field of view; default the course's")
 
 
 class KeyBody(Body):
@@ -97,7 +98,7 @@ def drag(body: DragBody) -> dict:
     the sky, ``arcball_on_world`` (world-sky) or ``ego`` (sky-sky). The sky cannot be moved
     while the eye is a cube: the state comes back unchanged, with a message."""
     res = S.drag(body.state.to_core(), body.viewport.width, body.viewport.height, body.button,
-                 body.from_, body.to, translation_scale=body.translation_scale)
+                 body.from_, body.to, translation_scale=body.translation_scale, fovy_deg=body.fovy_deg)
     return {"state": S.state_to_dict(res.state), "message": res.message}
 
 

@@ -126,11 +126,7 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
             "you applied cn first: pow itself does not pick the short way (slerp does, with cn)"),)),
     Suite("slerp", "quat.slerp", "pow(cn(q1 q0⁻¹), α) q0",
           lambda d: dict(zip(("q0", "q1"), d.unit_pair()), alpha=d.number(0, 1)), "quat",
-          ((_slerp_no_cn, "this is the long way round: apply cn to the transition q1 q0⁻¹ before pow"),
-           (lambda i: list(Q.multiply(i["q0"], Q.pow(Q.cn(Q.multiply(Q.conjugate(i["q0"]), i["q1"])),
-                                                      i["alpha"]))),
-            "you used q0⁻¹ q1 (a right-invariant form): the book's slerp is pow(cn(q1 q0⁻¹), α) q0 "
-            "-- same curve, but check which side you multiply"))),
+          ((_slerp_no_cn, "this is the long way round: apply cn to the transition q1 q0⁻¹ before pow"),)),
     Suite("lerp", "quat.lerp", "normalize((1−α) q0 + α q1), the short way",
           lambda d: dict(zip(("q0", "q1"), d.unit_pair()), alpha=d.number(0, 1)), "quat",
           ((lambda i: list(Q.lerp(i["q0"], i["q1"], i["alpha"], short_way=False)),
