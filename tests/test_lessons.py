@@ -161,6 +161,8 @@ def fill_answer(exercise, *texts: str) -> None:
     inputs = exercise.locator("form.answer input[type=text]")
     for k, text in enumerate(texts):
         inputs.nth(k).fill(text)
+    # Clear the last verdict first, so feedback() waits for this one.
+    exercise.locator(".feedback").evaluate("el => { el.textContent = ''; }")
     exercise.locator("button.check").click()
 
 
@@ -191,7 +193,6 @@ def test_exercise_answered_right_and_wrong_with_the_graders_message(page, live_s
     assert text.startswith("Not yet") and graded["message"] in text, "the grader's own words are shown"
     assert "cn" in text and cn_ex.get_attribute("data-passed") == "0"
 
-    cn_ex.locator(".feedback").evaluate("el => { el.textContent = ''; }")
     fill_answer(cn_ex, as_text(right))
     assert feedback(page, cn_ex).startswith("Right")
     assert cn_ex.get_attribute("data-passed") == "1"
@@ -201,7 +202,6 @@ def test_exercise_answered_right_and_wrong_with_the_graders_message(page, live_s
     fill_answer(pow_ex, "1, 2")
     assert "needs 4 numbers" in feedback(page, pow_ex)
     case = json.loads(pow_ex.get_attribute("data-case"))
-    pow_ex.locator(".feedback").evaluate("el => { el.textContent = ''; }")
     fill_answer(pow_ex, as_text(quat.pow(case["input"]["q"], case["input"]["alpha"])))
     assert feedback(page, pow_ex).startswith("Right")
 
