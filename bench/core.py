@@ -2,6 +2,7 @@
 
     python bench/core.py            # N = 1, 10^3, 10^6 (about a minute)
     python bench/core.py --quick    # N = 1, 10^3 only
+    python bench/core.py --wall     # wall-clock time instead of this process's CPU time
 
 Prints nanoseconds per element (best of several runs) for the product, apply
 (rotate a Cvec4), to/from matrix and slerp, and the ratio of each library's
@@ -18,7 +19,8 @@ time to quat_core's (above 1: quat_core is faster). What is timed:
 * py loop: quat_core's single-value functions called in a Python loop over
   the N elements (at N = 10^6 timed on 10^4 of them): what arrays save you.
 
-Timings on a shared machine are noisy; rerun before you trust a ratio.
+Timings on a shared machine are noisy (CPU time helps, but caches and memory bandwidth
+are still shared); rerun before you trust a ratio.
 """
 
 from __future__ import annotations
@@ -64,20 +66,25 @@ def machine() -> str:
             f"numpy {np.__version__}; {blas}")
 
 
+#: The clock: CPU time of this process by default, so that other programs on a shared
+#: machine do not count (they still share caches and memory bandwidth); --wall for wall time.
+CLOCK = time.process_time
+
+
 def best_ns(fn, n_elements: int, budget_s: float) -> float:
-    """Best time per element (ns) over repeated calls of fn, spending about budget_s."""
+    """Best time per element (ns) over repeated batches of calls of fn, about budget_s in all."""
     fn()  # warm up (imports, caches, allocator)
-    start = time.perf_counter()
+    start = CLOCK()
     fn()
-    once = time.perf_counter() - start
-    number = max(1, int(0.05 / max(once, 1e-9)))  # calls per timed batch: >= 50 ms
-    repeats = max(3, min(7, int(budget_s / max(once * number, 1e-9))))
+    once = max(CLOCK() - start, 1e-7)
+    number = max(1, int(0.02 / once))  # calls per timed batch: about 20 ms
+    repeats = max(3, min(25, int(budget_s / (once * number))))
     best = float("inf")
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = CLOCK()
         for _ in range(number):
             fn()
-        best = min(best, (time.perf_counter() - start) / number)
+        best = min(best, (CLOCK() - start) / number)
     return best / n_elements * 1e9
 
 
@@ -99,8 +106,9 @@ def cases(n: int):
     m3 = np.ascontiguousarray(m4[:, :3, :3])
     out = {op: {} for op in OPS}
     if n == 1:
-        a, b, c, s = tuple(q0[0]), tuple(q1[0]), tuple(v[0]), float(alpha[0])
-        mm = tuple(tuple(r) for r in m3[0])  # names here are not reused below: the lambdas close over them
+        # .tolist(): Python floats, as a caller has them (numpy scalars compute ~10x slower)
+        a, b, c = tuple(q0[0].tolist()), tuple(q1[0].tolist()), tuple(v[0].tolist())
+        s, mm = float(alpha[0]), tuple(tuple(r) for r in m3[0].tolist())
         out["product"]["quat_core"] = (lambda: Q.multiply(a, b), 1)
         out["apply"]["quat_core"] = (lambda: Q.apply(a, c), 1)
         out["to_matrix"]["quat_core"] = (lambda: Q.to_matrix(a), 1)
@@ -113,9 +121,9 @@ def cases(n: int):
         out["from_matrix"]["quat_core"] = (lambda: Q.from_matrix(m3), n)
         out["slerp"]["quat_core"] = (lambda: Q.slerp(q0, q1, alpha), n)
         k = min(n, LOOP_CAP)
-        la, lb = [tuple(r) for r in q0[:k]], [tuple(r) for r in q1[:k]]
-        lv, ls = [tuple(r) for r in v[:k]], alpha[:k].tolist()
-        lm = [tuple(tuple(r) for r in m) for m in m3[:k]]
+        la, lb = [tuple(r) for r in q0[:k].tolist()], [tuple(r) for r in q1[:k].tolist()]
+        lv, ls = [tuple(r) for r in v[:k].tolist()], alpha[:k].tolist()
+        lm = [tuple(tuple(r) for r in m) for m in m3[:k].tolist()]
         out["product"]["py loop"] = (lambda: [Q.multiply(x, y) for x, y in zip(la, lb)], k)
         out["apply"]["py loop"] = (lambda: [Q.apply(x, y) for x, y in zip(la, lv)], k)
         out["to_matrix"]["py loop"] = (lambda: [Q.to_matrix(x) for x in la], k)
@@ -211,9 +219,14 @@ def targets(rows) -> str:
 
 
 def main(argv=None):
+    global CLOCK
     argv = sys.argv[1:] if argv is None else argv
     sizes = (1, 10 ** 3) if "--quick" in argv else (1, 10 ** 3, 10 ** 6)
+    if "--wall" in argv:
+        CLOCK = time.perf_counter
     print("machine:", machine())
+    print("clock:", "wall time (perf_counter)" if CLOCK is time.perf_counter
+          else "CPU time of this process (process_time)")
     if Rotation is None or npq is None:
         print("note: install the bench extra (scipy, numpy-quaternion) for all columns")
     rows = run(sizes)
