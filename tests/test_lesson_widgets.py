@@ -108,6 +108,20 @@ def test_moving_things_one_drag_is_a_m_a_inverse_o(page, live_server):
             assert same(got.t, moved.t) and same(got.r, moved.r)
     wait_query(page, "motion", "ego")
 
+    # Object motion applied to the live view: its panel shows the moved frame, and the
+    # M recovered from the frames before and after, A^-1 O' O^-1 A, is the M applied.
+    set_select(page, "mode", "arcball_on_object")
+    wait_js(page, "() => document.getElementById('live-O').dataset.value !== undefined")
+    m = as_rbt(value(page, "#M"))
+    moved = as_rbt(value(page, "#result"))
+    page.click("#apply-drag")
+    wait_js(page, "(t) => document.getElementById('live-O').dataset.value === t",
+            json.dumps({"t": list(moved.t), "r": list(moved.r)}, separators=(",", ":")))
+    wait_js(page, "() => document.getElementById('live-M').dataset.value !== undefined")
+    settle(page)
+    live_m = as_rbt(value(page, "#live-M"))
+    assert same(live_m.t, m.t) and same(live_m.r, m.r)
+
 
 # --- 3: units ------------------------------------------------------------------
 
@@ -261,6 +275,12 @@ def test_slerp_forms_agree_on_a_great_circle_at_constant_speed(page, live_server
     # The plot's samples: rot_deg (quat_core) of neighbours over the step equals the plotted speed.
     path = [quat.slerp(q0, q1, k / 40) for k in range(41)]
     assert math.isclose(rot_deg(path[10], path[11]) * 40, speeds[10], rel_tol=1e-6)
+    # In the plane of q0 and q1 the samples alpha = 0, 0.1, ... lie on the unit circle at angles alpha * Omega.
+    pts = value(page, "#circle-plot")
+    assert len(pts) == 11
+    for k, (x, y) in enumerate(pts):
+        assert math.isclose(math.hypot(x, y), 1, abs_tol=1e-9)
+        assert math.isclose(math.degrees(math.atan2(y, x)), k / 10 * angle / 2, abs_tol=1e-6)
 
 
 def test_lerp_against_slerp_and_blending(page, live_server):
@@ -274,6 +294,10 @@ def test_lerp_against_slerp_and_blending(page, live_server):
     lerp_speed = [s for _, s in speeds["lerp"]]
     assert max(lerp_speed) - min(lerp_speed) > 10, "lerp's speed varies"
     assert lerp_speed[len(lerp_speed) // 2] > lerp_speed[0], "fastest in the middle"
+    circle = value(page, "#circle-plot")
+    gaps = [math.dist(a, b) for a, b in zip(circle["lerp"], circle["lerp"][1:])]
+    assert gaps[5] > gaps[0] * 1.2, "lerp's samples bunch up at the ends of the arc"
+    assert all(math.isclose(math.hypot(*p), 1, abs_tol=1e-9) for p in circle["lerp"] + circle["slerp"])
 
     set_range(page, "w1", 0.2)
     set_range(page, "w3", 0.9)

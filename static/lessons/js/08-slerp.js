@@ -4,7 +4,7 @@ import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
 import { tex, texQuat, num } from "./fmt.js";
-import { linePlot, samples, rotationAngleDeg } from "./plot.js";
+import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot } from "./plot.js";
 import { keyframes } from "./keyframes.js";
 
 startLesson();
@@ -39,8 +39,12 @@ const update = latest(async () => {
     x: [0, 1], y: [-1, 1], ticks: { x: [0, 0.25, 0.5, 0.75, 1], y: [-1, -0.5, 0, 0.5, 1] }, xlabel: "α", marker: a,
     series: [0, 1, 2, 3].map((c) => ({ points: ALPHAS.map((s, i) => [s, path[i][c]]), cls: `c${c}`, label: "wxyz"[c] })),
   });
+  const plane = planeOf(q0, q1);
+  const tenth = path.filter((_, i) => i % 4 === 0).map(plane);
+  circlePlot($id("circle-plot"), [{ points: tenth, cls: "c0" }]);
+  $id("circle-plot").dataset.value = JSON.stringify(tenth);
   const speeds = path.slice(1).map((q, i) => [ALPHAS[i] + STEP / 2, rotationAngleDeg(path[i], q) / STEP]);
-  const top = Math.max(180, ...speeds.map((s) => s[1]));
+  const top = Math.ceil(Math.max(180, ...speeds.map((s) => s[1])) / 30) * 30;
   linePlot($id("speed-plot"), {
     x: [0, 1], y: [0, top], ticks: { x: [0, 0.5, 1], y: [0, top / 2, top] }, xlabel: "α", ylabel: "degrees per unit α", marker: a,
     series: [{ points: speeds, cls: "c0", label: "slerp" }],

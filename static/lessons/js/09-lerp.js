@@ -3,7 +3,7 @@ import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
 import { tex, texQuat, num } from "./fmt.js";
-import { linePlot, samples, rotationAngleDeg } from "./plot.js";
+import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot } from "./plot.js";
 import { keyframes } from "./keyframes.js";
 
 startLesson();
@@ -33,8 +33,15 @@ const update = latest(async () => {
   tex($id("slerp-q"), `\\operatorname{slerp} = ${texQuat(sq)}`, sq);
   const gap = rotationAngleDeg(lq, sq);
   tex($id("gap"), `\\text{lerp and slerp differ by a rotation of } ${num(gap, 2)}^\\circ`, gap);
+  const plane = planeOf(q0, q1);
+  const tenth = (p) => p.filter((_, i) => i % 4 === 0).map(plane);
+  circlePlot($id("circle-plot"), [
+    { points: tenth(spath), cls: "c0", r: 5 },
+    { points: tenth(lpath), cls: "c1", rays: true, chord: true, r: 3.5 },
+  ]);
+  $id("circle-plot").dataset.value = JSON.stringify({ slerp: tenth(spath), lerp: tenth(lpath) });
   const ls = speeds(lpath), ss = speeds(spath);
-  const top = Math.max(...ls.map((s) => s[1]), ...ss.map((s) => s[1]), 1) * 1.15;
+  const top = Math.ceil((Math.max(...ls.map((s) => s[1]), ...ss.map((s) => s[1]), 1) * 1.1) / 30) * 30;
   linePlot($id("speed-plot"), {
     x: [0, 1], y: [0, top], ticks: { x: [0, 0.5, 1], y: [0, top / 2, top] }, xlabel: "α", marker: a, legend: true,
     series: [{ points: ss, cls: "c0", label: "slerp" }, { points: ls, cls: "c1", label: "lerp" }],

@@ -73,3 +73,40 @@ export function rotationAngleDeg(q, p) {
   const d = Math.min(1, Math.abs(q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] * p[3]));
   return (2 * Math.acos(d) * 180) / Math.PI;
 }
+
+/**
+ * Coordinates in the plane of q0 and q1 (in R^4) for drawing: e1 = q0,
+ * e2 = the part of q1 (taken the short way, as cn does) perpendicular to q0,
+ * normalized. A point on slerp's great circle lands on the unit circle at
+ * angle αΩ. Display only: the quaternions themselves come from the server.
+ */
+export function planeOf(q0, q1) {
+  const dot = (a, b) => a.reduce((s, x, i) => s + x * b[i], 0);
+  const p = dot(q0, q1) < 0 ? q1.map((x) => -x) : q1;
+  const d = dot(q0, p);
+  const perp = p.map((x, i) => x - d * q0[i]);
+  const n = Math.hypot(...perp);
+  const e2 = n > 1e-12 ? perp.map((x) => x / n) : [0, 0, 0, 0];
+  return (q) => [dot(q, q0), dot(q, e2)];
+}
+
+/** Draw points on the unit circle of a plane (see planeOf): the arc, the chord, the dots. */
+export function circlePlot(svg, sets) {
+  svg.replaceChildren();
+  const c = 130, R = 110;
+  const P = ([x, y]) => [c + R * x, c - R * y];
+  svgEl("circle", { cx: c, cy: c, r: R, class: "grid" }, svg).setAttribute("fill", "none");
+  svgEl("line", { x1: c - R - 8, x2: c + R + 8, y1: c, y2: c, class: "grid" }, svg);
+  svgEl("line", { y1: c - R - 8, y2: c + R + 8, x1: c, x2: c, class: "grid" }, svg);
+  for (const s of sets) {
+    if (s.chord) {
+      const [a, b] = [P(s.points[0]), P(s.points[s.points.length - 1])];
+      svgEl("line", { x1: a[0], y1: a[1], x2: b[0], y2: b[1], class: `series dashed ${s.cls}` }, svg);
+    }
+    for (const pt of s.points) {
+      const [x, y] = P(pt);
+      if (s.rays) svgEl("line", { x1: c, y1: c, x2: x, y2: y, class: `ray ${s.cls}` }, svg);
+      svgEl("circle", { cx: x, cy: y, r: s.r || 4, class: `pt ${s.cls}` }, svg);
+    }
+  }
+}
