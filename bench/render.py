@@ -6,9 +6,9 @@ For 640x480 and 1280x720, with and without 4x MSAA, it times many frames of
 the course's scene (the cubes turning a little each frame, so nothing is
 cached) and prints the median and 90th percentile of
 
-* draw: clear, draw calls, MSAA resolve, and ``ctx.finish()`` (llvmpipe
+* draw: clear, draw calls, MSAA resolve, and ``glFinish`` (llvmpipe
   rasterizes asynchronously; without the finish its work would be billed to
-  the read-back);
+  the read-back). The renderer calls it through ctypes, without the GIL;
 * read-back: ``glReadPixels`` into a reused buffer;
 * PNG and JPEG encode (Pillow, the server's settings);
 * frame: draw + read-back + JPEG, what a moving live view pays per frame;
@@ -80,7 +80,7 @@ def bench_split(renderer: GLRenderer, width: int, height: int, msaa: bool, frame
         frame = drawlist.scene_frame(state, width, height)
         t1 = time.perf_counter()
         fbo = renderer.draw(frame, msaa)
-        renderer.ctx.finish()
+        renderer.finish()
         t2 = time.perf_counter()
         renderer.read_into(fbo, buffer, width, height)
         t3 = time.perf_counter()

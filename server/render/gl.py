@@ -14,6 +14,8 @@ puts the near plane at depth +1 and the far one at -1, so nearer is *greater*:
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 from collections import OrderedDict
 
 import numpy as np
@@ -93,6 +95,46 @@ void main() {
 """
 
 
+class _GilFree:
+    """``glFinish`` and the MSAA resolve blit called through ctypes, which lets go of the GIL.
+
+    moderngl (5.x) holds the GIL in every call, so its ``ctx.finish()``, ``read()`` and
+    ``copy_framebuffer()`` freeze every Python thread, the event loop included, while
+    llvmpipe rasterizes or resolves (a millisecond or several per frame). The same GL
+    functions through ctypes pointers (from ``eglGetProcAddress``: those of this context's
+    driver) wait with the GIL released. ``None`` attributes where the library cannot be
+    found: the renderer then uses moderngl's own calls.
+    """
+
+    READ_FRAMEBUFFER, DRAW_FRAMEBUFFER, FRAMEBUFFER = 0x8CA8, 0x8CA9, 0x8D40
+    COLOR_BUFFER_BIT, NEAREST = 0x4000, 0x2600
+
+    def __init__(self):
+        self.finish = self.bind_framebuffer = self.blit_framebuffer = None
+        try:
+            egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+            egl.eglGetProcAddress.restype = ctypes.c_void_p
+            egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+            pointers = [egl.eglGetProcAddress(name) for name in
+                        (b"glFinish", b"glBindFramebuffer", b"glBlitFramebuffer")]
+        except (OSError, AttributeError):
+            return
+        if not all(pointers):
+            return
+        u, i = ctypes.c_uint, ctypes.c_int
+        self.finish = ctypes.CFUNCTYPE(None)(pointers[0])
+        self.bind_framebuffer = ctypes.CFUNCTYPE(None, u, u)(pointers[1])
+        self.blit_framebuffer = ctypes.CFUNCTYPE(None, i, i, i, i, i, i, i, i, u, u)(pointers[2])
+
+    def resolve(self, dst, src, width: int, height: int, bound) -> None:
+        """Blit the multisampled ``src`` into ``dst`` (the MSAA resolve), then rebind ``bound``,
+        the framebuffer moderngl believes is bound, so its own state stays true."""
+        self.bind_framebuffer(self.READ_FRAMEBUFFER, src.glo)
+        self.bind_framebuffer(self.DRAW_FRAMEBUFFER, dst.glo)
+        self.blit_framebuffer(0, 0, width, height, 0, 0, width, height, self.COLOR_BUFFER_BIT, self.NEAREST)
+        self.bind_framebuffer(self.FRAMEBUFFER, bound.glo)
+
+
 def _gl_matrix(m) -> bytes:
     """Row-major numpy matrix -> the column-major float32 bytes GLSL expects."""
     return np.ascontiguousarray(np.asarray(m, dtype="f4").T).tobytes()
@@ -128,6 +170,9 @@ class GLRenderer:
             vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f 3f", "aPosition", "aNormal", "aColor")])
             self.meshes[name] = (vao, mode)
         self._framebuffers: OrderedDict = OrderedDict()
+        self._gil_free = _GilFree()
+        #: Wait for the rasterizer (without the GIL where possible).
+        self.finish = self._gil_free.finish or self.ctx.finish
 
     def _targets(self, width: int, height: int, msaa: bool):
         """(draw target, read target) for a size: a multisampled one resolved into a plain one."""
@@ -177,8 +222,11 @@ class GLRenderer:
                 u["uSolid"].value = d.shading == "solid"
                 vao, mode = self.meshes[d.mesh]
                 vao.render(mode)
-        if target is not result:
-            ctx.copy_framebuffer(result, target)  # the MSAA resolve
+        if target is not result:  # the MSAA resolve
+            if self._gil_free.blit_framebuffer is not None:
+                self._gil_free.resolve(result, target, frame.width, frame.height, bound=target)
+            else:
+                ctx.copy_framebuffer(result, target)
         return result
 
     def read_into(self, fbo, buffer, width: int, height: int) -> None:
@@ -189,8 +237,13 @@ class GLRenderer:
         # glReadPixels waits for the rasterizer, so this is also where a lost context shows.
 
     def render(self, frame: Frame, buffer, msaa: bool = True) -> None:
-        """Draw ``frame`` and read it back into ``buffer`` (bottom-up RGBA rows)."""
-        self.read_into(self.draw(frame, msaa), buffer, frame.width, frame.height)
+        """Draw ``frame`` and read it back into ``buffer`` (bottom-up RGBA rows).
+
+        The wait for the rasterizer happens in :attr:`finish`, without the GIL, so the
+        event loop and the encoders run meanwhile."""
+        fbo = self.draw(frame, msaa)
+        self.finish()
+        self.read_into(fbo, buffer, frame.width, frame.height)
 
     def release(self) -> None:
         try:
