@@ -127,6 +127,32 @@ async def bench_service(width: int, height: int, msaa: bool, frames: int):
     return latency, fps
 
 
+async def bench_loop_lateness(width: int, height: int, msaa: bool, frames: int):
+    """How late a 1 ms asyncio timer fires while the service renders ``frames`` frames:
+    what every other request on the event loop waits for while the renderer works."""
+    svc = RenderService(Settings())
+    if not svc.available:
+        raise SystemExit(f"cannot render: {svc.reason}")
+    late, done = [], False
+
+    async def ticker():
+        loop = asyncio.get_running_loop()
+        while not done:
+            t0 = loop.time()
+            await asyncio.sleep(0.001)
+            late.append(loop.time() - t0 - 0.001)
+
+    task = asyncio.ensure_future(ticker())
+    try:
+        for state in states(frames):
+            await svc.render(state, width, height, fmt="jpeg", msaa=msaa, client="bench")
+    finally:
+        done = True
+        await task
+        await svc.close()
+    return late
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=200, help="frames per configuration (default 200)")
@@ -153,6 +179,11 @@ def main() -> int:
     print()
     print("frame = build + draw + read-back + JPEG on one thread; service = one JPEG request through")
     print("RenderService (queue, GL thread, encoder pool); fps = RenderService with 4 frames in flight.")
+    print()
+    print("event loop while rendering 640x480 JPEG frames: lateness of a 1 ms asyncio timer, ms")
+    for msaa in (False, True):
+        late = asyncio.run(bench_loop_lateness(640, 480, msaa, frames))
+        print(f"  msaa {'on ' if msaa else 'off'}: {stats(late)}  ({len(late)} ticks)")
     renderer.release()
     return 0
 
