@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tests.conftest import need
+
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "gradescope"
 
 
@@ -68,3 +70,27 @@ def test_an_unimportable_submission_still_gets_a_results_file(live_server, tmp_p
     (sub / "quaternion.py").write_text("def multiply(a, b):\n    return [\n")
     results = run_autograder(sub, tmp_path / "out", live_server.url)
     assert results["score"] == 0 and "could not be loaded" in results["output"]
+
+
+def test_the_cpp_sample_submission_gets_full_marks(live_server, tmp_path):
+    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    results = run_autograder(EXAMPLE / "sample_submission_cpp", tmp_path, live_server.url)
+    check_gradescope_shape(results)
+    assert (results["score"], results["max_score"]) == (140, 140)
+
+
+def test_cpp_that_does_not_compile_or_crashes_still_gets_a_results_file(live_server, tmp_path):
+    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    sub = tmp_path / "broken"
+    sub.mkdir()
+    (sub / "quaternion.cpp").write_text('extern "C" void ql_multiply(const double* a) { return 1; }\n')
+    results = run_autograder(sub, tmp_path / "out1", live_server.url)
+    assert results["score"] == 0 and "does not compile" in results["output"]
+    crash = tmp_path / "crash"
+    crash.mkdir()
+    source = (EXAMPLE / "sample_submission_cpp" / "quaternion.cpp").read_text()
+    source = source.replace("void ql_inverse(const double* q, double* out) { inv(q, out); }",
+                            "void ql_inverse(const double* q, double* out) { *(volatile int*)0 = 1; }")
+    (crash / "quaternion.cpp").write_text(source)
+    results = run_autograder(crash, tmp_path / "out2", live_server.url)
+    assert results["score"] == 0 and "crashed" in results["output"]

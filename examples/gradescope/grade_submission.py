@@ -6,8 +6,11 @@ call the student's function of the same name on each case's ``input``
 ?format=gradescope``) and merge the replies into one results.json. Only the
 standard library is used, so any Python 3 image can run it.
 
-A function that is missing, or raises, fails its cases with the reason in the
-test output; the submission still gets a score. Edit ``EXERCISES`` to change
+The submission is ``quaternion.py`` (Python functions named after the suites) or
+``quaternion.cpp`` (``extern "C"`` functions ``ql_<suite>`` on plain arrays, compiled
+here with ``c++``). A function that is missing, or raises, fails its cases with the
+reason in the test output; the submission still gets a score. (A C++ crash takes the
+grader down with it: run_autograder then writes a results.json that says so.) Edit ``EXERCISES`` to change
 what is graded and how (``compare``: "exact" where the sign of a quaternion
 matters, as after cn; "rotation" where q and -q are both right).
 """
@@ -67,11 +70,78 @@ def wait_for(url, seconds=30.0):
 
 
 def load_student(directory):
+    """The student's functions: quaternion.py imported, or quaternion.cpp compiled and wrapped."""
+    if not os.path.exists(os.path.join(directory, MODULE)) and os.path.exists(os.path.join(directory, CPP)):
+        return CppStudent(os.path.join(directory, CPP))
     path = os.path.join(directory, MODULE)
     spec = importlib.util.spec_from_file_location("student_quaternion", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+# ---------------------------------------------------------------- C++ submissions
+# The student's extern "C" functions take plain arrays (see sample_submission_cpp/): a
+# quaternion double[4], a Cvec4 double[4], an RBT t[3] then r[4], a 4x4 matrix double[16]
+# row-major; results go to out-parameters. SIGNATURES: suite -> (argument kinds, result kind).
+CPP = "quaternion.cpp"
+SIGNATURES = {
+    "multiply": (("q", "q"), "q"), "inverse": (("q",), "q"), "apply": (("q", "v4"), "v4"),
+    "make_rotation": (("char", "d"), "q"), "to_matrix": (("q",), "m4"), "pow": (("q", "d"), "q"),
+    "cn": (("q",), "q"), "slerp": (("q", "q", "d"), "q"), "lerp": (("q", "q", "d"), "q"),
+    "rbt_multiply": (("rbt", "rbt"), "rbt"), "rbt_inverse": (("rbt",), "rbt"),
+    "rbt_apply": (("rbt", "v4"), "v4"), "mixed_frame": (("rbt", "rbt"), "rbt"),
+    "do_m_to_o_wrt_a": (("rbt", "rbt", "rbt"), "rbt"),
+}
+
+
+class CppStudent:
+    """quaternion.cpp compiled to a shared library; each ``ql_<suite>`` wrapped as ``<suite>(**input)``."""
+
+    def __init__(self, source):
+        import ctypes
+        import subprocess
+        import tempfile
+
+        self._c = ctypes
+        lib = os.path.join(tempfile.mkdtemp(prefix="quatlab-"), "libstudent.so")
+        compiler = os.environ.get("CXX", "c++")
+        out = subprocess.run([compiler, "-std=c++17", "-O2", "-shared", "-fPIC", "-o", lib, source],
+                             capture_output=True, text=True)
+        if out.returncode != 0:
+            raise RuntimeError(f"{CPP} does not compile:\n{out.stderr[-3000:]}")
+        self._lib = ctypes.CDLL(lib)
+
+    def __getattr__(self, suite):
+        if suite not in SIGNATURES or not hasattr(self._lib, "ql_" + suite):
+            raise AttributeError(suite)
+        kinds, result = SIGNATURES[suite]
+        fn = getattr(self._lib, "ql_" + suite)
+        c = self._c
+
+        def arrays(values):
+            return [(c.c_double * len(v))(*v) for v in values]
+
+        def call(**inputs):
+            args = []
+            for kind, value in zip(kinds, inputs.values()):
+                if kind == "rbt":
+                    args += arrays([value["t"], value["r"]])
+                elif kind == "char":
+                    args.append(c.c_char(value.encode()))
+                elif kind == "d":
+                    args.append(c.c_double(value))
+                else:
+                    args += arrays([value])
+            outs = arrays([[0.0] * 3, [0.0] * 4] if result == "rbt" else [[0.0] * (16 if result == "m4" else 4)])
+            fn(*args, *outs)
+            if result == "rbt":
+                return {"t": list(outs[0]), "r": list(outs[1])}
+            if result == "m4":
+                return [list(outs[0][4 * i:4 * i + 4]) for i in range(4)]
+            return list(outs[0])
+
+        return call
 
 
 def plain(value):
@@ -85,7 +155,7 @@ def grade_suite(url, module, suite, compare, n):
     answers, raised = [], {}
     for case in cases:
         if fn is None:
-            raised[case["id"]] = f"{MODULE} has no function {suite}()"
+            raised[case["id"]] = f"your submission has no function {suite}() (ql_{suite} in C++)"
             continue
         try:
             answers.append({"id": case["id"], "output": plain(fn(**case["input"]))})
@@ -115,8 +185,8 @@ def main(argv=None):
         module = load_student(args.submission)
     except (urllib.error.URLError, OSError) as exc:
         results["output"] = f"The grading server at {args.url} could not be reached ({exc}); tell the course staff."
-    except Exception:  # the submission does not even import
-        results["output"] = f"Your {MODULE} could not be loaded:\n{traceback.format_exc(limit=3)}"
+    except Exception:  # the submission does not even import (or compile)
+        results["output"] = f"Your {MODULE} (or {CPP}) could not be loaded:\n{traceback.format_exc(limit=3)}"
     else:
         lines = [f"Graded by QuatLab API {version['api']} (package {version['package']}, "
                  f"cases {version['generator']}, seed {SEED})."]
