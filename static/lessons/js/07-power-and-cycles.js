@@ -24,7 +24,7 @@ const power = latest(async () => {
   tex($id("qa-angle"), `\\theta = ${num(a.angle_deg, 2)}^\\circ,\\quad q^{\\alpha}\\text{ turns } ${num(qaAngle.angle_deg, 2)}^\\circ`
     + (qaAngle.axis ? `\\text{ about } [${qaAngle.axis.map((x) => num(x, 3)).join(", ")}]` : ""), qaAngle);
   drawCircle(q, a.angle_deg / 2);
-}, reporter("cn-status"));
+}, reporter("power-status"));
 
 function drawCircle(q, phiDeg) {
   const svg = $id("circle");
