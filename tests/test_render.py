@@ -430,6 +430,29 @@ def test_full_queue_answers_503_with_retry_after():
     assert all(Image.open(io.BytesIO(r.content)).size == (256, 256) for r in ok)
 
 
+def test_a_busy_client_does_not_starve_another():
+    """A client with a full backlog, then one frame from another: the other's frame is drawn
+    second, not last (the GL thread starts by opening its context, so all five are queued)."""
+    svc = RenderService(Settings())
+    need(RenderService(Settings()).available, "EGL rendering unavailable")
+    done = []
+
+    async def one(client, tag, state):
+        await svc.render(state, 48, 48, fmt="rgb", client=client)
+        done.append(tag)
+
+    async def main():
+        try:
+            s = S.default_state()
+            await asyncio.gather(*(one("dragger", f"d{i}", s) for i in range(4)), one("viewer", "v", s))
+        finally:
+            await svc.close()
+
+    asyncio.run(main())
+    assert sorted(done) == ["d0", "d1", "d2", "d3", "v"]
+    assert done.index("v") <= 1
+
+
 def test_fair_queue_takes_clients_in_turn():
     q = FairQueue(capacity=10, per_client=3)
     for i in range(3):
