@@ -61,14 +61,18 @@ class Draws:
             if sum(c * c for c in q) >= 0.04:
                 return q
 
-    def unit_quat(self) -> list:
-        """A unit quaternion, uniform in direction (rejection from the 4-cube, then normalized)."""
+    def unit_quat(self, digits: int | None = 7) -> list:
+        """A unit quaternion, uniform in direction (rejection from the 4-cube, then normalized).
+
+        Rounded to ``digits`` decimals for readability (7 keeps the norm within 2e-7 of 1,
+        well inside the API's 1e-6), or exact to the last bit with ``digits=None``.
+        """
         while True:
             q = [self.uniform(-1.0, 1.0) for _ in range(4)]
             n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
             if 0.01 <= n2 <= 1.0:
                 n = math.sqrt(n2)
-                return [c / n for c in q]
+                return [c / n if digits is None else round(c / n, digits) + 0.0 for c in q]
 
     def unit_quat_away_from_half_turn(self) -> list:
         """A unit quaternion whose w is not within a degree of 0 (cn's sign is clear)."""
@@ -89,7 +93,7 @@ class Draws:
         """A unit quaternion near the identity (a turn of at most about 2·asin(0.35) ≈ 40°)."""
         q = [1.0] + [self.uniform(-max_component, max_component) for _ in range(3)]
         n = math.sqrt(sum(c * c for c in q))
-        return [c / n for c in q]
+        return [round(c / n, 7) + 0.0 for c in q]
 
     def rbt(self, scale: float = 5.0) -> dict:
         return {"t": self.vec3(scale), "r": self.unit_quat()}

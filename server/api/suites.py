@@ -117,7 +117,7 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
             "this is the transpose (the inverse rotation): rows and columns are swapped; "
             "QuatLab matrices are row-major m[row][col] for column vectors"),)),
     Suite("from_matrix", "quat.from_matrix", "the unit quaternion (w ≥ 0) of a 3×3 rotation matrix",
-          lambda d: {"matrix": gen.rotation_matrix(d.unit_quat())}, "quat"),
+          lambda d: {"matrix": gen.rotation_matrix(d.unit_quat(digits=None))}, "quat"),
     Suite("cn", "quat.cn", "conditional negation: −q if w < 0",
           lambda d: {"q": d.unit_quat_away_from_half_turn()}, "quat"),
     Suite("pow", "quat.pow", "q^α: α times the angle about the same axis",
