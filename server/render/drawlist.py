@@ -42,7 +42,7 @@ ARCBALL_COLOUR = (0.95, 0.95, 0.95)
 
 @dataclass(frozen=True)
 class Draw:
-    """One mesh to draw: its name in ``gl.MESHES``, matrices, colour and shading.
+    """One mesh to draw: its name (a key of ``GLRenderer.meshes``), matrices, colour and shading.
 
     ``shading`` is ``"lit"`` (diffuse + specular from the two lights) or
     ``"solid"`` (the colour as is, the course's solid shader for the arcball).
@@ -235,5 +235,6 @@ def interpolation_labels(frame: Frame, methods, results) -> list:
     labels = []
     for view, method, r in zip(frame.views, methods, results):
         verdict = "rotation" if r.is_rotation else "NOT a rotation"
-        labels.append((view.viewport[0] + 4, 3, f"{method}\ndet {r.det:.2f}, {verdict}", view.viewport[2] - 8))
+        det = f"{r.det:.2f}" if abs(r.det) < 1000 else f"{r.det:.3g}"
+        labels.append((view.viewport[0] + 4, 3, f"{method}\ndet {det}, {verdict}", view.viewport[2] - 8))
     return labels

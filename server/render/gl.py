@@ -21,7 +21,7 @@ from collections import OrderedDict
 import numpy as np
 
 from . import meshes
-from .drawlist import Frame
+from .drawlist import CUBE_SIZE, Frame
 
 from quat_core import scene as _scene
 
@@ -160,7 +160,7 @@ class GLRenderer:
                    ("uProjMatrix", "uModelViewMatrix", "uNormalMatrix", "uLight", "uLight2", "uColor", "uSolid")}
         self.meshes = {}
         for name, data, mode in (
-            ("cube", meshes.cube(), moderngl.TRIANGLES),
+            ("cube", meshes.cube(CUBE_SIZE), moderngl.TRIANGLES),
             ("face_cube", meshes.face_cube(), moderngl.TRIANGLES),
             ("ground", meshes.ground(_scene.GROUND_Y, _scene.GROUND_HALF_SIZE), moderngl.TRIANGLES),
             ("cube_edges", meshes.cube_edges(), moderngl.LINES),
