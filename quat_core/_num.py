@@ -57,6 +57,10 @@ class _Py:
         return a if a > b else b
 
     @staticmethod
+    def max_abs(*values):
+        return max(map(abs, values))
+
+    @staticmethod
     def abs(a):
         return abs(a)
 
@@ -80,6 +84,13 @@ class _Np:
     where = staticmethod(np.where)
     fmax = staticmethod(np.fmax)
     abs = staticmethod(np.abs)
+
+    @staticmethod
+    def max_abs(first, *rest):
+        out = np.abs(first)
+        for v in rest:
+            out = np.fmax(out, np.abs(v))
+        return out
 
     @staticmethod
     def any(cond):

@@ -358,15 +358,15 @@ def to_matrix(q):
 
 def rotation_error(m, xp):
     """(max |R^T R - I|, det R) of the 3x3 part of matrix rows ``m``."""
-    r = [row[:3] for row in m[:3]]
-    err = 0.0 * r[0][0]
-    for i in range(3):
-        for j in range(i, 3):  # R^T R is symmetric: 6 entries are all of it
-            d = r[0][i] * r[0][j] + r[1][i] * r[1][j] + r[2][i] * r[2][j]
-            err = xp.fmax(err, xp.abs(d - 1.0 if i == j else d))
-    det = (r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
-           - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
-           + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]))
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = (row[:3] for row in m[:3])
+    # R^T R is symmetric: its 6 entries on and above the diagonal are all of it.
+    err = xp.max_abs(a0 * a0 + b0 * b0 + c0 * c0 - 1.0,
+                     a1 * a1 + b1 * b1 + c1 * c1 - 1.0,
+                     a2 * a2 + b2 * b2 + c2 * c2 - 1.0,
+                     a0 * a1 + b0 * b1 + c0 * c1,
+                     a0 * a2 + b0 * b2 + c0 * c2,
+                     a1 * a2 + b1 * b2 + c1 * c2)
+    det = a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
     return err, det
 
 
