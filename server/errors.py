@@ -107,6 +107,11 @@ async def _on_http(request: Request, exc: StarletteHTTPException):
     # that no route has is unknown (404), not a known path with the wrong method.
     if exc.status_code == 405 and request.url.path.startswith("/api/") and not _api_route_exists(request):
         return JSONResponse({"detail": "Not Found"}, status_code=404)
+    # FastAPI answers 400 when it cannot even parse the body (e.g. JSON nested thousands
+    # deep); like every other bad input, that is a 422.
+    if exc.status_code == 400 and request.url.path.startswith("/api/"):
+        return unprocessable([{"loc": ["body"], "msg": f"the body could not be parsed as JSON ({exc.detail})",
+                               "type": "json_invalid"}])
     return await http_exception_handler(request, exc)
 
 

@@ -164,3 +164,11 @@ def test_the_catch_all_answers_json_without_internals():
 def test_echoed_input_is_never_huge(api):
     d = detail(api.post(V1 + "/quat/norm", json={"q": ["x" * 5000, 0, 0, 0]}))
     assert len(json.dumps(d)) < 2000
+
+
+@pytest.mark.parametrize("path", ["/quat/norm", "/batch", "/grade/cn", "/scene/key"])
+def test_json_nested_too_deep_is_422(api, path):
+    deep = "[" * 100_000 + "]" * 100_000
+    body = {"/batch": '{"ops": %s}', "/grade/cn": '{"answers": [{"id": "cn-0", "output": %s}]}'}.get(path, '{"q": %s}')
+    d = detail(raw(api, path, body % deep))
+    assert d[0]["type"] == "json_invalid"

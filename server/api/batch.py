@@ -113,7 +113,7 @@ async def batch(request: Request):
     # models would cost as much as running the ops, and a malformed op should fail alone.
     try:
         body = json.loads(await request.body())
-    except (ValueError, UnicodeDecodeError) as exc:
+    except (ValueError, RecursionError) as exc:  # RecursionError: nested thousands deep
         return _envelope_error("json_invalid", f"the body is not valid JSON: {str(exc)[:200]}")
     if not isinstance(body, dict) or "ops" not in body:
         return _envelope_error("missing", 'the body must be an object {"ops": [...]}', ("body", "ops"))
