@@ -88,7 +88,10 @@ def _check_sizes(request: Request, width: int, height: int, panels: int = 1):
 
 
 def _unavailable(exc: RenderUnavailable) -> JSONResponse:
-    return JSONResponse({"detail": exc.reason, "install": exc.install}, status_code=503)
+    body = {"detail": exc.reason}
+    if exc.install:
+        body["install"] = exc.install
+    return JSONResponse(body, status_code=503)
 
 
 def _busy(exc: RenderBusy) -> JSONResponse:

@@ -58,10 +58,11 @@ BUFFER_POOL_BYTES = 64 * 1024 * 1024
 class RenderUnavailable(Exception):
     """The renderer cannot work: no EGL, a lost context, or shutdown. Routes answer 503."""
 
-    def __init__(self, reason: str):
+    def __init__(self, reason: str, install: str | None = None):
         super().__init__(reason)
         self.reason = reason
-        self.install = EGL_PACKAGES
+        #: What to install, when the cause is a missing EGL (else None).
+        self.install = install
 
 
 class RenderBusy(Exception):
@@ -271,7 +272,7 @@ class RenderService:
                                f"install Mesa's EGL: {EGL_PACKAGES}")
                 log.error("rendering unavailable: %s", self.reason)
                 for job in self.queue.drain():
-                    _send(job, error=RenderUnavailable(self.reason))
+                    _send(job, error=RenderUnavailable(self.reason, EGL_PACKAGES))
                 return
             finally:
                 self._ready.set()
@@ -352,7 +353,7 @@ class RenderService:
             raise ValueError(f"quality must be a whole number from 1 to 100, got {quality!r}")
         self.check_size(frame.width, frame.height)
         if self.reason is not None:
-            raise RenderUnavailable(self.reason)
+            raise RenderUnavailable(self.reason, EGL_PACKAGES)
         self._ensure_thread()
         loop = asyncio.get_running_loop()
         job = _Job(frame, bool(msaa), fmt, int(quality), tuple(labels), loop, loop.create_future(), client)
@@ -360,7 +361,7 @@ class RenderService:
         self.queue.put(key, job)
         if self.reason is not None:  # EGL failed while this job was being queued: fail it now
             for waiting in self.queue.drain():
-                _send(waiting, error=RenderUnavailable(self.reason))
+                _send(waiting, error=RenderUnavailable(self.reason, EGL_PACKAGES))
         try:
             return await asyncio.wait_for(job.future, self.timeout_s)
         except asyncio.TimeoutError:
