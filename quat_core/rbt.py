@@ -15,7 +15,7 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 from . import quat as Q
-from ._num import NP, PY, backend, components, matrix_cells, scalar
+from ._num import backend, components, matrix_cells, scalar
 from .errors import ShapeError
 
 
