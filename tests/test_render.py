@@ -497,6 +497,39 @@ def test_without_egl_the_server_serves_math_and_render_says_what_to_install(monk
     assert sum("rendering unavailable" in r.getMessage() for r in caplog.records) == 1  # logged once
 
 
+_NO_EGL_SCRIPT = """
+import json
+from fastapi.testclient import TestClient
+from server.app import create_app
+from quat_core import scene as S
+with TestClient(create_app()) as c:
+    body = {"state": S.state_to_dict(S.default_state()), "width": 32, "height": 32}
+    r = c.post("/api/v1/render", json=body)
+    m = c.post("/api/v1/quat/multiply", json={"a": [1, 0, 0, 0], "b": [0, 1, 0, 0]})
+    print(json.dumps({"render": [r.status_code, r.json()], "math": [m.status_code, m.json()]}))
+"""
+
+
+def test_a_process_whose_egl_finds_no_device_still_serves_math():
+    """A real EGL failure, not a simulated one: glvnd pointed at no vendor library."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = {**os.environ, "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"}
+    out = subprocess.run([sys.executable, "-c", _NO_EGL_SCRIPT], env=env, capture_output=True, text=True,
+                         timeout=60, cwd=Path(__file__).resolve().parents[1])
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    status, body = result["render"]
+    assert status == 503 and "EGL" in body["detail"]
+    assert body["install"] == "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri"
+    assert result["math"] == [200, {"result": [0.0, 1.0, 0.0, 0.0]}]
+    assert out.stderr.count("rendering unavailable") == 1  # logged once
+
+
 def test_a_failed_render_resets_the_context_and_the_next_one_works(monkeypatch):
     from server.render.gl import GLRenderer
 
