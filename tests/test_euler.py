@@ -72,6 +72,7 @@ def test_from_euler_xyz_inverts_to_euler_xyz_up_to_sign(q):
     assert same_rotation(E.from_euler_xyz(a, b, c), q, 1e-9)
 
 
+@FAST
 @given(units)
 def test_q_and_minus_q_have_the_same_euler_angles(q):
     assert np.allclose(E.to_euler_xyz(q), E.to_euler_xyz(tuple(-x for x in q)), atol=1e-9)

@@ -20,6 +20,7 @@ from quat_core.errors import (NonFiniteError, NotRotationError, NotUnitError, Ou
 from .quat_strategies import (alpha, angle_between, angle_deg, cvec4, from_scipy, quats,
                               same_rotation, to_scipy, unit_alpha, units, vec3)
 
+# deadline=None: a loaded CI machine must not turn a slow example into a failure.
 FAST = settings(max_examples=150, deadline=None)
 
 
@@ -73,6 +74,7 @@ def test_normalize_gives_unit_same_direction(q):
     assert close(np.multiply(u, Q.norm(q)), q)
 
 
+@FAST
 @given(quats)
 def test_cn_makes_w_non_negative_and_keeps_the_rotation(q):
     c = Q.cn(q)
@@ -100,6 +102,7 @@ def test_apply_of_non_unit_q_rotates_by_q_over_its_norm(q, c):
     assert close(Q.apply(q, c), Q.apply(Q.normalize(q), c), 1e-9)
 
 
+@FAST
 @given(units, cvec4)
 def test_apply_copies_the_fourth_coordinate(q, c):
     assert Q.apply(q, c)[3] == c[3]
@@ -337,12 +340,14 @@ def test_blend_rejects_bad_weights(weights):
 
 # ---------------------------------------------------------------- edge cases from the chapter
 
+@FAST
 @given(units, alpha)
 def test_slerp_of_q_and_q_is_q(q, a):
     assert close(Q.slerp(q, q, a), q, 1e-12)
     assert close(Q.slerp(q, q, a, method="formula"), q, 1e-12)
 
 
+@FAST
 @given(units, alpha)
 def test_slerp_of_q_and_minus_q_stays_at_q(q, a):
     # -q is the same rotation: the short way does not move at all.
