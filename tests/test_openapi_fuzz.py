@@ -1,17 +1,26 @@
 """Schemathesis over /openapi.json: no input the schema allows (or nearly allows) gives a 5xx,
 and every response matches the schema the document declares for it.
 
+Then arbitrary JSON (NaN, huge numbers, wrong nesting, the worked example with one part
+replaced by anything) at every POST path: always 200 or 422 with a JSON body.
+
 Bounded (a couple of dozen examples per operation) so the whole file takes well under a
 minute; the rendering and live-view paths are fuzzed by their own tests.
 """
 
 from __future__ import annotations
 
+import json
+
+import pytest
 import schemathesis
-from hypothesis import HealthCheck, settings
+from fastapi.testclient import TestClient
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import content_type_conformance, response_schema_conformance
 
+from server.api._ops import ROUTES
 from server.app import create_app
 from server.settings import Settings
 
@@ -43,3 +52,61 @@ def test_every_operation_has_a_worked_example():
                 if "$ref" in body:
                     body = doc["components"]["schemas"][body["$ref"].split("/")[-1]]
                 assert body.get("examples"), (method, path)
+
+
+# ---------------------------------------------------------------- arbitrary JSON
+
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=6), inner, max_size=5),
+    max_leaves=25)
+
+
+def mutated(example: dict):
+    """The worked example with one field (or one number inside it) replaced by anything."""
+    def replace(value, draw_value, path):
+        if not path:
+            return draw_value
+        head, rest = path[0], path[1:]
+        copy = dict(value) if isinstance(value, dict) else list(value)
+        copy[head] = replace(value[head], draw_value, rest)
+        return copy
+
+    paths = []
+
+    def walk(value, path):
+        paths.append(path)
+        if isinstance(value, dict):
+            for k, v in value.items():
+                walk(v, path + (k,))
+        elif isinstance(value, list):
+            for i, v in enumerate(value):
+                walk(v, path + (i,))
+
+    walk(example, ())
+    return st.tuples(st.sampled_from(paths[1:] or [()]), json_values).map(lambda pv: replace(example, pv[1], pv[0]))
+
+
+PATHS = sorted(ROUTES) + ["/batch", "/grade/slerp"]
+EXAMPLES = {**{p: ROUTES[p].example for p in ROUTES},
+            "/batch": {"ops": [{"op": "quat.multiply", "args": ROUTES["/quat/multiply"].example}]},
+            "/grade/slerp": {"seed": 1, "n": 2, "answers": [{"id": "slerp-0", "output": [1, 0, 0, 0]}]}}
+
+
+@pytest.fixture(scope="module")
+def api():
+    with TestClient(app, raise_server_exceptions=False) as c:
+        yield c
+
+
+@pytest.mark.parametrize("path", PATHS)
+@settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
+@given(data=st.data())
+def test_any_json_body_gets_200_or_422_never_a_crash(api, path, data):
+    body = data.draw(st.one_of(json_values, mutated(EXAMPLES[path])))
+    r = api.post("/api/v1" + path, content=json.dumps(body), headers={"content-type": "application/json"})
+    assert r.status_code in (200, 422), (path, body, r.status_code, r.text[:300])
+    reply = r.json()  # always JSON, and never NaN in it (the JSON parser here is strict)
+    assert "NaN" not in r.text.replace('"NaN"', "")
+    if r.status_code == 422:
+        assert all({"loc", "msg", "type"} <= set(d) for d in reply["detail"])
