@@ -367,6 +367,7 @@ def test_arcball_drag_twice_the_arc_and_a_closed_loop(page, live_server):
     settle(page)
     loop = value(page, "#loop-result")
     assert same(loop["before"], before) and loop["diff_deg"] < 1e-6
+    assert loop["plain_diff_deg"] > 1, "the plain 1-degree-per-pixel rule drifts around the same loop"
     # Keyboard: arrow keys drag too.
     ball.focus()
     page.keyboard.press("ArrowRight")

@@ -126,27 +126,34 @@ $id("reset").addEventListener("click", () => reset());
 
 // A closed loop: 24 steps around a circle through the ball, back to the start.
 const closedLoop = latest(async () => {
-  {
-    const [cx, cy] = ball.center_px;
-    const pts = Array.from({ length: 25 }, (_, k) => {
-      const t = (2 * Math.PI * k) / 24;
-      return [cx + 60 * Math.cos(t) - 30, cy + 60 * Math.sin(t)];
-    });
-    const before = orientation;
-    const steps = await results(pts.slice(1).map((p, k) => ["arcball", arcballArgs(pts[k], p)]));
-    let q = before;
-    for (const s of steps) {
-      q = (await results([["quat.multiply", { a: s, b: q }]]))[0];
-      orientation = q;
-      await drawCube();
-    }
-    const inv = (await results([["quat.inverse", { q: before }]]))[0];
-    const diff = (await results([["quat.multiply", { a: q, b: inv }]]))[0];
-    const aa = (await results([["quat.to_axis_angle", { q: diff }]]))[0];
-    const deg = Math.min(aa.angle_deg, 360 - aa.angle_deg);
-    tex($id("loop-result"), `\\text{before } ${texQuat(before)}\\quad \\text{after 24 steps } ${texQuat(q)}\\quad \\text{difference } ${num(deg, 6)}^\\circ`,
-      { before, after: q, diff_deg: deg });
+  const [cx, cy] = ball.center_px;
+  const pts = Array.from({ length: 25 }, (_, k) => {
+    const t = (2 * Math.PI * k) / 24;
+    return [cx + 60 * Math.cos(t) - 30, cy + 60 * Math.sin(t)];
+  });
+  const before = orientation;
+  const steps = await results(pts.slice(1).map((p, k) => ["arcball", arcballArgs(pts[k], p)]));
+  let q = before;
+  for (const s of steps) {
+    q = (await results([["quat.multiply", { a: s, b: q }]]))[0];
+    orientation = q;
+    await drawCube();
   }
+  // The same loop under the plain rule, M = Rx(-dy) Ry(dx) at 1° per pixel (y up).
+  const rots = await results(pts.slice(1).flatMap((p, k) => [
+    ["quat.make_rotation", { axis: "x", angle_deg: p[1] - pts[k][1] }],
+    ["quat.make_rotation", { axis: "y", angle_deg: p[0] - pts[k][0] }],
+  ]));
+  const plainSteps = await results(pts.slice(1).map((_, k) => ["quat.multiply", { a: rots[2 * k], b: rots[2 * k + 1] }]));
+  let plain = before;
+  for (const s of plainSteps) plain = (await results([["quat.multiply", { a: s, b: plain }]]))[0];
+  const inv = (await results([["quat.inverse", { q: before }]]))[0];
+  const diffs = await results([["quat.multiply", { a: q, b: inv }], ["quat.multiply", { a: plain, b: inv }]]);
+  const aas = await results(diffs.map((d) => ["quat.to_axis_angle", { q: d }]));
+  const [deg, plainDeg] = aas.map((aa) => Math.min(aa.angle_deg, 360 - aa.angle_deg));
+  tex($id("loop-result"), `\\text{arcball: after 24 steps } ${texQuat(q)},\\ \\text{off by } ${num(deg, 6)}^\\circ`
+    + `\\qquad \\text{plain rule: } ${texQuat(plain)},\\ \\text{off by } ${num(plainDeg, 3)}^\\circ`,
+    { before, after: q, diff_deg: deg, plain, plain_diff_deg: plainDeg });
 }, reporter("loop-status"));
 $id("run-loop").addEventListener("click", () => closedLoop());
 
