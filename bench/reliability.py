@@ -269,10 +269,12 @@ class ViewClient:
         self.close = None  # (code, reason) when the server closed us
 
     async def run(self, stop_at: float, max_frames: int | None = None):
+        """Drag until ``self.stop_at`` (loop time; may be moved earlier meanwhile) or ``max_frames``."""
         from websockets.asyncio.client import connect
         from websockets.exceptions import ConnectionClosed
 
         loop = asyncio.get_running_loop()
+        self.stop_at = stop_at
         sent: dict[int, float] = {}
         last_frame = None
         try:
@@ -325,7 +327,7 @@ class ViewClient:
                 await ws.send(json.dumps({"type": "down", "button": "left", "at": [x, y]}))
                 phase, ident, step = random.random() * 6.28, 0, 1 / self.hz
                 next_at = loop.time()
-                while loop.time() < stop_at and not read.done():
+                while loop.time() < self.stop_at and not read.done():
                     ident += 1
                     angle = phase + ident * 0.05
                     nx, ny = cx + 100 * math.cos(angle), cy + 80 * math.sin(angle)
@@ -413,7 +415,7 @@ def part_soak(args) -> dict:
     with Server() as server:
         pid = server.proc.pid
         samples: list[tuple[int, int]] = []  # (frames so far, RSS KiB)
-        counted = {"frames": 0}
+        counted = {"frames": 0, "connections": 0}
         errors: list[str] = []
 
         async def sampler(done: asyncio.Event):
@@ -430,6 +432,7 @@ def part_soak(args) -> dict:
                 v = ViewClient(server.ws_url, name=f"s{i}")
                 await v.run(asyncio.get_running_loop().time() + 600, max_frames=per_connection)
                 counted["frames"] += v.frames + v.stills
+                counted["connections"] += 1
                 errors.extend(v.errors)
                 if v.errors:
                     return
@@ -452,7 +455,7 @@ def part_soak(args) -> dict:
     final = samples[-1][1]
     out = {
         "machine": machine(), "frames": counted["frames"], "seconds": elapsed,
-        "connections": counted["frames"] // per_connection, "frames_per_s": counted["frames"] / elapsed,
+        "connections": counted["connections"], "frames_per_s": counted["frames"] / elapsed,
         "rss_start_mib": samples[0][1] / 1024, "rss_after_warm_up_mib": after_warm / 1024,
         "rss_peak_mib": peak / 1024, "rss_end_mib": final / 1024,
         "growth_after_warm_up_pct": 100 * (final - after_warm) / after_warm, "errors": len(errors),
@@ -696,7 +699,11 @@ def part_faults(args) -> dict:
                     # uvicorn itself answers invalid UTF-8 with close 1007 (no reason) and drops the
                     # connection, which the client may see as a reset; everything else must be an
                     # error reply or a close that says why.
-                    expected_bare = name == "invalid_utf8" and (answer[0] == "reset" or answer[:2] == ("close", 1007))
+                    # Likewise a message over the limit: the protocol layer closes 1009 as soon as it
+                    # reads the frame's length, without reading the rest, so the client's unsent
+                    # bytes may turn the close into a reset.
+                    expected_bare = ((name == "invalid_utf8" and (answer[0] == "reset" or answer[:2] == ("close", 1007)))
+                                     or (name == "oversized" and (answer[0] == "reset" or answer[:2] == ("close", 1009))))
                     if not expected_bare and (answer[0] in ("nothing", "reset")
                                               or (answer[0] == "close" and (answer[1] == 1011 or not answer[2]))):
                         failures.append(f"{name}: {answer}")
@@ -706,11 +713,8 @@ def part_faults(args) -> dict:
             await asyncio.sleep(phase_len)
             render_stop["at"] = loop.time()
             await asyncio.gather(*rc)
-            by_task.cancel()
-            try:
-                await by_task
-            except asyncio.CancelledError:
-                pass
+            bystander.stop_at = loop.time()
+            await by_task
             return bystander, renders
 
         bystander, renders = asyncio.run(main())
@@ -824,6 +828,10 @@ def part_capacity(args) -> dict:
     seconds = 4 if args.quick else 8
     out: dict = {"machine": machine(), "seconds": seconds, "server_cpus": "0 (taskset)", "steps": []}
     pinned = "0" if shutil.which("taskset") and (os.cpu_count() or 1) > 1 else None
+    if pinned is not None:  # the clients keep off the server's core
+        os.sched_setaffinity(0, set(range(1, os.cpu_count())))
+    else:
+        out["server_cpus"] = "all (no taskset)"
     with Server(cpus=pinned) as server:
         held = 0
         n = 1
@@ -846,7 +854,37 @@ def part_capacity(args) -> dict:
                 break
             held = n
             n *= 2
-    out["dragging_viewers_per_core_at_20fps"] = held
+        out["dragging_viewers_per_core_at_20fps"] = held
+        out["frames_per_s_one_core_max"] = max(st["fps_median"] * st["viewers"] for st in out["steps"])
+        # Viewers who watch and drag now and then: what each costs while connected.
+        idle = args.idle_viewers
+
+        async def connected():
+            from websockets.asyncio.client import connect
+
+            before = rss_kib(server.proc.pid)
+            t0 = time.perf_counter()
+            sockets = []
+            for _ in range(idle):
+                ws = await connect(server.ws_url + VIEW, compression=None, max_size=None, proxy=None)
+                await ws.recv()  # hello
+                sockets.append(ws)
+
+            async def first_still(ws):
+                while not isinstance(await ws.recv(), bytes):
+                    pass
+
+            await asyncio.gather(*(first_still(ws) for ws in sockets))
+            served = time.perf_counter() - t0
+            await asyncio.sleep(0.5)
+            after = rss_kib(server.proc.pid)
+            await asyncio.gather(*(ws.close() for ws in sockets))
+            return served, (after - before) / idle
+
+        served, per_viewer = asyncio.run(connected())
+        out["idle_viewers"] = idle
+        out["idle_viewers_first_frames_s"] = served
+        out["rss_kib_per_connected_viewer"] = per_viewer
     out["pass"] = held > 0
     report("capacity: one core", {k: v for k, v in out.items() if k != "steps"})
     return out
@@ -864,6 +902,7 @@ def main(argv=None) -> int:
     parser.add_argument("--clients", type=int, default=50, help="view clients of the load part (default 50)")
     parser.add_argument("--load-processes", type=int, default=2, help="load generator processes (scale part)")
     parser.add_argument("--max-viewers", type=int, default=128, help="capacity: stop the doubling here")
+    parser.add_argument("--idle-viewers", type=int, default=200, help="capacity: connected viewers not dragging")
     parser.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = parser.parse_args(argv)
     print("machine:", machine())
