@@ -28,7 +28,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match, Mount
 
-from quat_core.errors import OutOfRangeError, QuatError
+from quat_core.errors import QuatError
 
 log = logging.getLogger("quatlab")
 
@@ -75,13 +75,9 @@ def validation_detail(errors) -> list[dict]:
     return [_entry(e) for e in errors]
 
 
-def domain_detail(exc: Exception, loc=("body",)) -> dict:
-    """The one mapping from a quat_core error (or arithmetic overflow) to ``{loc, msg, type}``."""
-    if isinstance(exc, QuatError):
-        return {"loc": list(loc), "msg": str(exc), "type": exc.type}
-    # OverflowError, math domain errors on huge inputs: the numbers, not the code, are out of range.
-    return {"loc": list(loc), "msg": "a number is too large to compute with (the arithmetic overflowed); "
-                                      "use inputs of moderate size", "type": OutOfRangeError.type}
+def domain_detail(exc: QuatError, loc=("body",)) -> dict:
+    """The one mapping from a quat_core error to a detail entry ``{loc, msg, type}``."""
+    return {"loc": list(loc), "msg": str(exc), "type": exc.type}
 
 
 def unprocessable(detail: list[dict]) -> JSONResponse:

@@ -9,11 +9,14 @@ parsed pydantic body, calls ``quat_core`` and returns the reply body. The
   documentation can never disagree with the code), and
 * in :data:`OPS` under the path with ``.`` for ``/`` (``quat.multiply``), for
   ``/batch``, which validates with the same model and calls the same handler
-  without going through HTTP.
+  without going through HTTP, and
+* in :data:`ROUTES` under its path, for :class:`FastPath`, which serves the
+  operation ahead of FastAPI's router (see there why).
 
-The HTTP route is ``async`` (the math takes microseconds: a thread hop would
+The FastAPI route is ``async`` (the math takes microseconds: a thread hop would
 cost more) and returns the rendered bytes itself, so FastAPI does not
-validate the reply a second time.
+validate the reply a second time. Arithmetic that overflows on huge but
+finite inputs becomes a 422 ``out_of_range`` (:func:`call`, :func:`dumps`).
 """
 
 from __future__ import annotations
@@ -28,6 +31,8 @@ from fastapi.responses import Response
 from pydantic import BaseModel, ValidationError
 
 from quat_core.errors import OutOfRangeError, QuatError
+
+from ..errors import domain_detail, validation_detail
 
 
 @dataclass(frozen=True)
@@ -155,8 +160,6 @@ def _is_json(scope) -> bool:
 
 def answer(op: Op, raw: bytes) -> tuple[int, bytes]:
     """(status, body) of one operation on a raw JSON request body."""
-    from ..errors import domain_detail, validation_detail  # server.errors imports nothing of ours
-
     try:
         body = op.body.model_validate_json(raw)
     except ValidationError as exc:
