@@ -110,3 +110,13 @@ def test_any_json_body_gets_200_or_422_never_a_crash(api, path, data):
     assert "NaN" not in r.text.replace('"NaN"', "")
     if r.status_code == 422:
         assert all({"loc", "msg", "type"} <= set(d) for d in reply["detail"])
+
+
+def test_interactive_docs_are_served(api):
+    r = api.get("/docs")
+    assert r.status_code == 200 and "/openapi.json" in r.text
+    doc = api.get("/openapi.json").json()
+    for path in ("/api/v1/quat/slerp", "/api/v1/rbt/do_m_to_o_wrt_a", "/api/v1/interpolate", "/api/v1/motion",
+                 "/api/v1/arcball", "/api/v1/scene/drag", "/api/v1/grade/{suite}", "/api/v1/batch",
+                 "/api/v1/version"):
+        assert path in doc["paths"], path
