@@ -412,3 +412,12 @@ def test_code_lesson_python_prints_what_the_rest_calls_return(page, live_server,
     pow_row = page.locator('#code-table tr[data-op="quat.pow"] td.result')
     assert "not_unit" in pow_row.text_content()
     assert page.locator('#code-table tr[data-op="quat.multiply"] td.result').get_attribute("data-value")
+
+
+def test_code_lesson_copy_button_copies_the_script(page, live_server):
+    page.context.grant_permissions(["clipboard-read", "clipboard-write"], origin=live_server.url)
+    open_lesson(page, live_server, "12-the-code")
+    page.click('button[data-copy="grade-code"]')
+    wait_js(page, "() => document.getElementById('copy-status').textContent.length > 0", timeout=5)
+    assert page.locator("#copy-status").text_content() == "Copied."
+    assert page.evaluate("navigator.clipboard.readText()") == page.locator("#grade-code").text_content()

@@ -284,6 +284,18 @@ def test_pagedown_and_pageup_walk_the_steps_then_the_lessons(page, live_server):
     assert current_step(page) == n, "PageUp from a lesson's start lands on the previous lesson's last step"
 
 
+def test_index_pagedown_starts_the_first_lesson_and_keeps_projector_mode(page, live_server):
+    page.goto(f"{live_server.url}/lessons/?mode=projector")
+    assert page.evaluate("document.documentElement.classList.contains('projector')")
+    with page.expect_navigation():
+        page.keyboard.press("PageDown")
+    assert page.url.startswith(f"{live_server.url}/lessons/{LESSONS[0]}.html?mode=projector")
+    settle(page)
+    # PageUp on the very first step of the first lesson stays put.
+    page.keyboard.press("PageUp")
+    assert current_step(page) == 1 and LESSONS[0] in page.url
+
+
 def test_projector_mode_shows_one_step_and_follows_the_links(page, live_server):
     open_lesson(page, live_server, "08-slerp", "?mode=projector")
     assert page.evaluate("document.documentElement.classList.contains('projector')")

@@ -342,3 +342,25 @@ def test_a_websocket_to_an_unknown_path_is_closed_not_crashed(live_server):
     with pytest.raises((InvalidStatus, ConnectionClosed)):
         ws = open_ws(live_server.ws_url + "/nothing-here")
         ws.recv(timeout=5)
+
+
+def test_a_server_bug_closes_with_1011_and_says_so(monkeypatch):
+    from fastapi.testclient import TestClient
+    from starlette.websockets import WebSocketDisconnect
+
+    from server.app import create_app
+    from server.view.session import ViewSession
+
+    def broken(self):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(ViewSession, "frames", broken)
+    with TestClient(create_app(Settings())) as c, c.websocket_connect("/api/v1/view") as ws:
+        assert ws.receive_json()["type"] == "hello"
+        ws.send_json({"type": "key", "key": "v"})
+        with pytest.raises(WebSocketDisconnect) as closed:
+            while True:
+                ws.receive()
+                if False:
+                    break
+        assert closed.value.code == 1011 and "internal error" in closed.value.reason
