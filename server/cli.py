@@ -39,6 +39,9 @@ def _serve(args) -> int:
     uvicorn.run(
         "server.app:create_app", factory=True, host=args.host, port=args.port, workers=args.workers,
         ws_max_size=settings.ws_max_message_bytes,  # the protocol layer closes 1009 beyond
+        # Frames are JPEG/PNG, already compressed: deflating them again would cost
+        # ~1 ms of the event loop per 640x480 frame to save ~10% of the bytes.
+        ws_per_message_deflate=False,
         ws_ping_interval=settings.ws_ping_interval_s, ws_ping_timeout=settings.ws_ping_interval_s,
         # On SIGTERM/Ctrl-C: stop accepting, close live views (1012 "service restart"),
         # let HTTP requests in flight finish for up to this long.
