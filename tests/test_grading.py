@@ -255,3 +255,25 @@ def test_generator_draws_are_pinned():
     digest = hashlib.sha256(b"quatlab-gen-1\0slerp\x007\x000\x000").digest()
     u = (int.from_bytes(digest[:8], "big") >> 11) / 2 ** 53
     assert gen.Draws("slerp", 7, 0).uniform() == u
+
+
+@pytest.mark.parametrize("suite", [s for s in sorted(SUITES) if SUITES[s].hints])
+def test_every_hint_fires_on_its_own_mistake(api, suite):
+    s = SUITES[suite]
+    cs = cases(api, suite, seed=31, n=20)
+    for wrong, message in s.hints:
+        fired = 0
+        for c in cs:
+            expected = s.expected(c["input"])
+            try:
+                guess = json.loads(json.dumps(wrong(c["input"])))
+            except Exception:
+                continue
+            g = grade(api, suite, [{"id": c["id"], "output": guess}], seed=31, n=20)
+            verdict = next(x for x in g["cases"] if x["id"] == c["id"])
+            if verdict["passed"] or "wrong sign" in verdict["message"]:
+                continue  # the mistake makes no difference (or only the sign) on this case
+            assert verdict["message"] == message, (suite, c, verdict)
+            fired += 1
+        assert fired >= 3, (suite, message)  # a hint that never fires is dead code
+    assert expected is not None
