@@ -57,8 +57,10 @@ const showLive = latest(async () => {
   if (f.a) tex($id("live-A"), `A = ${texRbt(f.a)}`, f.a);
   else $id("live-A").textContent = "No drag possible now (see the message).";
   const before = previous;
-  previous = f;
-  if (before && before.a && before.object.name === f.object.name && before.drag_mode === f.drag_mode) {
+  // Only a reply that moved the object is a drag (stills and key presses repeat the frames).
+  if (!previous || JSON.stringify(previous.object) !== JSON.stringify(f.object) || previous.object.name !== f.object.name) previous = f;
+  const moved = before && JSON.stringify(before.object) !== JSON.stringify(f.object);
+  if (moved && before.a && before.object.name === f.object.name && before.drag_mode === f.drag_mode) {
     // O' = A M A^-1 O  =>  M = A^-1 O' O^-1 A, with the A the drag used.
     const [ainv, oinv] = await results([["rbt.inverse", { a: before.a }], ["rbt.inverse", { a: before.object.rbt }]]);
     const x = (await results([["rbt.multiply", { a: ainv, b: f.object.rbt }]]))[0];
