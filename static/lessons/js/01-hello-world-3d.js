@@ -20,8 +20,8 @@ const matrices = latest(async () => {
   const einv = (await results([["rbt.inverse", { a: E }]]))[0];
   const mvm = (await results([["rbt.multiply", { a: einv, b: O }]]))[0];
   const [m, n] = await results([["rbt.to_matrix", { a: mvm }], ["quat.to_matrix", { q: mvm.r }]]);
-  tex($id("E"), `E = ${texRbt(E)}\\ (\\text{${s.eye}})`, E);
-  tex($id("O"), `O = ${texRbt(O)}\\ (\\text{${which()}})`, O);
+  tex($id("E"), `E_{\\text{${s.eye}}} = ${texRbt(E)}`, E);
+  tex($id("O"), `O_{\\text{${which()}}} = ${texRbt(O)}`, O);
   tex($id("mvm"), `E^{-1}O = ${texMatrix(m)}`, m);
   const n3 = n.slice(0, 3).map((row) => row.slice(0, 3));
   tex($id("nmvm"), `\\text{normal matrix} = \\left(L^{-1}\\right)^t = L = ${texMatrix(n3)}`, n3);

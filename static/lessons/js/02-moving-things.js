@@ -51,9 +51,8 @@ const showLive = latest(async () => {
   const reply = view.reply;
   if (!reply) return;
   const f = reply.frames;
-  $id("live-mode").textContent = reply.mode || "";
-  tex($id("live-O"), `O = ${texRbt(f.object.rbt)}\\ (\\text{${f.object.name}})`, f.object.rbt);
-  tex($id("live-E"), `E = ${texRbt(f.eye.rbt)}\\ (\\text{${f.eye.name}})`, f.eye.rbt);
+  tex($id("live-O"), `O_{\\text{${f.object.name}}} = ${texRbt(f.object.rbt)}`, f.object.rbt);
+  tex($id("live-E"), `E_{\\text{${f.eye.name}}} = ${texRbt(f.eye.rbt)}`, f.eye.rbt);
   if (f.a) tex($id("live-A"), `A = ${texRbt(f.a)}`, f.a);
   else $id("live-A").textContent = "No drag possible now (see the message).";
   const before = previous;

@@ -26,8 +26,13 @@ export function texMatrix(m, d = 3) {
   return `\\begin{bmatrix}${m.map((row) => row.map((x) => texNum(x, d)).join("&")).join("\\\\")}\\end{bmatrix}`;
 }
 
+/** A rigid body transform (t, r): two rows, one above the other, to keep it compact. */
 export function texRbt(a, d = 3) {
-  return `\\left(t = ${texCol(a.t, d)},\\; r = ${texCol(a.r, d)}\\right)`;
+  return `\\left(\\begin{aligned} t &= ${texRow(a.t, d)}\\\\ r &= ${texRow(a.r, d)}\\end{aligned}\\right)`;
+}
+
+export function texRow(v, d = 3) {
+  return `[${v.map((x) => texNum(x, d)).join(",\\,")}]`;
 }
 
 /** Typeset TeX into an element. `value`, when given, is kept in
