@@ -14,12 +14,21 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from quat_core import interpolation, motion, quat, rbt
 from quat_core.arcball import arcball, arcball_quat
 
 from .test_lessons import (as_rbt, open_lesson, query_of, same, set_range, set_select, settle, value,
                            wait_js, wait_query)
+
+
+@pytest.fixture(autouse=True)
+def formulas_still_parse(page):
+    """After every interaction, every formula a widget typeset still parsed (KaTeX marks failures)."""
+    yield
+    if not page.is_closed():
+        assert page.locator(".katex-error").count() == 0
 
 
 def neg(q):
