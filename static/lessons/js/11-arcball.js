@@ -50,7 +50,10 @@ const step = latest(async () => {
   await drawCube();
 }, reporter("ball-status"));
 
+let dragArc = null; // [v0, v1] of the drag so far, drawn on the ball
+
 async function showDrag(from, to, whole, check) {
+  dragArc = [whole.v0, whole.v1];
   const aa = (await results([["quat.to_axis_angle", { q: whole.result }]]))[0];
   const arc = (Math.acos(Math.max(-1, Math.min(1, whole.v0.reduce((s, c, i) => s + c * whole.v1[i], 0)))) * 180) / Math.PI;
   tex($id("vs"), `v_0 = ${texCol(whole.v0)},\\quad v_1 = ${texCol(whole.v1)}`, { from, to, v0: whole.v0, v1: whole.v1 });
@@ -72,8 +75,18 @@ async function drawCube() {
     const [x2, y2] = P(verts[b]);
     svgEl("line", { x1, y1, x2, y2, class: "edge" }, svg);
   }
-  if (start) {
-    svgEl("circle", { cx: start.px[0], cy: start.px[1], r: 5, class: "dot" }, svg);
+  if (start && dragArc) {
+    // The arc from v0 to v1 on the ball, seen from the eye: normalizing the
+    // points of the chord puts them on the great circle (drawing only).
+    const [v0, v1] = dragArc;
+    const pts = Array.from({ length: 21 }, (_, k) => {
+      const p = v0.map((c, i) => c + ((v1[i] - c) * k) / 20);
+      const n = Math.hypot(...p) || 1;
+      return P(p.map((c) => c / n));
+    });
+    svgEl("path", { d: pts.map(([x, y], k) => `${k ? "L" : "M"}${x.toFixed(1)},${y.toFixed(1)}`).join(""), class: "arc" }, svg);
+    svgEl("circle", { cx: P(v0)[0], cy: P(v0)[1], r: 5, class: "dot" }, svg);
+    svgEl("circle", { cx: P(v1)[0], cy: P(v1)[1], r: 4, class: "pt c1" }, svg);
   }
   svg.dataset.value = JSON.stringify(orientation);
   setState({ q: orientation.map((c) => +c.toFixed(6)) });
@@ -90,6 +103,7 @@ svg.addEventListener("pointerdown", (ev) => {
   start = { px, q: orientation };
   last = px;
   pending = null;
+  dragArc = null;
 });
 svg.addEventListener("pointermove", (ev) => {
   if (!start || !svg.hasPointerCapture(ev.pointerId)) return;
