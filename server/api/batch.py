@@ -8,8 +8,9 @@ body, or ``{"error": {"type", "msg"}}``; one bad op does not fail the others.
 
 from __future__ import annotations
 
-import json
 from typing import Any
+
+import pydantic_core
 
 from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse, Response
@@ -109,11 +110,14 @@ async def batch(request: Request):
     ``unknown_op``, a schema error's type (``missing``, ``finite_number``...) or a domain
     type (``zero_norm``...). Each op is validated by its endpoint's own model and run by its
     own handler, without HTTP in between (so 10,000 ops take tens of milliseconds)."""
-    # Read by hand rather than through a pydantic envelope: building 10,000 envelope
+    # Read by hand rather than through a pydantic envelope model: building 10,000 envelope
     # models would cost as much as running the ops, and a malformed op should fail alone.
     try:
-        body = json.loads(await request.body())
-    except (ValueError, RecursionError) as exc:  # RecursionError: nested thousands deep
+        # pydantic's parser: twice as fast as json.loads here, and it refuses JSON nested
+        # thousands deep with an error rather than a RecursionError. (NaN gets through,
+        # to be refused by each op's model like any other non-finite number.)
+        body = pydantic_core.from_json(await request.body())
+    except ValueError as exc:
         return _envelope_error("json_invalid", f"the body is not valid JSON: {str(exc)[:200]}")
     if not isinstance(body, dict) or "ops" not in body:
         return _envelope_error("missing", 'the body must be an object {"ops": [...]}', ("body", "ops"))
