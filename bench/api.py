@@ -160,13 +160,15 @@ def batch_body(n=10_000) -> dict:
 
 
 def in_process_batch_ms(body, repeats=5) -> float:
+    import pydantic_core
+
     from server.api.batch import render, run_one
 
     best = float("inf")
-    text = json.dumps(body)
+    text = json.dumps(body).encode()
     for _ in range(repeats):
         t0 = time.perf_counter()
-        ops = json.loads(text)["ops"]
+        ops = pydantic_core.from_json(text)["ops"]  # as the endpoint parses it
         render([run_one(o) for o in ops])
         best = min(best, time.perf_counter() - t0)
     return best * 1e3
