@@ -211,6 +211,9 @@ def test_exercise_answered_right_and_wrong_with_the_graders_message(page, live_s
     page.goto(f"{live_server.url}/lessons/")
     done = page.locator("#lesson-list li").nth(6).locator(".done")
     assert done.text_content().strip() == "✓ 2"
+    page.click("#forget")
+    assert page.locator("#lesson-list .done").count() == 0
+    assert page.evaluate("localStorage.getItem('quatlab.lessons.progress')") is None
 
 
 def test_rbt_and_matrix_answers_are_read_into_the_right_shape(page, live_server):

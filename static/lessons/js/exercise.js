@@ -7,7 +7,7 @@ import { get, post } from "./api.js";
 import { getNum, setState } from "./state.js";
 import { $, $$ } from "./fmt.js";
 
-const PROGRESS_KEY = "quatlab.lessons.progress";
+export const PROGRESS_KEY = "quatlab.lessons.progress";
 
 export function loadProgress() {
   try {
