@@ -1,7 +1,7 @@
 // Lesson 4: matrix lerp, Euler lerp, slerp and lerp side by side, with
 // server-rendered panels and frame changes that expose Euler's dependence.
 import { startLesson } from "./lesson.js";
-import { post, results, latest } from "./api.js";
+import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
 import { tex, texQuat, num } from "./fmt.js";
 import { keyframes } from "./keyframes.js";

@@ -1,7 +1,7 @@
 // Sliders, selects and checkboxes bound to the URL: each control's value
 // is read from the query string on load and written back when it moves.
 import { getNum, getStr, setState } from "./state.js";
-import { $, num } from "./fmt.js";
+import { num } from "./fmt.js";
 
 /** <input type=range data-key="alpha"> with a sibling <output>.
  *  Returns a getter; calls onChange on every input event. */
@@ -58,4 +58,3 @@ export function reporter(statusId) {
   };
 }
 
-export { $ };
