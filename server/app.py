@@ -6,7 +6,7 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 
-from . import __version__, errors, middleware, security, static
+from . import __version__, api_docs, errors, middleware, security, static
 from .api import router as api_router
 from .render.routes import router as render_router
 from .render.service import RenderService
@@ -33,6 +33,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         "quaternions [w, x, y, z], row-major matrices, degrees, pixel "
         "coordinates from the top-left.",
         lifespan=lifespan,
+        docs_url=None,  # served by api_docs from static/vendor, not a CDN
+        redoc_url=None,
     )
     app.state.settings = settings
     app.state.renderer = renderer
@@ -43,5 +45,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(api_router, prefix="/api/v1")
     app.include_router(render_router, prefix="/api/v1")
     app.include_router(view_router, prefix="/api/v1")
+    api_docs.install(app)
     static.mount(app)  # last: the catch-all for the pages
     return app

@@ -12,7 +12,6 @@ import socket
 import threading
 import time
 
-import httpx
 import pytest
 
 from server.app import create_app
@@ -49,8 +48,10 @@ def app():
 
 @pytest.fixture()
 def client(app):
-    """A synchronous httpx client speaking real HTTP semantics to the ASGI app."""
-    with httpx.Client(transport=httpx.ASGITransport(app=app), base_url="http://testserver") as c:
+    """A synchronous HTTP client (httpx underneath) talking to the ASGI app."""
+    from fastapi.testclient import TestClient
+
+    with TestClient(app) as c:
         yield c
 
 

@@ -1,0 +1,29 @@
+"""GET /docs: Swagger UI from static/vendor (FastAPI's default loads it from a CDN).
+
+The page has no inline script, so it passes the Content-Security-Policy.
+"""
+
+from fastapi import FastAPI
+from fastapi.responses import HTMLResponse
+
+_PAGE = """<!doctype html>
+<html lang="en">
+<head>
+  <meta charset="utf-8">
+  <title>QuatLab API v1: interactive docs</title>
+  <link rel="icon" href="/favicon.ico">
+  <link rel="stylesheet" href="/vendor/swagger-ui/swagger-ui.css">
+</head>
+<body>
+  <div id="swagger-ui"></div>
+  <script src="/vendor/swagger-ui/swagger-ui-bundle.js"></script>
+  <script src="/js/api-docs.js"></script>
+</body>
+</html>
+"""
+
+
+def install(app: FastAPI) -> None:
+    @app.get("/docs", include_in_schema=False)
+    def docs() -> HTMLResponse:
+        return HTMLResponse(_PAGE)
