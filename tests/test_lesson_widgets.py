@@ -414,6 +414,10 @@ def test_code_lesson_python_prints_what_the_rest_calls_return(page, live_server,
 
     reply = httpx.post(f"{live_server.url}/api/v1/quat/multiply", json=body).json()["result"]
     assert same(reply, printed[0], 1e-12)
+    batch = json.loads(curl.rsplit("-d '", 1)[1].rsplit("'", 1)[0])
+    replies = httpx.post(f"{live_server.url}/api/v1/batch", json=batch).json()["results"]
+    assert [r["result"] for r in replies] == [json.loads(rows.nth(k).locator("td.result").get_attribute("data-value"))
+                                              for k in range(rows.count())]
     # A non-unit q1 makes pow and slerp refuse, with the API's own reason, and the rest still answer.
     page.fill("#in-q1", "1, 1, 0, 0")
     page.locator("#in-q1").dispatch_event("change")

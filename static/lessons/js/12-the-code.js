@@ -81,7 +81,8 @@ const run = latest(async () => {
   ].join("\n");
   $id("curl-code").firstChild.textContent = ROWS.map((r) =>
     `curl -s -X POST ${host}/api/v1/${r.op.replace(".", "/")} \\\n  -H 'Content-Type: application/json' \\\n  -d '${JSON.stringify(r.args(v))}'`,
-  ).join("\n\n");
+  ).join("\n\n") + "\n\n# all of them in one request\n" +
+    `curl -s -X POST ${host}/api/v1/batch \\\n  -H 'Content-Type: application/json' \\\n  -d '${JSON.stringify({ ops: ROWS.map((r) => ({ op: r.op, args: r.args(v) })) })}'`;
 }, (e) => { $id("code-status").textContent = e.message; });
 
 $id("grade-code").firstChild.textContent = `import json, urllib.request
