@@ -120,29 +120,12 @@ def content_security_policy(host: str | None, frame_ancestors: str = "'self'") -
     ])
 
 
-#: The interactive API docs (FastAPI's Swagger UI and ReDoc pages) load their
-#: scripts and styles from a CDN and start with an inline script: a looser CSP
-#: for those two HTML pages only.
-DOCS_CSP = "; ".join([
-    "default-src 'self'",
-    "script-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net",
-    "style-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net https://fonts.googleapis.com",
-    "font-src 'self' data: https://fonts.gstatic.com",
-    "img-src 'self' data: https://fastapi.tiangolo.com https://cdn.redoc.ly",
-    "worker-src 'self' blob:",
-    "connect-src 'self'",
-    "object-src 'none'",
-    "base-uri 'self'",
-])
-
-
 class SecurityHeaders:
     """ASGI middleware: the security headers on every HTTP response (a route's own win)."""
 
-    def __init__(self, app, frame_ancestors: str = "'self'", docs_paths=()):
+    def __init__(self, app, frame_ancestors: str = "'self'"):
         self.app = app
         self.frame_ancestors = frame_ancestors
-        self.docs_paths = frozenset(p for p in docs_paths if p)
         fixed = {
             b"x-content-type-options": b"nosniff",
             b"referrer-policy": b"same-origin",
@@ -158,10 +141,8 @@ class SecurityHeaders:
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        if scope.get("path") in self.docs_paths:
-            csp = DOCS_CSP + "; frame-ancestors " + self.frame_ancestors
-        else:
-            csp = content_security_policy(Headers(scope=scope).get("host"), self.frame_ancestors)
+        # One policy for everything, /docs included (Swagger UI is vendored, no inline script).
+        csp = content_security_policy(Headers(scope=scope).get("host"), self.frame_ancestors)
         added = self.fixed + [(b"content-security-policy", csp.encode("latin-1"))]
 
         async def send_with_headers(message):
@@ -318,9 +299,7 @@ def install(app, settings) -> None:
         app.add_middleware(
             CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST", "OPTIONS"],
             allow_headers=["content-type"], expose_headers=["retry-after"], max_age=600)
-    docs = (getattr(app, "docs_url", None), getattr(app, "redoc_url", None),
-            getattr(app, "swagger_ui_oauth2_redirect_url", None))
-    app.add_middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors, docs_paths=docs)
+    app.add_middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors)
     app.add_middleware(WebSocketGuard, allowed_origins=settings.allowed_origins,
                        max_clients=settings.max_view_clients,
                        max_messages_per_s=settings.ws_max_messages_per_s)
