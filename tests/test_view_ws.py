@@ -344,23 +344,16 @@ def test_a_websocket_to_an_unknown_path_is_closed_not_crashed(live_server):
         ws.recv(timeout=5)
 
 
-def test_a_server_bug_closes_with_1011_and_says_so(monkeypatch):
-    from fastapi.testclient import TestClient
-    from starlette.websockets import WebSocketDisconnect
-
-    from server.app import create_app
+def test_a_server_bug_closes_with_1011_and_says_so(live_server, monkeypatch):
     from server.view.session import ViewSession
 
     def broken(self):
-        raise RuntimeError("a bug")
+        raise RuntimeError("a deliberate bug")
 
-    monkeypatch.setattr(ViewSession, "frames", broken)
-    with TestClient(create_app(Settings())) as c, c.websocket_connect("/api/v1/view") as ws:
-        assert ws.receive_json()["type"] == "hello"
-        ws.send_json({"type": "key", "key": "v"})
-        with pytest.raises(WebSocketDisconnect) as closed:
+    with Client(live_server.ws_url) as c:
+        monkeypatch.setattr(ViewSession, "frames", broken)  # the live server runs in this process
+        c.send(type="key", key="v")
+        with pytest.raises(ConnectionClosed) as closed:
             while True:
-                ws.receive()
-                if False:
-                    break
-        assert closed.value.code == 1011 and "internal error" in closed.value.reason
+                c.read(timeout=10)
+    assert closed.value.rcvd.code == 1011 and "internal error" in closed.value.rcvd.reason

@@ -58,8 +58,9 @@ class Step:
     """What one batch of messages did, for the stream to act on.
 
     ``moving``: the last change was a drag and the pointer is still down
-    (draw a quick JPEG, a still later); ``input``: the id of the batch's last
-    message that carried one; ``message``: the scene's last word for the
+    (draw a quick JPEG, a still later); ``input``: the id of the last message
+    applied so far (this batch's or an earlier one's): the state includes every
+    message up to it; ``message``: the scene's last word for the
     student (a key's effect, a refused move); ``errors``: messages refused.
     """
 
@@ -85,18 +86,19 @@ class ViewSession:
         self.state = scene.default_state()
         self.viewport = Viewport()
         self.gesture: _Gesture | None = None
+        self.last_input: int | None = None  # the id of the last message applied
 
     # ------------------------------------------------------------- input
 
     def apply(self, batch: list) -> Step:
         """Apply a batch of ``Message`` (or ``ProtocolError``, passed through) in order."""
-        step = Step()
+        step = Step(input=self.last_input)
         for item in batch:
             if isinstance(item, ProtocolError):
                 step.errors.append(item)
                 continue
             if item.id is not None:
-                step.input = item.id
+                step.input = self.last_input = item.id
             try:
                 moved = self._apply_one(item, step)
             except QuatError as e:  # a bad state object: quat_core says what is wrong

@@ -77,14 +77,33 @@ class ViewStream:
 
     async def run(self) -> None:
         await self._send_json(self._hello())
+        receiver = asyncio.current_task()
         worker = asyncio.create_task(self._work())
+        ended = []  # set when the worker ends on its own (the client left, or a bug)
+
+        def worker_done(task: asyncio.Task) -> None:
+            if not task.cancelled():
+                ended.append(task.exception())
+                receiver.cancel()  # stop waiting for input: there is no one to answer
+
+        worker.add_done_callback(worker_done)
+        close = None
         try:
-            close = await self._receive(worker)
+            close = await self._receive()
+        except asyncio.CancelledError:
+            if not ended:
+                raise  # cancelled from outside: the server is shutting down
+            if hasattr(receiver, "uncancel"):
+                receiver.uncancel()
+            error = ended[0]
+            if error is not None and not isinstance(error, Disconnected):
+                close = (protocol.CLOSE_INTERNAL, "internal error (logged by the server)")
         finally:
+            worker.remove_done_callback(worker_done)
             worker.cancel()
             try:
                 await worker
-            except BaseException:  # cancelled, or already reported
+            except BaseException:  # cancelled, or already logged
                 pass
         if close is not None:
             code, reason = close
@@ -106,38 +125,29 @@ class ViewStream:
 
     # ------------------------------------------------------------- receiver
 
-    async def _receive(self, worker: asyncio.Task):
+    async def _receive(self):
         """Read messages until the client leaves (None) or must be closed ((code, reason))."""
         limit = self.settings.ws_max_message_bytes
-        receive = asyncio.ensure_future(self.ws.receive())
-        try:
-            while True:
-                done, _ = await asyncio.wait({receive, worker}, return_when=asyncio.FIRST_COMPLETED)
-                if worker in done:  # the worker ended: the client left, or a bug (logged)
-                    failed = not worker.cancelled() and isinstance(worker.exception(), Exception) \
-                        and not isinstance(worker.exception(), Disconnected)
-                    return (protocol.CLOSE_INTERNAL, "internal error (logged by the server)") if failed else None
-                msg = receive.result()
-                if msg["type"] == "websocket.disconnect":
-                    return None
-                receive = asyncio.ensure_future(self.ws.receive())
-                text, data = msg.get("text"), msg.get("bytes")
-                size = len(text.encode("utf-8")) if text is not None else len(data or b"")
-                if size > limit:
-                    return (protocol.CLOSE_TOO_BIG, f"message of {size} bytes; the limit is {limit}")
-                if len(self.pending) >= MAX_PENDING:
-                    return (protocol.CLOSE_POLICY, "too many messages waiting; slow down")
-                if text is None:
-                    item = ProtocolError("bad_message", "send JSON text messages; binary messages are not accepted")
-                else:
-                    try:
-                        item = protocol.parse(text)
-                    except ProtocolError as e:
-                        item = e
-                self.pending.append(item)
-                self.wake.set()
-        finally:
-            receive.cancel()
+        while True:
+            msg = await self.ws.receive()
+            if msg["type"] == "websocket.disconnect":
+                return None
+            text, data = msg.get("text"), msg.get("bytes")
+            # len(text) <= its UTF-8 size <= 4 len(text): encode only when it matters.
+            size = len(data or b"") if text is None else len(text) if len(text) * 4 <= limit else len(text.encode())
+            if size > limit:
+                return (protocol.CLOSE_TOO_BIG, f"message of {size} bytes; the limit is {limit}")
+            if len(self.pending) >= MAX_PENDING:
+                return (protocol.CLOSE_POLICY, "too many messages waiting; slow down")
+            if text is None:
+                item = ProtocolError("bad_message", "send JSON text messages; binary messages are not accepted")
+            else:
+                try:
+                    item = protocol.parse(text)
+                except ProtocolError as e:
+                    item = e
+            self.pending.append(item)
+            self.wake.set()
 
     # ------------------------------------------------------------- worker
 
@@ -154,7 +164,7 @@ class ViewStream:
                         pass
                 self.wake.clear()
                 batch, self.pending = self.pending, []
-                step = self.session.apply(batch) if batch else Step()
+                step = self.session.apply(batch)
                 for error in step.errors:
                     await self._send_json({"type": "error", "error": error.to_json(), "input": step.input})
                 if step.moving:

@@ -42,6 +42,12 @@
 import { ViewSocket, defaultViewUrl } from "./connection.js";
 import { attachPointerInput } from "./input.js";
 
+// Client-side flow control (docs/view-protocol.md): at most this many messages
+// sent and not yet included in a reply. Drags beyond it wait here and merge
+// (from the last sent position to the newest), so a slow or busy server never
+// has a backlog of input to read: the next frame shows the newest position.
+export const MAX_OUTSTANDING = 8;
+
 export const VIEW_KEYS = {
   v: "Cycle the eye: sky, cube 1, cube 2",
   o: "Cycle the object to move: sky, cube 1, cube 2",
@@ -92,11 +98,15 @@ export function mountView(element, options = {}) {
   let lastState = null;
   let lastReply = null;
   let viewport = null;
-  const sent = new Map(); // id -> pointer event timeStamp, for drags not yet shown
+  const sent = new Map(); // id -> the pointer events' timeStamps of a drag not yet shown
+  let acked = 0; // the newest "input" of a reply: every message up to it is applied
+  let held = null; // a drag waiting for the window: {button, from, to, stamps}
   let release = null; // {id, timeStamp} of the last pointer release awaiting its still
   let drawnSeq = 0; // frames are decoded asynchronously: never draw an older one over a newer
   let frameSeq = 0;
   let size = { width: 0, height: 0 };
+  let lastDragId = 0;
+  let stillInput = -1; // the input of the last still drawn
 
   const socket = new ViewSocket(opts.url || defaultViewUrl(), {
     onOpen() {
@@ -105,6 +115,8 @@ export function mountView(element, options = {}) {
       if (state) socket.send({ type: "state", state, id: nextId++ });
     },
     onMessage(reply, blob) {
+      if (reply.input != null && reply.input > acked) acked = reply.input;
+      if (held && nextId - 1 - acked < MAX_OUTSTANDING) flushHeld();
       if (reply.type === "error") {
         opts.onError?.(reply.error);
         return;
@@ -120,9 +132,23 @@ export function mountView(element, options = {}) {
   });
 
   function send(message) {
+    if (held) flushHeld(); // keep the order: a held drag goes before anything newer
+    return sendNow(message);
+  }
+
+  function sendNow(message) {
     message.id = nextId++;
     socket.send(message);
     return message.id;
+  }
+
+  function flushHeld() {
+    const h = held;
+    held = null;
+    const id = sendNow({ type: "drag", button: h.button, from: h.from, to: h.to });
+    lastDragId = id;
+    sent.set(id, h.stamps);
+    if (sent.size > 1000) sent.delete(sent.keys().next().value);
   }
 
   async function draw(reply, blob) {
@@ -139,13 +165,14 @@ export function mountView(element, options = {}) {
     size = { width: canvas.width, height: canvas.height };
     const now = performance.now();
     const shown = reply.input ?? -1;
-    for (const [id, t] of sent) {
+    for (const [id, stamps] of sent) {
       if (id > shown) break; // Map keeps insertion (= id) order
-      stats.keep(stats.latencies, now - t);
+      for (const t of stamps) stats.keep(stats.latencies, now - t);
       sent.delete(id);
     }
     if (reply.image.still) {
       stats.stills++;
+      stillInput = shown;
       if (release && shown >= release.id) {
         stats.keep(stats.stillDelays, now - release.timeStamp);
         release = null;
@@ -173,14 +200,21 @@ export function mountView(element, options = {}) {
   const detachInput = attachPointerInput(canvas, {
     down(button, at) { send({ type: "down", button, at }); },
     drag(button, from, to, timeStamp) {
-      const id = send({ type: "drag", button, from, to });
       stats.events++;
-      sent.set(id, timeStamp);
-      if (sent.size > 1000) sent.delete(sent.keys().next().value);
+      if (held && held.button === button) {
+        held.to = to; // merged: from the last position sent to the newest
+        held.stamps.push(timeStamp);
+      } else {
+        if (held) flushHeld();
+        held = { button, from, to, stamps: [timeStamp] };
+      }
+      if (nextId - 1 - acked < MAX_OUTSTANDING) flushHeld();
     },
     up(timeStamp) {
       const id = send({ type: "up" });
-      release = { id, timeStamp };
+      // The pointer rested before the release: its still is on screen already.
+      if (stillInput >= lastDragId) stats.keep(stats.stillDelays, 0);
+      else release = { id, timeStamp };
     },
   });
 
