@@ -116,8 +116,13 @@ def test_every_lesson_has_a_page_and_the_index_lists_them_in_order(page, live_se
 
 @pytest.mark.parametrize("slug", LESSONS)
 def test_lesson_loads_typeset_with_neighbours_and_an_exercise(page, live_server, slug):
-    open_lesson(page, live_server, slug)
+    # Every other lesson in projector mode (the widget tests open them all in the normal one).
     i = LESSONS.index(slug)
+    projector = i % 2 == 1
+    open_lesson(page, live_server, slug, "?mode=projector" if projector else "")
+    if projector:
+        steps = page.locator("section.step")
+        assert [steps.nth(k).is_visible() for k in range(steps.count())].count(True) == 1
     assert page.locator(".katex").count() >= 3, "formulas are typeset by KaTeX"
     assert page.locator(".katex-error").count() == 0, "no formula failed to parse"
     assert page.locator("section.step").count() >= 3
@@ -126,10 +131,11 @@ def test_lesson_loads_typeset_with_neighbours_and_an_exercise(page, live_server,
     nxt = page.locator("header nav.pager a[rel=next]")
     assert prev.count() == (1 if i > 0 else 0)
     assert nxt.count() == (1 if i < len(LESSONS) - 1 else 0)
+    q = "?mode=projector" if projector else ""
     if i > 0:
-        assert prev.get_attribute("href") == f"/lessons/{LESSONS[i - 1]}.html"
+        assert prev.get_attribute("href") == f"/lessons/{LESSONS[i - 1]}.html{q}"
     if i < len(LESSONS) - 1:
-        assert nxt.get_attribute("href") == f"/lessons/{LESSONS[i + 1]}.html"
+        assert nxt.get_attribute("href") == f"/lessons/{LESSONS[i + 1]}.html{q}"
     exercises = page.locator(".exercise[data-suite]")
     assert exercises.count() >= 1
     for k in range(exercises.count()):
