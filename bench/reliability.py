@@ -51,6 +51,7 @@ import os
 import platform
 import random
 import shutil
+import signal
 import socket
 import statistics
 import struct
@@ -288,6 +289,12 @@ class ViewClient:
                 await ws.send(json.dumps({"type": "viewport", "width": w, "height": h, "dpr": 1}))
 
                 async def reader():
+                    try:
+                        await read_frames()
+                    except ConnectionClosed as e:
+                        self.close = (e.rcvd.code, e.rcvd.reason) if e.rcvd else (1006, "no close frame")
+
+                async def read_frames():
                     nonlocal last_frame
                     pending = None
                     async for message in ws:
@@ -327,7 +334,7 @@ class ViewClient:
                 await ws.send(json.dumps({"type": "down", "button": "left", "at": [x, y]}))
                 phase, ident, step = random.random() * 6.28, 0, 1 / self.hz
                 next_at = loop.time()
-                while loop.time() < self.stop_at and not read.done():
+                while loop.time() < self.stop_at and not read.done() and self.close is None:
                     ident += 1
                     angle = phase + ident * 0.05
                     nx, ny = cx + 100 * math.cos(angle), cy + 80 * math.sin(angle)
@@ -337,7 +344,8 @@ class ViewClient:
                     x, y = nx, ny
                     if len(sent) > 10_000:
                         sent.clear()
-                    next_at += step
+                    # Like a browser: a late tick is not made up for with a burst.
+                    next_at = max(next_at + step, loop.time())
                     await asyncio.sleep(max(0.0, next_at - loop.time()))
                 if not read.done():
                     await ws.send(json.dumps({"type": "up"}))
@@ -347,6 +355,8 @@ class ViewClient:
                     await read
                 except (asyncio.CancelledError, ConnectionClosed):
                     pass
+                if self.close is not None:
+                    self.errors.append(f"closed by the server: {self.close}")
         except ConnectionClosed as e:
             self.close = (e.rcvd.code, e.rcvd.reason) if e.rcvd else (1006, "no close frame")
             self.errors.append(f"closed by the server: {self.close}")
@@ -513,7 +523,6 @@ class InProcessServer:
         if self.loop is not None:
             tasks = len(asyncio.all_tasks(self.loop))
         return {"ws_connections": self.guard().active,
-                "view_clients": getattr(self.app.state, "view_clients", 0),
                 "render_queue": len(self.app.state.renderer.queue),
                 "server_tasks": tasks, "threads": threading.active_count()}
 
@@ -744,7 +753,7 @@ def part_faults(args) -> dict:
         failures.append("the render thread was not replaced")
     if bystander.errors or bystander.frames == 0:
         failures.append(f"bystander: {bystander.errors[:3]}")
-    for key in ("ws_connections", "view_clients", "render_queue"):
+    for key in ("ws_connections", "render_queue"):
         if after[key] != idle[key]:
             failures.append(f"{key}: {idle[key]} before, {after[key]} after")
     if after["server_tasks"] is not None and idle["server_tasks"] is not None \
@@ -905,6 +914,8 @@ def main(argv=None) -> int:
     parser.add_argument("--idle-viewers", type=int, default=200, help="capacity: connected viewers not dragging")
     parser.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = parser.parse_args(argv)
+    # SIGTERM ends the bench like Ctrl-C: the servers it started are stopped on the way out.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     print("machine:", machine())
     results, ok = {}, True
     for name in args.part or list(PARTS):

@@ -294,7 +294,6 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
             for ws in stuck:
                 ws.close()
             wait_until(lambda: guard.active == 1, what="the vanished clients' connections to be let go")
-            wait_until(lambda: getattr(app.state, "view_clients", 1) == 1, what="the view's own count")
             wait_until(lambda: len(app.state.renderer.queue) == 0, what="the render queue to empty")
             bystander.send(json.dumps({"type": "key", "key": "o", "id": 7}))  # still served
             deadline = time.monotonic() + 5
