@@ -19,7 +19,7 @@ import urllib.error
 import urllib.parse
 import urllib.request
 
-from .settings import add_arguments, from_args, to_env
+from .settings import add_arguments, from_args, to_env, uvicorn_options
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 
@@ -36,17 +36,8 @@ def _serve(args) -> int:
     # uvicorn builds the app in each worker process (factory=True): the settings
     # travel there as QUATLAB_* variables, which create_app() reads.
     os.environ.update(to_env(settings))
-    uvicorn.run(
-        "server.app:create_app", factory=True, host=args.host, port=args.port, workers=args.workers,
-        ws_max_size=settings.ws_max_message_bytes,  # the protocol layer closes 1009 beyond
-        # Frames are JPEG/PNG, already compressed: deflating them again would cost
-        # ~1 ms of the event loop per 640x480 frame to save ~10% of the bytes.
-        ws_per_message_deflate=False,
-        ws_ping_interval=settings.ws_ping_interval_s, ws_ping_timeout=settings.ws_ping_interval_s,
-        # On SIGTERM/Ctrl-C: stop accepting, close live views (1012 "service restart"),
-        # let HTTP requests in flight finish for up to this long.
-        timeout_graceful_shutdown=settings.shutdown_timeout_s,
-    )
+    uvicorn.run("server.app:create_app", factory=True, host=args.host, port=args.port,
+                workers=args.workers, **uvicorn_options(settings))
     return 0
 
 

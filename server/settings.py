@@ -109,3 +109,25 @@ def from_args(args, env=None) -> Settings:
 def to_env(settings: Settings) -> dict[str, str]:
     """The ``QUATLAB_*`` variables that make ``Settings.from_env()`` rebuild ``settings``."""
     return {env_name(f.name): str(getattr(settings, f.name)) for f in fields(settings)}
+
+
+def uvicorn_options(settings: Settings) -> dict:
+    """The uvicorn options that enforce ``settings`` in the protocol layer (``quatlab serve`` uses them).
+
+    Tests and benchmarks that run uvicorn themselves pass these too, so they
+    exercise the server as deployed.
+    """
+    return {
+        "ws": "auto",  # websockets' sans-I/O protocol: a close never waits on the app
+        "ws_max_size": settings.ws_max_message_bytes,  # larger: close 1009 before it is read
+        # Frames are JPEG/PNG, already compressed: deflating them again would cost
+        # ~1 ms of the event loop per 640x480 frame to save ~10% of the bytes.
+        "ws_per_message_deflate": False,
+        # A client that answers no ping within as long (a closed laptop, a page
+        # that stopped reading) is dropped, and its send that waits fails.
+        "ws_ping_interval": settings.ws_ping_interval_s,
+        "ws_ping_timeout": settings.ws_ping_interval_s,
+        # On SIGTERM/Ctrl-C: stop accepting, close live views (1012 "service
+        # restart"), let HTTP requests in flight finish for up to this long.
+        "timeout_graceful_shutdown": settings.shutdown_timeout_s,
+    }
