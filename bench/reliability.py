@@ -490,8 +490,10 @@ class InProcessServer:
         self.port = free_port()
         self.url, self.ws_url = f"http://127.0.0.1:{self.port}", f"ws://127.0.0.1:{self.port}"
         self.app = create_app(settings)
+        from server.settings import uvicorn_options
+
         self.server = uvicorn.Server(uvicorn.Config(self.app, host="127.0.0.1", port=self.port,
-                                                    log_level="error", ws_max_size=settings.ws_max_message_bytes))
+                                                    log_level="error", **uvicorn_options(settings)))
         self.thread = threading.Thread(target=self.server.run, daemon=True)
         self.loop = None
 

@@ -127,6 +127,25 @@ def reset_probe(ident: int) -> bytes:
     return json.dumps({"type": "reset", "id": ident}).encode()
 
 
+class DeployedServer(LiveServer):
+    """``LiveServer`` with the uvicorn options ``quatlab serve`` uses (``settings.uvicorn_options``)."""
+
+    def __init__(self, settings: Settings):
+        import threading
+
+        import uvicorn
+
+        from server.app import create_app
+        from server.settings import uvicorn_options
+
+        super().__init__(settings)
+        options = uvicorn_options(settings)
+        config = uvicorn.Config(create_app(settings), host="127.0.0.1", port=self.port,
+                                log_level="warning", **options)
+        self.server = uvicorn.Server(config)
+        self.thread = threading.Thread(target=self.server.run, daemon=True)
+
+
 def find_guard(app):
     from server.security import WebSocketGuard
 
@@ -302,6 +321,37 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
                 if isinstance(reply, str) and json.loads(reply).get("input") == 7:
                     break
         wait_until(lambda: guard.active == 0, what="the last connection to be let go")
+
+
+def test_a_client_that_stops_reading_is_dropped_by_the_ping_timeout():
+    """It drags and never reads (nor answers pings): the server's sends back up, then it is let go."""
+    with DeployedServer(Settings(ws_ping_interval_s=0.5)) as srv:
+        app = srv.server.config.app
+        with connect(srv.ws_url + VIEW, open_timeout=5) as bystander:  # answers pings: stays
+            bystander.recv(timeout=5)
+            stuck = RawWS(srv.port)
+            stuck.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+            guard = find_guard(app)
+            assert guard.active == 2
+            t0 = time.monotonic()
+            try:
+                for k in range(600):  # ~3 s of drags at 200 Hz, none of the frames read
+                    stuck.send(1, _drag(k % 40))
+                    time.sleep(0.005)
+                    if guard.active == 1:
+                        break
+            except OSError:  # the server dropped us while we were still sending
+                pass
+            wait_until(lambda: guard.active == 1, timeout=5, what="the stuck client to be dropped")
+            assert time.monotonic() - t0 < 6
+            wait_until(lambda: len(app.state.renderer.queue) == 0, what="the render queue to empty")
+            stuck.close()
+            bystander.send(json.dumps({"type": "key", "key": "o", "id": 9}))
+            deadline = time.monotonic() + 5
+            while True:
+                reply = bystander.recv(timeout=max(0.01, deadline - time.monotonic()))
+                if isinstance(reply, str) and json.loads(reply).get("input") == 9:
+                    break
 
 
 # ------------------------------------------------------------------ faults of the renderer
