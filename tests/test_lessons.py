@@ -208,7 +208,9 @@ def test_exercise_answered_right_and_wrong_with_the_graders_message(page, live_s
     fill_answer(pow_ex, "1, 2")
     assert "needs 4 numbers" in feedback(page, pow_ex)
     case = json.loads(pow_ex.get_attribute("data-case"))
-    fill_answer(pow_ex, as_text(quat.pow(case["input"]["q"], case["input"]["alpha"])))
+    # Hand answers to four decimals pass: the page grades with atol 1e-3, not 1e-6.
+    by_hand = [round(c, 4) for c in quat.pow(case["input"]["q"], case["input"]["alpha"])]
+    fill_answer(pow_ex, as_text(by_hand))
     assert feedback(page, pow_ex).startswith("Right")
 
     # Progress is kept in localStorage and the index shows it.

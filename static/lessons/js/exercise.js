@@ -60,6 +60,8 @@ function mountOne(el, slug, idx) {
   const suite = el.dataset.suite;
   const shape = SHAPES[el.dataset.shape || "quat"];
   const compare = el.dataset.compare || "exact";
+  // Hand-typed answers carry a few decimals, so the grader's 1e-6 default is too strict.
+  const atol = Number(el.dataset.atol || "1e-3");
   const key = `ex-${suite}`;
   el.insertAdjacentHTML("beforeend", `
     <dl class="case-input"></dl>
@@ -71,7 +73,7 @@ function mountOne(el, slug, idx) {
       <button type="button" class="new-question">New question</button>
     </form>
     <p class="feedback" role="status" aria-live="polite"></p>
-    <p class="meta">suite <code>${suite}</code>, compare <code>${compare}</code>,
+    <p class="meta">suite <code>${suite}</code>, compare <code>${compare}</code>, tolerance <code>${atol}</code>,
       seed <code class="seed"></code> — <span class="progress"></span></p>`);
   const form = $("form", el);
   const feedback = $(".feedback", el);
@@ -120,7 +122,7 @@ function mountOne(el, slug, idx) {
     }
     const output = shape.build(values);
     try {
-      const res = await post(`/grade/${suite}`, { seed, n: 1, compare, answers: [{ id: current.id, output }] });
+      const res = await post(`/grade/${suite}`, { seed, n: 1, compare, atol, rtol: 0, answers: [{ id: current.id, output }] });
       const c = res.cases[0];
       feedback.textContent = c.passed ? `Right! ${c.message || ""}`.trim() : `Not yet: ${c.message || "that is not the answer"}`;
       feedback.className = `feedback ${c.passed ? "right" : "wrong"}`;
