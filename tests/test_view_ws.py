@@ -132,6 +132,24 @@ def test_hello_then_a_png_still_of_the_initial_scene_at_the_viewport_size(view, 
     assert Image.open(io.BytesIO(image)).size == (400, 300)  # device pixels: CSS size x dpr
 
 
+def test_the_first_frame_is_the_clients_state_at_the_clients_size(live_server):
+    state, _ = scene.key(scene.default_state(), "v")
+    with Client(live_server.ws_url) as c:
+        c.send(type="state", state=scene.state_to_dict(state))
+        time.sleep(0.03)  # the viewport comes a little later: nothing is drawn meanwhile
+        c.send(type="viewport", width=200, height=100, dpr=1)
+        first, image = c.until(lambda r, i: r["type"] == "state")
+        assert first["state"] == scene.state_to_dict(state)
+        assert first["image"] is None or (first["image"]["width"], first["image"]["height"]) == (200, 100)
+
+
+def test_a_client_that_sends_nothing_gets_the_initial_scene_at_640x480(live_server):
+    with Client(live_server.ws_url) as c:
+        first, image = c.until(lambda r, i: r["type"] == "state")
+        assert first["state"] == scene.state_to_dict(scene.default_state())
+        assert first["image"] is None or (first["image"]["width"], first["image"]["height"]) == (640, 480)
+
+
 def test_render_size_is_capped_at_the_max_side_keeping_the_aspect(view):
     view.send(type="viewport", width=3000, height=1500, dpr=1)
     reply, image = view.until(lambda r, i: r["type"] == "state" and r["image"])

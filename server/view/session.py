@@ -85,6 +85,7 @@ class ViewSession:
         self.max_side = max_side
         self.state = scene.default_state()
         self.viewport = Viewport()
+        self.viewport_known = False  # no frame is drawn before the client says its size (see stream.py)
         self.gesture: _Gesture | None = None
         self.last_input: int | None = None  # the id of the last message applied
 
@@ -135,6 +136,7 @@ class ViewSession:
             return False
         if kind == "viewport":
             self.viewport = Viewport(m["width"], m["height"], m["dpr"])
+            self.viewport_known = True
         elif kind == "key":
             self.state, step.message = scene.key(self.state, m["key"])
         elif kind == "reset":

@@ -35,7 +35,9 @@ log = logging.getLogger("quatlab.view")
 
 #: No input for this long after a moving frame: draw the still.
 STILL_DELAY_S = 0.035
-#: A new connection that says nothing for this long gets a still of the default scene.
+#: Until the client has sent its viewport, nothing is drawn (a frame at the wrong
+#: size, or of the default scene a moment before the client's own state, would
+#: only flash by); after this long without one, the default 640x480 is drawn.
 FIRST_STILL_DELAY_S = 0.1
 #: JPEG quality of the frames drawn while the pointer moves.
 JPEG_QUALITY = 85
@@ -153,7 +155,7 @@ class ViewStream:
 
     async def _work(self) -> None:
         loop = asyncio.get_running_loop()
-        self.still_due = loop.time() + FIRST_STILL_DELAY_S
+        first_frame_at = self.still_due = loop.time() + FIRST_STILL_DELAY_S
         try:
             while True:
                 if not self.pending:
@@ -167,6 +169,8 @@ class ViewStream:
                 step = self.session.apply(batch)
                 for error in step.errors:
                     await self._send_json({"type": "error", "error": error.to_json(), "input": step.input})
+                if not self.session.viewport_known and loop.time() < first_frame_at:
+                    continue  # the viewport is surely on its way
                 if step.moving:
                     await self._send_state(step, "jpeg")
                     self.still_due = loop.time() + STILL_DELAY_S

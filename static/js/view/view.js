@@ -110,9 +110,11 @@ export function mountView(element, options = {}) {
 
   const socket = new ViewSocket(opts.url || defaultViewUrl(), {
     onOpen() {
-      sendViewport(true);
+      // The state first: the server draws nothing until it has the viewport,
+      // so the first frame is this state at this size.
       const state = lastState || initial;
-      if (state) socket.send({ type: "state", state, id: nextId++ });
+      if (state) send({ type: "state", state });
+      sendViewport(true);
     },
     onMessage(reply, blob) {
       if (reply.input != null && reply.input > acked) acked = reply.input;
