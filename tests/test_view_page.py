@@ -334,3 +334,49 @@ def test_the_real_static_folder_has_the_page_and_a_favicon(app):
     home = client.get("/")
     assert home.status_code == 200 and 'data-testid="mode"' in home.text
     assert client.get("/js/view/view.js").headers["content-type"].startswith(("text/javascript", "application/javascript"))
+
+
+def test_one_finger_rotates_and_two_fingers_translate(browser, live_server):
+    context = browser.new_context(viewport={"width": 1100, "height": 760}, has_touch=True)
+    page = context.new_page()
+    problems = []
+    page.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning") else None)
+    try:
+        open_view(page, live_server)
+        cdp = context.new_cdp_session(page)
+        box = view_box(page)
+        x0, y0 = round(box["x"]) + 300, round(box["y"]) + 250
+
+        def touch(kind, *points):
+            cdp.send("Input.dispatchTouchEvent", {"type": kind, "touchPoints": [
+                {"x": x, "y": y, "id": i} for i, (x, y) in enumerate(points)]})
+
+        def rel(x, y):
+            return [x - box["x"], y - box["y"]]
+
+        one = [(x0, y0), (x0 + 20, y0 - 10), (x0 + 45, y0 - 15)]
+        touch("touchStart", one[0])
+        for p in one[1:]:
+            touch("touchMove", p)
+        touch("touchEnd")
+        rotated = expected_after([("left", rel(*a), rel(*b)) for a, b in zip(one, one[1:])],
+                                 width=box["w"], height=box["h"])
+        wait_state(page, rotated)
+
+        a0, b0 = (x0, y0), (x0 + 100, y0)
+        steps = [(10, 10), (20, 20), (30, 24)]
+        touch("touchStart", a0, b0)
+        for dx, dy in steps:
+            touch("touchMove", (a0[0] + dx, a0[1] + dy), (b0[0] + dx, b0[1] + dy))
+        touch("touchEnd")
+        mid0 = rel(x0 + 50, y0)
+        mid1 = rel(x0 + 50 + steps[-1][0], y0 + steps[-1][1])
+        moved = expected_after([("right", mid0, mid1)], state=scene.state_from_dict(rotated),
+                               width=box["w"], height=box["h"])
+        page.wait_for_function(f"(s) => window.__view.state && ({EQUAL})(window.__view.state.cube1.r, s.cube1.r)"
+                               " && Math.abs(window.__view.state.cube1.t[0] - s.cube1.t[0]) < 1e-9"
+                               " && Math.abs(window.__view.state.cube1.t[1] - s.cube1.t[1]) < 1e-9", arg=moved)
+        assert close(page_state(page), moved, 1e-9)  # a pan is a translation: the sum of its steps
+    finally:
+        context.close()
+    assert not problems

@@ -117,11 +117,16 @@ export function attachPointerInput(element, sink) {
     touches.set(e.pointerId, at(e));
     if (touches.size === 1) sink.down("left", at(e), e.timeStamp);
     else if (touches.size === 2) {
-      touchLast = twoFinger();
-      sink.down("right", touchLast.mid, e.timeStamp);
+      const start = twoFinger();
+      touchLast = { ...start, start, kind: null, moved: new Set() };
     }
   }
 
+  // Two fingers: the first few pixels decide between a pan (the midpoint moves:
+  // translate x/y) and a pinch (the distance changes: translate z), and the
+  // gesture keeps that meaning. Each finger reports its own moves, so a pan
+  // looks like a pinch after one finger's event; only both fingers' moves tell.
+  const DECIDE_PX = 6;
   function touchMove(e) {
     if (!touches.has(e.pointerId)) return;
     const before = touches.get(e.pointerId);
@@ -129,18 +134,27 @@ export function attachPointerInput(element, sink) {
     touches.set(e.pointerId, now);
     if (touches.size === 1) {
       sink.drag("left", before, now, e.timeStamp);
-    } else if (touches.size === 2) {
+    } else if (touches.size === 2 && touchLast) {
       const next = twoFinger();
-      const moved = Math.hypot(next.mid[0] - touchLast.mid[0], next.mid[1] - touchLast.mid[1]);
-      const pinched = next.dist - touchLast.dist;
-      if (Math.abs(pinched) > moved) {
-        // Spreading the fingers brings the object closer: a middle drag downwards.
-        const m = touchLast.mid;
-        sink.drag("middle", m, [m[0], m[1] + pinched], e.timeStamp);
-      } else {
-        sink.drag("right", touchLast.mid, next.mid, e.timeStamp);
+      let last = touchLast;
+      if (!last.kind) {
+        last.moved.add(e.pointerId);
+        const panned = Math.hypot(next.mid[0] - last.start.mid[0], next.mid[1] - last.start.mid[1]);
+        const pinched = Math.abs(next.dist - last.start.dist);
+        // Until both fingers have moved, one finger's move is ambiguous (unless large).
+        if (Math.max(panned, pinched) < (last.moved.size < 2 ? 5 * DECIDE_PX : DECIDE_PX)) return;
+        last = { ...last.start, start: last.start, kind: pinched > panned ? "middle" : "right" };
+        sink.down(last.kind, last.mid, e.timeStamp);
       }
-      touchLast = next;
+      if (last.kind === "right") {
+        sink.drag("right", last.mid, next.mid, e.timeStamp);
+      } else {
+        // Spreading the fingers brings the object closer: a middle drag downwards.
+        const m = last.start.mid;
+        const y0 = m[1] + (last.dist - last.start.dist);
+        sink.drag("middle", [m[0], y0], [m[0], y0 + (next.dist - last.dist)], e.timeStamp);
+      }
+      touchLast = { ...next, start: last.start, kind: last.kind };
     }
   }
 
