@@ -380,3 +380,17 @@ def test_one_finger_rotates_and_two_fingers_translate(browser, live_server):
     finally:
         context.close()
     assert not problems
+
+
+def test_arrow_keys_on_the_focused_view_drag_it(page, live_server):
+    open_view(page, live_server)
+    box = view_box(page)
+    page.get_by_test_id("view").focus()
+    page.keyboard.press("ArrowRight")
+    c = [box["w"] / 2, box["h"] / 2]
+    rotated = expected_after([("left", c, [c[0] + 10, c[1]])], width=box["w"], height=box["h"])
+    wait_state(page, rotated)
+    page.keyboard.press("Shift+ArrowUp")
+    moved = expected_after([("right", c, [c[0], c[1] - 10])], state=scene.state_from_dict(rotated),
+                           width=box["w"], height=box["h"])
+    wait_state(page, moved)

@@ -18,7 +18,9 @@
 //   onError     (error) => void, for each {type, msg} the server refused
 //   onStatus    (text) => void, connection status: "connected", "disconnected ..."
 //   keys        true (default): v, o, m, a and r work while the view has focus
-//               (the lecture page binds them to the whole document instead)
+//               (the lecture page binds them to the whole document instead);
+//               on the focused view, arrows rotate, shift+arrows translate x/y
+//               and PageUp/PageDown translate z (10 px drags), for keyboard users
 //   testid      the canvas's data-testid (default "view")
 //   label       the canvas's accessible name
 //
@@ -31,7 +33,8 @@
 //   reset()           the initial scene
 //   setState(state)   show this state (the server checks it; onError if refused)
 //   still()           ask for a still (lossless, anti-aliased) frame now
-//   handleKey(event)  apply a KeyboardEvent if it is one of the view's keys; true if it was
+//   handleKey(event)  apply a KeyboardEvent if it is one of the view's keys (or an
+//                     arrow on the focused view); true if it was
 //   state             the last state the server sent (null before the first)
 //   reply             the last state reply
 //   size              {width, height} of the last frame in device pixels
@@ -220,6 +223,24 @@ export function mountView(element, options = {}) {
     },
   });
 
+  // Keyboard drags on the focused view, for those who cannot drag: arrows
+  // rotate (a 10-pixel left drag at the centre), shift+arrows translate x/y,
+  // PageUp / PageDown translate z.
+  const ARROWS = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1], PageUp: [0, -1], PageDown: [0, 1] };
+  const KEY_STEP_PX = 10;
+  function keyDrag(event) {
+    const d = ARROWS[event.key];
+    if (!d || !viewport) return false;
+    event.preventDefault();
+    const button = event.key.startsWith("Page") ? "middle" : event.shiftKey ? "right" : "left";
+    const from = [viewport.width / 2, viewport.height / 2];
+    const to = [from[0] + d[0] * KEY_STEP_PX, from[1] + d[1] * KEY_STEP_PX];
+    send({ type: "down", button, at: from });
+    send({ type: "drag", button, from, to });
+    send({ type: "up" });
+    return true;
+  }
+
   const controller = {
     key(k) {
       if (k === "r") return controller.reset();
@@ -233,6 +254,7 @@ export function mountView(element, options = {}) {
     still() { send({ type: "still" }); },
     handleKey(event) {
       if (event.ctrlKey || event.metaKey || event.altKey) return false;
+      if (event.target === canvas && keyDrag(event)) return true;
       const k = event.key.length === 1 ? event.key.toLowerCase() : "";
       if (!(k in VIEW_KEYS)) return false;
       event.preventDefault();
