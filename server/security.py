@@ -7,8 +7,12 @@
    browser asked for), unless ``settings.allowed_origins`` says otherwise;
    at most ``settings.max_view_clients`` connections per process (beyond:
    close 1013 "server full, try again"); at most
-   ``settings.ws_max_messages_per_s`` messages per second per connection
-   (beyond: close 1008). Each refusal says why in its reason.
+   ``settings.ws_max_messages_per_s`` messages and ``settings.ws_max_bytes_per_s``
+   bytes per second per connection (beyond: close 1008), which bounds what
+   one client can make the server parse and hold; a send that a client does
+   not take within twice ``settings.ws_ping_interval_s`` (it stopped reading)
+   ends the connection as if the client had gone. Each refusal says why in
+   its reason.
 2. :class:`SecurityHeaders` -- on every HTTP response: a Content-Security-Policy
    that the pages in ``static/`` satisfy (everything from this server, no
    inline script; inline *styles* because KaTeX writes ``style=""``
@@ -159,19 +163,20 @@ class SecurityHeaders:
 # ------------------------------------------------------------------ WebSockets
 
 class _Bucket:
-    """Token bucket: ``rate`` messages a second on average, bursts of up to ``rate``."""
+    """Token bucket: ``rate`` tokens a second on average, bursts of up to ``burst`` (default ``rate``)."""
 
-    def __init__(self, rate: float):
+    def __init__(self, rate: float, burst: float | None = None):
         self.rate = float(rate)
-        self.tokens = float(rate)
+        self.burst = float(rate if burst is None else burst)
+        self.tokens = self.burst
         self.last = time.monotonic()
 
-    def take(self) -> bool:
+    def take(self, n: float = 1) -> bool:
         now = time.monotonic()
-        self.tokens = min(self.rate, self.tokens + (now - self.last) * self.rate)
+        self.tokens = min(self.burst, self.tokens + (now - self.last) * self.rate)
         self.last = now
-        if self.tokens >= 1:
-            self.tokens -= 1
+        if self.tokens >= n:
+            self.tokens -= n
             return True
         return False
 
@@ -214,11 +219,16 @@ class WebSocketGuard:
     """
 
     def __init__(self, app, allowed_origins: str = "", max_clients: int = 256,
-                 max_messages_per_s: float = 1000):
+                 max_messages_per_s: float = 1000, max_bytes_per_s: float = 256 * 1024,
+                 max_message_bytes: int = 64 * 1024, send_timeout_s: float = 40.0):
         self.app = app
+        self.send_timeout_s = float(send_timeout_s)
         self.allowed_origins = allowed_origins
         self.max_clients = int(max_clients)
         self.max_messages_per_s = float(max_messages_per_s)
+        self.max_bytes_per_s = float(max_bytes_per_s)
+        # A burst must hold at least one message of the largest size allowed.
+        self.byte_burst = max(self.max_bytes_per_s, float(max_message_bytes))
         self.active = 0
 
     async def __call__(self, scope, receive, send):
@@ -247,7 +257,8 @@ class WebSocketGuard:
 
     def _limited(self, receive, send):
         """``receive`` and ``send`` with the per-connection message-rate limit."""
-        bucket = _Bucket(self.max_messages_per_s)
+        messages = _Bucket(self.max_messages_per_s)
+        volume = _Bucket(self.max_bytes_per_s, self.byte_burst)
         closed = None  # our close message, once we have closed the connection
 
         async def limited_receive():
@@ -255,18 +266,33 @@ class WebSocketGuard:
             if closed is not None:
                 return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
             message = await receive()
-            if message["type"] == "websocket.receive" and not bucket.take():
-                closed = {"type": "websocket.close", "code": CLOSE_POLICY,
-                          "reason": _reason(f"more than {self.max_messages_per_s:g} messages per second; "
-                                            f"send fewer (merge pointer moves)")}
-                await _close(receive, send, closed)
-                return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
-            return message
+            if message["type"] != "websocket.receive":
+                return message
+            # Characters of text (bytes for ASCII JSON, a lower bound otherwise): cheap to count.
+            size = len(message.get("text") or message.get("bytes") or b"")
+            why = None
+            if not messages.take():
+                why = f"more than {self.max_messages_per_s:g} messages per second; send fewer (merge pointer moves)"
+            elif not volume.take(size):
+                why = f"more than {self.max_bytes_per_s:g} bytes per second; send less"
+            if why is None:
+                return message
+            closed = {"type": "websocket.close", "code": CLOSE_POLICY, "reason": _reason(why)}
+            await _close(receive, send, closed)
+            return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
 
         async def guarded_send(message):
             if closed is not None:
                 return  # we closed it: whatever the app still sends goes nowhere
-            await send(message)
+            if message["type"] != "websocket.send":
+                return await send(message)
+            # A client that stops reading fills the buffers, and then a send waits
+            # for ever: uvicorn's ping timeout cannot get its close frame through the
+            # full buffer either. Give up on it, as on a client that went away.
+            try:
+                await asyncio.wait_for(send(message), self.send_timeout_s)
+            except asyncio.TimeoutError:
+                raise OSError(f"the client took no data for {self.send_timeout_s:g} s; dropped") from None
 
         return limited_receive, guarded_send
 
@@ -302,4 +328,8 @@ def install(app, settings) -> None:
     app.add_middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors)
     app.add_middleware(WebSocketGuard, allowed_origins=settings.allowed_origins,
                        max_clients=settings.max_view_clients,
-                       max_messages_per_s=settings.ws_max_messages_per_s)
+                       max_messages_per_s=settings.ws_max_messages_per_s,
+                       max_bytes_per_s=settings.ws_max_bytes_per_s,
+                       max_message_bytes=settings.ws_max_message_bytes,
+                       # as long as uvicorn's ping + pong timeout: a client is dead after that
+                       send_timeout_s=2 * settings.ws_ping_interval_s)

@@ -40,11 +40,17 @@ class Settings:
     ws_max_message_bytes: int = field(default=64 * 1024, metadata={"help": "largest WebSocket message from a client, in bytes (close 1009 beyond)"})
     #: Messages per second a view client may send (averaged over a second).
     ws_max_messages_per_s: int = field(default=1000, metadata={"help": "WebSocket messages per second per view client (close 1008 beyond)"})
+    #: Bytes (characters of text) per second a view client may send, averaged
+    #: over a second: bounds what one client can make the server parse and hold.
+    ws_max_bytes_per_s: int = field(default=256 * 1024, metadata={"help": "WebSocket bytes per second per view client (close 1008 beyond)"})
     #: Seconds between WebSocket pings; a client that does not answer one within
-    #: as long is dropped (a laptop that closed its lid, a client that stopped reading).
-    ws_ping_interval_s: float = field(default=20.0, metadata={"help": "seconds between WebSocket pings; no pong within as long drops the client"})
+    #: as long, or takes no frame for twice as long, is dropped (a laptop that
+    #: closed its lid, a page that stopped reading).
+    ws_ping_interval_s: float = field(default=20.0, metadata={"help": "seconds between WebSocket pings; no pong within as long (or no frame taken for twice as long) drops the client"})
     #: Concurrent live-view connections per process.
     max_view_clients: int = field(default=256, metadata={"help": "concurrent live-view connections per process (close 1013 beyond)"})
+    #: Open connections (HTTP and WebSocket) per process before new requests get 503.
+    max_connections: int = field(default=1000, metadata={"help": "open connections per process before new requests get 503"})
     #: Allowed WebSocket Origins besides the serving host ("*" allows any).
     allowed_origins: str = field(default="", metadata={"help": "comma-separated extra WebSocket origins ('*' for any)"})
     #: CORS origins for the REST API (empty: CORS off).
@@ -130,4 +136,7 @@ def uvicorn_options(settings: Settings) -> dict:
         # On SIGTERM/Ctrl-C: stop accepting, close live views (1012 "service
         # restart"), let HTTP requests in flight finish for up to this long.
         "timeout_graceful_shutdown": settings.shutdown_timeout_s,
+        # Beyond this many connections (or tasks) a new request gets 503 at once
+        # instead of slowing every connection down.
+        "limit_concurrency": settings.max_connections,
     }

@@ -220,7 +220,7 @@ class _Connection:
 @pytest.fixture(scope="module")
 def fuzz():
     """A server with a small message limit, the fuzzing client and a bystander viewer."""
-    with LiveServer(Settings(ws_max_message_bytes=LIMIT, ws_max_messages_per_s=100_000)) as srv:
+    with LiveServer(Settings(ws_max_message_bytes=LIMIT, ws_max_messages_per_s=100_000, ws_max_bytes_per_s=10**9)) as srv:
         with connect(srv.ws_url + VIEW, open_timeout=5) as bystander:
             bystander.recv(timeout=5)  # hello
             conn = _Connection(srv.port)

@@ -283,6 +283,36 @@ def test_a_client_over_the_message_rate_is_closed_1008_with_a_reason():
                     seen.add(reply["input"])
 
 
+def test_a_client_over_the_byte_rate_is_closed_1008_with_a_reason():
+    with LiveServer(Settings(ws_max_bytes_per_s=20_000, ws_max_message_bytes=8_000)) as srv:
+        with connect(srv.ws_url + VIEW, open_timeout=5) as ws:
+            assert recv_json(ws)["type"] == "hello"
+            padding = " " * 7_000  # valid JSON, a few messages a second: only the volume is too much
+            with pytest.raises(ConnectionClosed) as e:
+                for i in range(20):
+                    ws.send('{"type": "still"' + padding + "}")
+                while True:
+                    ws.recv(timeout=5)
+            assert e.value.rcvd.code == 1008 and "bytes per second" in e.value.rcvd.reason
+
+
+def test_over_max_connections_a_request_gets_503_at_once():
+    from .test_reliability import DeployedServer
+
+    with DeployedServer(Settings(max_connections=3)) as srv, ExitStack() as stack:
+        idle = [stack.enter_context(socket.create_connection(("127.0.0.1", srv.port), timeout=5))
+                for _ in range(3)]
+        time.sleep(0.2)  # the server has accepted them
+        status, _ = raw_get(srv.port, "/api/v1/version")
+        assert status == 503
+        for s in idle:
+            s.close()
+        deadline = time.monotonic() + 5
+        while raw_get(srv.port, "/api/v1/version")[0] != 200:  # and serves again once they are gone
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+
+
 # ------------------------------------------------------------------ CORS
 
 def test_cors_is_off_by_default(live_server):
