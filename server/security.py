@@ -39,6 +39,7 @@ test, a benchmark) is not a browser and is let in.
 from __future__ import annotations
 
 import asyncio
+import json
 import logging
 import re
 import time
@@ -212,7 +213,7 @@ def _reason(text: str) -> str:
 
 
 class WebSocketGuard:
-    """ASGI middleware for WebSocket connections: Origin, connection cap, message rate.
+    """ASGI middleware for WebSocket connections: Origin, connection cap, rates, stuck sends.
 
     ``active`` counts this process's open WebSocket connections (one app, one
     event loop: a plain integer is safe).
@@ -256,7 +257,7 @@ class WebSocketGuard:
             self.active -= 1
 
     def _limited(self, receive, send):
-        """``receive`` and ``send`` with the per-connection message-rate limit."""
+        """``receive`` with the message and byte rates, ``send`` with the send timeout."""
         messages = _Bucket(self.max_messages_per_s)
         volume = _Bucket(self.max_bytes_per_s, self.byte_burst)
         closed = None  # our close message, once we have closed the connection
@@ -282,6 +283,7 @@ class WebSocketGuard:
             return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
 
         async def guarded_send(message):
+            nonlocal closed
             if closed is not None:
                 return  # we closed it: whatever the app still sends goes nowhere
             if message["type"] != "websocket.send":
@@ -292,7 +294,9 @@ class WebSocketGuard:
             try:
                 await asyncio.wait_for(send(message), self.send_timeout_s)
             except asyncio.TimeoutError:
-                raise OSError(f"the client took no data for {self.send_timeout_s:g} s; dropped") from None
+                why = f"the client took no data for {self.send_timeout_s:g} s; dropped"
+                closed = {"type": "websocket.close", "code": CLOSE_POLICY, "reason": why}
+                raise OSError(why) from None  # what a send to a vanished client raises
 
         return limited_receive, guarded_send
 
@@ -301,8 +305,6 @@ class WebSocketGuard:
         if (await receive())["type"] != "websocket.connect":
             return
         if "websocket.http.response" in scope.get("extensions", {}):
-            import json
-
             body = json.dumps({"detail": [{"loc": ["header", "origin"], "type": "origin_not_allowed",
                                            "msg": reason}]}).encode()
             await send({"type": "websocket.http.response.start", "status": status,
