@@ -108,7 +108,7 @@ def test_a_drag_with_each_button_moves_the_cube_as_quat_core_says(page, live_ser
     wait_for_still_of_new_state(page, before, DEFAULT)
     expected = expected_after([(expect, a, b)], width=box["w"], height=box["h"])
     assert close(page_state(page), expected, 1e-9)
-    assert page.evaluate("window.__viewStats.stillDelays.length") >= 1  # the still came after the release
+    page.wait_for_function("() => window.__viewStats.stillDelays.length >= 1")  # the still after the release
 
 
 def test_shift_left_drag_translates_in_z_like_the_middle_button(page, live_server):

@@ -104,7 +104,7 @@ export function mountView(element, options = {}) {
   const sent = new Map(); // id -> the pointer events' timeStamps of a drag not yet shown
   let acked = 0; // the newest "input" of a reply: every message up to it is applied
   let held = null; // a drag waiting for the window: {button, from, to, stamps}
-  let release = null; // {id, timeStamp} of the last pointer release awaiting its still
+  let release = null; // {id, lastDrag, timeStamp} of the last pointer release awaiting its still
   let drawnSeq = 0; // frames are decoded asynchronously: never draw an older one over a newer
   let frameSeq = 0;
   let size = { width: 0, height: 0 };
@@ -178,7 +178,7 @@ export function mountView(element, options = {}) {
     if (reply.image.still) {
       stats.stills++;
       stillInput = shown;
-      if (release && shown >= release.id) {
+      if (release && shown >= release.lastDrag) { // a still showing every drag before the release
         stats.keep(stats.stillDelays, now - release.timeStamp);
         release = null;
       }
@@ -219,7 +219,7 @@ export function mountView(element, options = {}) {
       const id = send({ type: "up" });
       // The pointer rested before the release: its still is on screen already.
       if (stillInput >= lastDragId) stats.keep(stats.stillDelays, 0);
-      else release = { id, timeStamp };
+      else release = { id, lastDrag: lastDragId, timeStamp };
     },
   });
 
