@@ -227,6 +227,11 @@ def fuzz():
             srv.conn, srv.bystander = conn, bystander
             yield srv
             conn.drop()
+            # After the fuzzing nothing is left behind: every closed connection was let go.
+            app = srv.server.config.app
+            guard = find_guard(app)
+            wait_until(lambda: guard.active <= 1, what="the fuzzed connections to be let go")
+            assert len(app.state.renderer.queue) == 0
 
 
 @hyp_settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
@@ -268,15 +273,6 @@ def test_fuzzed_messages_get_an_error_or_a_clear_close_and_others_are_served(fuz
         reply = bystander.recv(timeout=max(0.01, deadline - time.monotonic()))
         if isinstance(reply, str) and json.loads(reply).get("input") == conn.probe:
             break
-
-
-def test_after_the_fuzzing_nothing_is_left_behind(fuzz):
-    """Runs after the fuzz test (file order): every closed connection was let go."""
-    app = fuzz.server.config.app
-    guard = find_guard(app)
-    # the fuzz test's bystander and raw connection are still open at most
-    wait_until(lambda: guard.active <= 2, what="connections to close")
-    assert len(app.state.renderer.queue) == 0
 
 
 # ------------------------------------------------------------------ clients that misbehave
