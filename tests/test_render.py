@@ -97,6 +97,7 @@ def test_normal_matrix_keeps_normals_perpendicular_to_the_surface():
         t = np.cross(n, rng.normal(size=3))  # perpendicular to n
         assert abs(np.dot(m @ t, normal_matrix(m) @ n)) < 1e-9 * np.linalg.norm(m @ t) * np.linalg.norm(
             normal_matrix(m) @ n) + 1e-12
+        assert np.allclose(normal_matrix(m).T @ m, np.eye(3))  # it is the inverse transpose, sign and all
     singular = np.diag([0.0, 0.0, 1.0])  # matrix lerp halfway to a half turn about z
     assert np.all(np.isfinite(normal_matrix(singular)))
 

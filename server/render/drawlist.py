@@ -76,20 +76,25 @@ class Frame:
 
 
 def normal_matrix(linear: np.ndarray) -> np.ndarray:
-    """Inverse transpose of a 3x3 linear map, for carrying normals.
+    """Inverse transpose of a 3x3 linear map ``L``, for carrying normals.
+
+    Computed as the cofactor matrix over the determinant: with ``a, b, c`` the
+    rows of ``L``, ``L^-T`` has the rows ``(b x c, c x a, a x b) / det L``, and
+    ``det L = a . (b x c)``. A tangent ``t`` of a surface goes to ``L t``; the
+    normal must stay perpendicular to it, and ``(L^-T n) . (L t) = n . t = 0``.
 
     A singular map (matrix lerp halfway to a 180-degree turn collapses the
-    cube to a segment) has no inverse; the pseudo-inverse still gives finite
-    normals for what is left of the surface, so the picture is drawn, not a 500.
+    cube to a segment) has no inverse; then the cofactor matrix alone is used:
+    it still turns normals the right way wherever the surface keeps an area,
+    and it is finite, so the picture is drawn, not a 500. (The shader
+    normalizes, so the missing 1/det scale does not matter.)
     """
-    linear = np.asarray(linear, dtype=float)
+    m = np.asarray(linear, dtype=float)
     with np.errstate(all="ignore"):
-        try:
-            if abs(np.linalg.det(linear)) > 1e-12:
-                return np.linalg.inv(linear).T
-            return np.linalg.pinv(linear).T
-        except (np.linalg.LinAlgError, ValueError):  # no finite answer: any normal will do
-            return np.eye(3)
+        cofactor = np.cross(m[[1, 2, 0]], m[[2, 0, 1]])  # rows b x c, c x a, a x b
+        det = float(np.dot(m[0], cofactor[0]))
+        n = cofactor / det if abs(det) > 1e-12 else cofactor
+    return n if np.all(np.isfinite(n)) else np.eye(3)
 
 
 #: Largest coordinate handed to GL (it computes in float32, whose range ends near 3.4e38).
@@ -97,14 +102,15 @@ MAX_GL_COORD = 1e30
 
 
 def _gl_safe(m: np.ndarray) -> bool:
-    return bool(np.all(np.isfinite(m)) and np.max(np.abs(m)) < MAX_GL_COORD)
+    """Finite and within float32 range (NaN fails the comparison too)."""
+    return bool(np.abs(m).max() < MAX_GL_COORD)
 
 
 def _draw(mesh, eye_inv, model, colour, shading="lit"):
     """The Draw of ``mesh`` with modelview ``E^-1 O``, or None if the numbers are out of GL's range
-    (an object 1e300 units away is simply not drawn; the request still gets its picture)."""
-    with np.errstate(all="ignore"):
-        mvm = eye_inv @ model
+    (an object 1e300 units away is simply not drawn; the request still gets its picture).
+    Callers run it under ``np.errstate(all="ignore")``: such overflows are expected."""
+    mvm = eye_inv @ model
     if not _gl_safe(mvm):
         return None
     return Draw(mesh, mvm, normal_matrix(mvm[:3, :3]), tuple(colour), shading)
@@ -125,10 +131,10 @@ def _scale(s: float) -> np.ndarray:
 def _eye_lights(eye_inv: np.ndarray, lights) -> tuple:
     """World light positions in eye coordinates, ``E^-1 p`` (the shader works in eye space),
     clamped to GL's float range."""
-    with np.errstate(all="ignore"):
-        eye = [np.nan_to_num(eye_inv @ np.array([*p, 1.0]), posinf=MAX_GL_COORD, neginf=-MAX_GL_COORD)
-               for p in lights]
-    return tuple(tuple(float(np.clip(c, -MAX_GL_COORD, MAX_GL_COORD)) for c in e[:3]) for e in eye)
+    eye = np.array([(eye_inv @ np.array([*p, 1.0]))[:3] for p in lights])
+    if not _gl_safe(eye):
+        eye = np.clip(np.nan_to_num(eye), -MAX_GL_COORD, MAX_GL_COORD)
+    return tuple(tuple(float(c) for c in e) for e in eye)
 
 
 def scene_frame(state, width: int, height: int, arcball_scale=None) -> Frame:
@@ -140,6 +146,11 @@ def scene_frame(state, width: int, height: int, arcball_scale=None) -> Frame:
     pixel), when given, replaces the one computed at the centre's depth: the course keeps
     the scale a z-drag started with, so the ball keeps its world size while it moves.
     """
+    with np.errstate(all="ignore"):  # far-out (finite) inputs may overflow: _draw drops those
+        return _scene_frame(state, width, height, arcball_scale)
+
+
+def _scene_frame(state, width, height, arcball_scale) -> Frame:
     eye = S.frame(state, state.eye)
     eye_inv = _matrix(rbt.inverse(eye))
     fovy = course_fovy(width, height)
@@ -159,8 +170,7 @@ def scene_frame(state, width: int, height: int, arcball_scale=None) -> Frame:
             radius = S.arcball_radius(state, width, height, fovy)
         else:
             radius = float(arcball_scale) * screen_radius(width, height)
-        with np.errstate(all="ignore"):  # a centre 1e300 away: _draw drops what overflows
-            model = np.array(rbt.to_matrix(rbt.RigTForm(tuple(center), Q.IDENTITY)), dtype=float) @ _scale(radius)
+        model = np.array(rbt.to_matrix(rbt.RigTForm(tuple(center), Q.IDENTITY)), dtype=float) @ _scale(radius)
         draws.append(_draw("sphere", eye_inv, model, ARCBALL_COLOUR, "solid"))
     view = View((0, 0, width, height), projection, _eye_lights(eye_inv, S.LIGHTS), _drawable(*draws))
     return Frame(width, height, (view,))
@@ -206,6 +216,11 @@ def interpolation_frame(r0, r1, alpha, methods, width: int, height: int):
     """One panel per method, left to right: the cube under that method's 3x3 matrix at ``alpha``,
     drawn as it is (a matrix-lerp squash stays squashed). Returns ``(frame, results)`` with
     the ``quat_core.interpolation.InterpolationResult`` of each panel, for the labels."""
+    with np.errstate(all="ignore"):
+        return _interpolation_frame(r0, r1, alpha, methods, width, height)
+
+
+def _interpolation_frame(r0, r1, alpha, methods, width, height):
     eye = look_at(PANEL_EYE_POSITION)
     eye_inv = _matrix(rbt.inverse(eye))
     lights = _eye_lights(eye_inv, PANEL_LIGHTS)
