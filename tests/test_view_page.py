@@ -394,3 +394,23 @@ def test_arrow_keys_on_the_focused_view_drag_it(page, live_server):
     moved = expected_after([("right", c, [c[0], c[1] - 10])], state=scene.state_from_dict(rotated),
                            width=box["w"], height=box["h"])
     wait_state(page, moved)
+
+
+def test_on_a_high_density_screen_the_canvas_has_device_pixels(browser, live_server):
+    context = browser.new_context(viewport={"width": 900, "height": 600}, device_scale_factor=2)
+    page = context.new_page()
+    problems = []
+    page.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning") else None)
+    try:
+        open_view(page, live_server)
+        box = view_box(page)
+        size = page.evaluate("() => { const c = document.querySelector('[data-testid=view]'); return [c.width, c.height]; }")
+        assert size == [round(box["w"] * 2), round(box["h"] * 2)]
+        # Drags are still in CSS pixels: the same drag turns the cube as on a 1x screen.
+        before = page.evaluate("window.__viewStats.stills")
+        box, a, b = mouse_drag(page, "left", (200, 200), (240, 180))
+        wait_for_still_of_new_state(page, before, DEFAULT)
+        assert close(page_state(page), expected_after([("left", a, b)], width=box["w"], height=box["h"]), 1e-9)
+    finally:
+        context.close()
+    assert not problems

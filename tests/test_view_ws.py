@@ -375,3 +375,46 @@ def test_a_server_bug_closes_with_1011_and_says_so(live_server, monkeypatch):
             while True:
                 c.read(timeout=10)
     assert closed.value.rcvd.code == 1011 and "internal error" in closed.value.rcvd.reason
+
+
+# ---------------------------------------------------------------- renderer faults
+
+def test_without_a_renderer_the_numbers_still_come_with_the_reason(live_server, monkeypatch):
+    from server.render.service import RenderUnavailable
+
+    async def unavailable(*args, **kwargs):
+        raise RenderUnavailable("no EGL here", install="libegl1 libgl1-mesa-dri")
+
+    renderer = live_server.server.config.app.state.renderer
+    monkeypatch.setattr(renderer, "render", unavailable)
+    with Client(live_server.ws_url) as c:
+        c.send(type="viewport", width=W, height=H, dpr=1)
+        ident = c.send(type="drag", button="left", **{"from": [100, 100], "to": [130, 90]})
+        reply, image = c.state_for(ident)
+        assert image is None and reply["image"] is None
+        assert reply["render_error"]["type"] == "render_unavailable"
+        assert "no EGL here" in reply["render_error"]["msg"] and "libegl1" in reply["render_error"]["msg"]
+        assert close(reply["state"], expected_after([("left", [100, 100], [130, 90])]))
+
+
+def test_a_busy_renderer_gets_the_still_retried(live_server, monkeypatch):
+    from server.render.service import RenderBusy
+
+    renderer = live_server.server.config.app.state.renderer
+    real = renderer.render
+    calls = []
+
+    async def busy_once(*args, **kwargs):
+        calls.append(kwargs.get("fmt"))
+        if len(calls) == 1:
+            raise RenderBusy(retry_after=0.05)
+        return await real(*args, **kwargs)
+
+    monkeypatch.setattr(renderer, "render", busy_once)
+    with Client(live_server.ws_url) as c:
+        ident = c.send(type="viewport", width=W, height=H, dpr=1)
+        refused, _ = c.state_for(ident)
+        assert refused["image"] is None and refused["render_error"]["type"] == "render_busy"
+        still, image = c.until(lambda r, i: r["type"] == "state" and r["image"] is not None, timeout=5)
+        assert still["image"]["still"] and image.startswith(PNG)
+    assert calls[:2] == ["png", "png"]

@@ -27,6 +27,7 @@ import time
 
 from quat_core import scene
 
+from ..render.service import RenderBusy, RenderUnavailable
 from . import protocol
 from .protocol import ProtocolError
 from .session import Step, ViewSession
@@ -46,16 +47,6 @@ JPEG_QUALITY = 85
 MAX_PENDING = 4096
 #: Longest wait before retrying a still the renderer was too busy for.
 MAX_RETRY_S = 1.0
-
-try:  # the render service's errors (server/render/service.py)
-    from ..render.service import RenderBusy, RenderUnavailable
-except ImportError:  # pragma: no cover - until the renderer lands
-    class RenderUnavailable(Exception):
-        reason = "the renderer is not installed"
-
-    class RenderBusy(Exception):
-        retry_after = 1.0
-
 
 class Disconnected(Exception):
     """The client went away while we were sending."""
@@ -207,11 +198,12 @@ class ViewStream:
                 data = await self.renderer.render(state, width, height, fmt=fmt, quality=JPEG_QUALITY,
                                                   msaa=still, client=self.client_key)
             except RenderUnavailable as e:
-                reply["render_error"] = {"type": "render_unavailable", "msg": str(getattr(e, "reason", e))}
+                install = f" (install: {e.install})" if getattr(e, "install", None) else ""
+                reply["render_error"] = {"type": "render_unavailable", "msg": f"{e.reason}{install}"}
                 if still:
                     self.shown, self.still_due = snapshot, None  # no point retrying
             except RenderBusy as e:
-                retry = min(MAX_RETRY_S, float(getattr(e, "retry_after", MAX_RETRY_S) or MAX_RETRY_S))
+                retry = min(MAX_RETRY_S, float(e.retry_after or MAX_RETRY_S))
                 reply["render_error"] = {"type": "render_busy", "msg": "the renderer is busy; retrying",
                                          "retry_after": retry}
                 self.still_due = loop.time() + retry
