@@ -108,6 +108,14 @@ def rss_kib(pid: int) -> int:
     raise RuntimeError(f"no VmRSS for {pid}")
 
 
+def open_fds(pid: int) -> int:
+    return len(os.listdir(f"/proc/{pid}/fd"))
+
+
+def thread_count(pid: int) -> int:
+    return len(os.listdir(f"/proc/{pid}/task"))
+
+
 def tree_rss_kib(pid: int) -> int:
     """VmRSS of a process and its children (uvicorn's workers)."""
     total = rss_kib(pid)
@@ -425,17 +433,20 @@ def part_soak(args) -> dict:
     with Server() as server:
         pid = server.proc.pid
         samples: list[tuple[int, int]] = []  # (frames so far, RSS KiB)
+        handles: list[tuple[int, int, int]] = []  # (frames so far, open fds, threads)
         counted = {"frames": 0, "connections": 0}
         errors: list[str] = []
 
         async def sampler(done: asyncio.Event):
             while not done.is_set():
                 samples.append((counted["frames"], tree_rss_kib(pid)))
+                handles.append((counted["frames"], open_fds(pid), thread_count(pid)))
                 try:
                     await asyncio.wait_for(done.wait(), 0.5)
                 except asyncio.TimeoutError:
                     pass
             samples.append((counted["frames"], tree_rss_kib(pid)))
+            handles.append((counted["frames"], open_fds(pid), thread_count(pid)))
 
         async def worker(i):
             while counted["frames"] < target:
@@ -469,6 +480,10 @@ def part_soak(args) -> dict:
         "rss_start_mib": samples[0][1] / 1024, "rss_after_warm_up_mib": after_warm / 1024,
         "rss_peak_mib": peak / 1024, "rss_end_mib": final / 1024,
         "growth_after_warm_up_pct": 100 * (final - after_warm) / after_warm, "errors": len(errors),
+        "open_fds_after_warm_up_max_end": "%d / %d / %d" % (
+            next(f for n, f, _ in handles if n >= warm_up), max(f for _, f, _ in handles), handles[-1][1]),
+        "threads_after_warm_up_max_end": "%d / %d / %d" % (
+            next(t for n, _, t in handles if n >= warm_up), max(t for _, _, t in handles), handles[-1][2]),
     }
     out["pass"] = out["growth_after_warm_up_pct"] < 5 and not errors
     report(f"soak: {out['frames']} frames in one process", out)
