@@ -103,6 +103,18 @@ def test_the_csp_allows_no_inline_script_and_only_this_server(live_server):
     assert r.headers["x-frame-options"] == "SAMEORIGIN"
 
 
+def test_an_lms_may_be_allowed_to_frame_the_pages():
+    from starlette.testclient import TestClient
+
+    from server.app import create_app
+
+    with TestClient(create_app(Settings(frame_ancestors="'self' https://lms.example.edu"))) as c:
+        r = c.get("/lessons/")
+    assert csp_directives(r.headers["content-security-policy"])["frame-ancestors"] == [
+        "'self'", "https://lms.example.edu"]
+    assert "x-frame-options" not in r.headers  # it could only say SAMEORIGIN, which would forbid the LMS
+
+
 def test_a_hostile_host_header_is_not_copied_into_the_csp(live_server):
     with socket.create_connection(("127.0.0.1", live_server.port), timeout=5) as s:
         s.sendall(b"GET / HTTP/1.1\r\nHost: evil; script-src *\r\nConnection: close\r\n\r\n")
@@ -135,11 +147,18 @@ document.addEventListener('securitypolicyviolation',
 def test_the_pages_satisfy_the_csp_in_chromium(live_server, page, path):
     """No CSP violation (a console error, which the ``page`` fixture fails on, and an event)."""
     page.add_init_script(RECORD_VIOLATIONS)
+    frames = []  # what the live view's WebSocket received: proof that connect-src let it through
+    page.on("websocket", lambda ws: ws.on("framereceived", lambda payload: frames.append(payload)))
     response = page.goto(live_server.url + path, wait_until="load")
     assert response.status == 200
     assert "script-src 'self'" in response.headers["content-security-policy"]
     page.wait_for_load_state("networkidle")
     page.wait_for_timeout(300)  # late work: KaTeX fonts, the live view's first frame
+    if path == "/":
+        deadline = time.monotonic() + 10
+        while not any(isinstance(f, bytes) for f in frames):  # an image frame came through
+            assert time.monotonic() < deadline, "the live view received no frame"
+            page.wait_for_timeout(50)
     assert page.evaluate("window.__csp") == []
 
 
