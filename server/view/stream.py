@@ -48,6 +48,7 @@ MAX_PENDING = 4096
 #: Longest wait before retrying a still the renderer was too busy for.
 MAX_RETRY_S = 1.0
 
+
 class Disconnected(Exception):
     """The client went away while we were sending."""
 
@@ -221,7 +222,8 @@ class ViewStream:
                 raise Disconnected() from e
 
     async def _send_json(self, obj) -> None:
+        text = json.dumps(obj, separators=(",", ":"), allow_nan=False)  # a failure here is a bug
         try:
-            await self.ws.send_text(json.dumps(obj, separators=(",", ":"), allow_nan=False))
+            await self.ws.send_text(text)
         except Exception as e:
             raise Disconnected() from e
