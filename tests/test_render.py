@@ -454,6 +454,25 @@ def test_a_busy_client_does_not_starve_another():
     assert done.index("v") <= 1
 
 
+def test_read_back_buffers_are_reused_within_a_budget():
+    from server.render import service
+
+    svc = RenderService(Settings())
+    a = svc._take_buffer(64, 48)
+    assert len(a) == 64 * 48 * 4
+    svc._give_buffer(64, 48, a)
+    assert svc._take_buffer(64, 48) is a  # the same memory again, no new allocation
+    assert svc._take_buffer(64, 48) is not a  # the pool is empty now: a fresh one
+    for size in range(20):  # many sizes: the pool keeps at most BUFFER_POOL buffers
+        svc._give_buffer(16 + size, 16, svc._take_buffer(16 + size, 16))
+    kept = [b for v in svc._buffers.values() for b in v]
+    assert len(kept) == service.BUFFER_POOL and (35, 16) in svc._buffers  # the newest kept
+    big = [svc._take_buffer(2048, 2048) for _ in range(6)]
+    for b in big:
+        svc._give_buffer(2048, 2048, b)
+    assert sum(len(b) for v in svc._buffers.values() for b in v) <= service.BUFFER_POOL_BYTES
+
+
 def test_fair_queue_takes_clients_in_turn():
     q = FairQueue(capacity=10, per_client=3)
     for i in range(3):

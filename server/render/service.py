@@ -321,20 +321,25 @@ class RenderService:
         with self._buffers_lock:
             free = self._buffers.get((width, height))
             if free:
-                return free.pop()
+                buffer = free.pop()
+                if not free:
+                    del self._buffers[(width, height)]
+                return buffer
         return bytearray(width * height * encode.BYTES_PER_PIXEL)
 
     def _give_buffer(self, width: int, height: int, buffer) -> None:
+        """Keep ``buffer`` for the next frame of its size, within BUFFER_POOL and BUFFER_POOL_BYTES
+        (the sizes used longest ago are forgotten first)."""
         with self._buffers_lock:
-            free = self._buffers.setdefault((width, height), [])
+            free = self._buffers.pop((width, height), [])
             free.append(buffer)
-            self._buffers[(width, height)] = self._buffers.pop((width, height))  # newest size last
+            self._buffers[(width, height)] = free  # the newest size last
             while (sum(len(v) for v in self._buffers.values()) > BUFFER_POOL
                    or sum(len(b) for v in self._buffers.values() for b in v) > BUFFER_POOL_BYTES):
-                oldest = self._buffers[next(iter(self._buffers))]
-                oldest.pop()
-                if not oldest:
-                    del self._buffers[next(iter(self._buffers))]
+                oldest = next(iter(self._buffers))
+                self._buffers[oldest].pop()
+                if not self._buffers[oldest]:
+                    del self._buffers[oldest]
 
     # ------------------------------------------------------------ asyncio API
 
