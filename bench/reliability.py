@@ -386,10 +386,17 @@ def part_load(args) -> dict:
     seconds = 10 if args.quick else 60
     clients = args.clients
     with Server() as server:
+        async def alone():  # the API's latency with no view clients: the baseline
+            latencies, errors = [], []
+            await api_client(server.port, asyncio.get_running_loop().time() + (3 if args.quick else 5),
+                             api_mix(), latencies, errors)
+            return latencies
+
+        baseline = asyncio.run(alone())
+
         async def main():
             loop = asyncio.get_running_loop()
-            start = loop.time() + 1.0
-            stop = start + seconds
+            stop = loop.time() + seconds
             views = [ViewClient(server.ws_url, name=f"v{i}") for i in range(clients - 1)]
             furious = ViewClient(server.ws_url, hz=FURIOUS_HZ, name="furious")
             latencies, errors = [], []
@@ -414,6 +421,7 @@ def part_load(args) -> dict:
         "view_errors": len(view_errors), "api_requests": len(latencies),
         "api_requests_per_s": len(latencies) / seconds,
         "api_ms_p50": pct(latencies, 50), "api_ms_p99": pct(latencies, 99), "api_ms_max": max(latencies or [0]),
+        "api_alone_ms_p50": pct(baseline, 50), "api_alone_ms_p99": pct(baseline, 99),
         "api_errors": len(api_errors),
     }
     out["pass"] = (not view_errors and not api_errors and out["lowest_client_share"] >= 0.5
