@@ -27,6 +27,7 @@ import struct
 import subprocess
 import sys
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 import httpx
@@ -456,25 +457,65 @@ def test_without_egl_the_view_says_so_and_the_math_api_works(monkeypatch):
         assert r.status_code == 200 and r.json()["result"] == [0, 1, 0, 0]
 
 
-# ------------------------------------------------------------------ graceful shutdown
+# ------------------------------------------------------------------ scale-out
 
-def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
+def _start_serve(*flags: str):
+    """``quatlab serve`` with ``flags`` on a free port, in its own process; (process, port)."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    code = f"import sys; from server.cli import main; sys.exit(main(['serve', '--port', '{port}']))"
+    code = f"import sys; from server.cli import main; sys.exit(main({['serve', '--port', str(port), *flags]!r}))"
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 30
+    while True:
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/api/v1/version", timeout=1).status_code == 200:
+                return proc, port
+        except httpx.HTTPError:
+            pass
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise AssertionError("quatlab serve did not start: " + proc.stderr.read().decode()[-1500:])
+        time.sleep(0.1)
+
+
+def _stop(proc):
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    proc.stderr.close()
+
+
+def test_serve_flags_reach_every_worker_process():
+    """--workers 2 --max-view-clients 1: three viewers cannot all fit, whichever workers they reach."""
+    proc, port = _start_serve("--workers", "2", "--max-view-clients", "1")
     try:
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                if httpx.get(f"http://127.0.0.1:{port}/api/v1/version", timeout=1).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            assert proc.poll() is None and time.monotonic() < deadline, "the server did not start"
-            time.sleep(0.1)
+        with ExitStack() as stack:
+            outcomes = []
+            for _ in range(3):
+                ws = stack.enter_context(connect(f"ws://127.0.0.1:{port}{VIEW}", open_timeout=10))
+                try:
+                    outcomes.append(json.loads(ws.recv(timeout=10))["type"])
+                except ConnectionClosed as e:
+                    outcomes.append((e.rcvd.code, e.rcvd.reason))
+            full = [o for o in outcomes if o != "hello"]
+            assert full, outcomes  # 2 workers x 1 viewer each: the third is turned away
+            assert all(code == 1013 and "1 live views" in reason for code, reason in full), outcomes
+            assert outcomes.count("hello") >= 1
+    finally:
+        _stop(proc)
+
+
+# ------------------------------------------------------------------ graceful shutdown
+
+def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
+    proc, port = _start_serve()
+    try:
         ws = connect(f"ws://127.0.0.1:{port}{VIEW}", open_timeout=5)
         ws.recv(timeout=5)
         # a request that takes a while: a big batch, sent, then SIGTERM before its answer
@@ -498,7 +539,4 @@ def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
         # uvicorn re-raises the SIGTERM it handled once it is done: "ended by SIGTERM", not killed
         assert proc.wait(timeout=20) in (0, -signal.SIGTERM)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stderr.close()
+        _stop(proc)
