@@ -39,6 +39,15 @@ def rclient():
         yield c
 
 
+@pytest.fixture(scope="module")
+def egl():
+    """Skip locally (fail in CI) without EGL; probes with a service of its own, then closes it."""
+    svc = RenderService(Settings())
+    ok, reason = svc.available, svc.reason
+    asyncio.run(svc.close())
+    need(ok, f"EGL rendering unavailable: {reason}")
+
+
 def state_dict(**changes) -> dict:
     d = S.state_to_dict(S.default_state())
     d.update(changes)
@@ -412,7 +421,7 @@ def test_sixteen_concurrent_renders_are_all_correct():
         assert is_blue(at(img, pixel_of(state, state["cube2"]["t"], 96, 72)))
 
 
-def test_full_queue_answers_503_with_retry_after():
+def test_full_queue_answers_503_with_retry_after(egl):
     app = create_app(Settings(render_queue=1))
     body = {"state": state_dict(), "width": 256, "height": 256}
 
@@ -422,7 +431,6 @@ def test_full_queue_answers_503_with_retry_after():
         await app.state.renderer.close()
         return replies
 
-    need(RenderService(Settings()).available, "EGL rendering unavailable")
     replies = asyncio.run(main())
     busy = [r for r in replies if r.status_code == 503]
     ok = [r for r in replies if r.status_code == 200]
@@ -431,11 +439,10 @@ def test_full_queue_answers_503_with_retry_after():
     assert all(Image.open(io.BytesIO(r.content)).size == (256, 256) for r in ok)
 
 
-def test_a_busy_client_does_not_starve_another():
+def test_a_busy_client_does_not_starve_another(egl):
     """A client with a full backlog, then one frame from another: the other's frame is drawn
     second, not last (the GL thread starts by opening its context, so all five are queued)."""
     svc = RenderService(Settings())
-    need(RenderService(Settings()).available, "EGL rendering unavailable")
     done = []
 
     async def one(client, tag, state):
