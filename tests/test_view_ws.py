@@ -15,12 +15,16 @@ import math
 import time
 
 import pytest
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 from PIL import Image
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
 from quat_core import scene
 from server.settings import Settings
+from server.view import protocol
 
 from .conftest import need
 
@@ -418,3 +422,34 @@ def test_a_busy_renderer_gets_the_still_retried(live_server, monkeypatch):
         still, image = c.until(lambda r, i: r["type"] == "state" and r["image"] is not None, timeout=5)
         assert still["image"]["still"] and image.startswith(PNG)
     assert calls[:2] == ["png", "png"]
+
+
+# ---------------------------------------------------------------- the parser, fuzzed
+
+JSON = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=True) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=6), inner, max_size=4),
+    max_leaves=12)
+FIELD_NAMES = st.sampled_from(["type", "id", "button", "from", "to", "at", "key", "width", "height", "dpr", "state"])
+MESSAGES = st.one_of(
+    JSON,
+    st.dictionaries(FIELD_NAMES, JSON, max_size=5),
+    st.builds(lambda d, t: {**d, "type": t}, st.dictionaries(FIELD_NAMES, JSON, max_size=4),
+              st.sampled_from(sorted(protocol.FIELDS)) | JSON),
+)
+
+
+@hsettings(max_examples=400, deadline=None)
+@given(MESSAGES)
+def test_the_parser_answers_any_json_with_a_message_or_a_protocol_error(value):
+    try:
+        text = json.dumps(value)
+    except ValueError:
+        return
+    try:
+        message = protocol.parse(text)
+    except protocol.ProtocolError as e:
+        assert e.type and e.msg
+    else:
+        assert message.type in protocol.FIELDS
+        assert set(message.fields) <= protocol.FIELDS[message.type] | {"dpr"}

@@ -100,7 +100,7 @@ def _side(value, where: str) -> int:
 
 
 def _choice(value, where: str, choices) -> str:
-    if value not in choices:
+    if not isinstance(value, str) or value not in choices:
         raise ProtocolError("bad_message", f"{where} must be one of {', '.join(map(repr, choices))}, got {json.dumps(value)[:40]}")
     return value
 
@@ -119,7 +119,7 @@ def parse(text: str) -> Message:
     if not isinstance(data, dict):
         raise ProtocolError("bad_message", "a message must be a JSON object with a \"type\"")
     kind = data.get("type")
-    if kind not in FIELDS:
+    if not isinstance(kind, str) or kind not in FIELDS:
         raise ProtocolError("unknown_type", f"unknown message type {json.dumps(kind)[:40]}; known: {', '.join(FIELDS)}")
     ident = data.get("id")
     if ident is not None and (isinstance(ident, bool) or not isinstance(ident, int) or not 0 <= ident < 2**53):

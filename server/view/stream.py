@@ -140,6 +140,9 @@ class ViewStream:
                     item = protocol.parse(text)
                 except ProtocolError as e:
                     item = e
+                except Exception:  # a parser bug must not end the connection
+                    log.exception("live view: could not parse a message")
+                    item = ProtocolError("bad_message", "the server could not read this message")
             self.pending.append(item)
             self.wake.set()
 
