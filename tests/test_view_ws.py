@@ -453,3 +453,21 @@ def test_the_parser_answers_any_json_with_a_message_or_a_protocol_error(value):
     else:
         assert message.type in protocol.FIELDS
         assert set(message.fields) <= protocol.FIELDS[message.type] | {"dpr"}
+
+
+DEFAULT_STATE = scene.state_to_dict(scene.default_state())
+STATE_VALUES = st.one_of(JSON, st.fixed_dictionaries({"t": st.lists(JSON, max_size=4), "r": st.lists(JSON, max_size=5)}))
+
+
+@hsettings(max_examples=300, deadline=None)
+@given(st.dictionaries(st.sampled_from(sorted(DEFAULT_STATE)), STATE_VALUES, max_size=3))
+def test_any_state_object_is_applied_or_refused_with_a_quat_core_error(changes):
+    from server.view.session import ViewSession
+
+    session = ViewSession(2048)
+    message = protocol.Message("state", 1, {"state": {**DEFAULT_STATE, **changes}})
+    step = session.apply([message])
+    if step.errors:
+        assert step.errors[0].type and session.state == scene.default_state()
+    else:
+        assert scene.state_to_dict(session.state) == scene.state_to_dict(scene.state_from_dict({**DEFAULT_STATE, **changes}))
