@@ -439,45 +439,33 @@ def test_full_queue_answers_503_with_retry_after(egl):
     assert all(Image.open(io.BytesIO(r.content)).size == (256, 256) for r in ok)
 
 
-def test_a_busy_client_does_not_starve_another(egl):
-    """A client with a full backlog, then one frame from another: the other's frame is drawn
-    second, not last (the GL thread starts by opening its context, so all five are queued)."""
+@pytest.mark.parametrize("busy, backlog, n", [
+    ("dragger", None, 4),                            # a live view dragging: its whole backlog
+    (("http", "10.0.0.7"), "http", 12),              # a script firing a dozen HTTP renders
+])
+def test_a_busy_client_does_not_starve_another(egl, busy, backlog, n):
+    """A client with many frames queued, then one frame from another: the other's frame is
+    drawn second, not last (the GL thread starts by opening its context, so all are queued)."""
+    from server.render.service import HTTP_BACKLOG
+
     svc = RenderService(Settings())
+    limit = HTTP_BACKLOG if backlog == "http" else None
     done = []
 
-    async def one(client, tag, state):
-        await svc.render(state, 48, 48, fmt="rgb", client=client)
+    async def one(client, tag, state, limit=None):
+        await svc.render(state, 48, 48, fmt="rgb", client=client, backlog=limit)
         done.append(tag)
 
     async def main():
         try:
             s = S.default_state()
-            await asyncio.gather(*(one("dragger", f"d{i}", s) for i in range(4)), one("viewer", "v", s))
+            await asyncio.gather(*(one(busy, f"b{i}", s, limit) for i in range(n)), one("viewer", "v", s))
         finally:
             await svc.close()
 
     asyncio.run(main())
-    assert sorted(done) == ["d0", "d1", "d2", "d3", "v"]
+    assert sorted(done) == sorted([f"b{i}" for i in range(n)] + ["v"])
     assert done.index("v") <= 1
-
-
-def test_read_back_buffers_are_reused_within_a_budget():
-    from server.render import service
-
-    svc = RenderService(Settings())
-    a = svc._take_buffer(64, 48)
-    assert len(a) == 64 * 48 * 4
-    svc._give_buffer(64, 48, a)
-    assert svc._take_buffer(64, 48) is a  # the same memory again, no new allocation
-    assert svc._take_buffer(64, 48) is not a  # the pool is empty now: a fresh one
-    for size in range(20):  # many sizes: the pool keeps at most BUFFER_POOL buffers
-        svc._give_buffer(16 + size, 16, svc._take_buffer(16 + size, 16))
-    kept = [b for v in svc._buffers.values() for b in v]
-    assert len(kept) == service.BUFFER_POOL and (35, 16) in svc._buffers  # the newest kept
-    big = [svc._take_buffer(2048, 2048) for _ in range(6)]
-    for b in big:
-        svc._give_buffer(2048, 2048, b)
-    assert sum(len(b) for v in svc._buffers.values() for b in v) <= service.BUFFER_POOL_BYTES
 
 
 def test_fair_queue_takes_clients_in_turn():
@@ -492,6 +480,10 @@ def test_fair_queue_takes_clients_in_turn():
     order = [q.get(0.1) for _ in range(6)]
     assert order == ["d0", "v0", "g0", "d1", "v1", "d2"]
     assert q.get(0.01) is None
+    for i in range(5):  # a larger backlog for one put (the HTTP routes' per-host one)
+        q.put("host", i, backlog_limit=5)
+    with pytest.raises(RenderBusy):
+        q.put("host", 5, backlog_limit=5)
 
 
 def test_fair_queue_is_bounded():

@@ -26,7 +26,7 @@ except ImportError:  # pragma: no cover - only while server/api/scene.py does no
     StateModel = dict
 
 from .encode import MEDIA_TYPES
-from .service import RenderBusy, RenderUnavailable
+from .service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
 
 router = APIRouter(tags=["rendering"])
 
@@ -87,6 +87,12 @@ def _check_sizes(request: Request, width: int, height: int, panels: int = 1):
     return None
 
 
+def _client(request: Request):
+    """The renderer's fair-share key of an HTTP request: its remote host. All of one host's
+    requests take one turn between the live views' turns, however many it sends."""
+    return ("http", request.client.host if request.client else None)
+
+
 def _unavailable(exc: RenderUnavailable) -> JSONResponse:
     body = {"detail": exc.reason}
     if exc.install:
@@ -132,7 +138,8 @@ async def render(body: RenderBody, request: Request):
         raise _unprocessable(("state",), str(exc), exc.type) from None
     try:
         data = await request.app.state.renderer.render(state, body.width, body.height, fmt=body.format,
-                                                       quality=body.quality, msaa=body.msaa)
+                                                       quality=body.quality, msaa=body.msaa,
+                                                       client=_client(request), backlog=HTTP_BACKLOG)
     except RenderUnavailable as exc:
         return _unavailable(exc)
     except RenderBusy as exc:
@@ -155,7 +162,8 @@ async def render_interpolation(body: InterpolationBody, request: Request):
     try:
         data = await renderer.render_interpolation(body.r0, body.r1, body.alpha, body.methods,
                                                    body.width, body.height, fmt=body.format,
-                                                   quality=body.quality)
+                                                   quality=body.quality, client=_client(request),
+                                                   backlog=HTTP_BACKLOG)
     except QuatError as exc:
         raise _unprocessable(_loc_of(exc), str(exc), exc.type) from None
     except RenderUnavailable as exc:

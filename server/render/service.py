@@ -44,6 +44,9 @@ log = logging.getLogger("quatlab.render")
 
 #: Jobs one client may have waiting (a live view needs one or two).
 CLIENT_BACKLOG = 4
+#: Jobs one HTTP host may have waiting: its requests share one turn in the round-robin, so a
+#: script firing many at once is served in full but cannot crowd out the live views.
+HTTP_BACKLOG = 32
 #: Longest wait for one render (queueing included) before giving up with RenderUnavailable.
 RENDER_TIMEOUT_S = 30.0
 #: Longest wait for the GL context to be created.
@@ -106,7 +109,10 @@ class FairQueue:
     def __len__(self) -> int:
         return self._size
 
-    def put(self, client, job) -> None:
+    def put(self, client, job, backlog_limit: int | None = None) -> None:
+        """Queue ``job`` for ``client``; RenderBusy if the queue or the client's backlog
+        (``backlog_limit``, default ``per_client``) is full."""
+        limit = self.per_client if backlog_limit is None else max(1, int(backlog_limit))
         with self._cond:
             if self._size >= self.capacity:
                 raise RenderBusy(reason=f"the render queue is full ({self.capacity} jobs waiting)")
@@ -114,8 +120,8 @@ class FairQueue:
             if backlog is None:
                 backlog = self._by_client[client] = deque()
                 self._turns.append(client)
-            elif len(backlog) >= self.per_client:
-                raise RenderBusy(reason=f"this client already has {self.per_client} frames waiting")
+            elif len(backlog) >= limit:
+                raise RenderBusy(reason=f"this client already has {limit} frames waiting")
             backlog.append(job)
             self._size += 1
             self._cond.notify()
@@ -350,8 +356,11 @@ class RenderService:
                 raise ValueError(f"{name} must be a whole number from 16 to {self.max_side}, got {v!r}")
 
     async def render_frame(self, frame: drawlist.Frame, *, fmt="png", quality=85, msaa=True,
-                           client=None, labels=()) -> bytes:
-        """Render a prepared draw list (``drawlist.Frame``); the other render methods end here."""
+                           client=None, labels=(), backlog=None) -> bytes:
+        """Render a prepared draw list (``drawlist.Frame``); the other render methods end here.
+
+        ``backlog``: how many of this client's jobs may wait (default :data:`CLIENT_BACKLOG`);
+        the HTTP routes queue each remote host as one client with a larger one."""
         if fmt not in encode.FORMATS:
             raise ValueError(f"format must be one of {encode.FORMATS}, got {fmt!r}")
         if isinstance(quality, bool) or not isinstance(quality, int) or not 1 <= quality <= 100:
@@ -363,7 +372,7 @@ class RenderService:
         loop = asyncio.get_running_loop()
         job = _Job(frame, bool(msaa), fmt, int(quality), tuple(labels), loop, loop.create_future(), client)
         key = ("anonymous", next(self._anonymous)) if client is None else client
-        self.queue.put(key, job)
+        self.queue.put(key, job, backlog)
         if self.reason is not None:  # EGL failed while this job was being queued: fail it now
             for waiting in self.queue.drain():
                 _send(waiting, error=RenderUnavailable(self.reason, EGL_PACKAGES))
@@ -373,7 +382,7 @@ class RenderService:
             raise RenderUnavailable(f"the renderer did not answer within {self.timeout_s:g} s") from None
 
     async def render(self, state, width, height, *, fmt="png", quality=85, msaa=True, client=None,
-                     arcball_scale=None) -> bytes:
+                     arcball_scale=None, backlog=None) -> bytes:
         """The course's scene for ``state`` (a ``quat_core.scene.SceneState``, or its JSON dict,
         checked by ``state_from_dict``) as image bytes.
 
@@ -391,14 +400,15 @@ class RenderService:
                                               and 0 < arcball_scale < drawlist.MAX_GL_COORD):
             raise ValueError(f"arcball_scale must be a positive number, got {arcball_scale!r}")
         frame = drawlist.scene_frame(state, width, height, arcball_scale)
-        return await self.render_frame(frame, fmt=fmt, quality=quality, msaa=msaa, client=client)
+        return await self.render_frame(frame, fmt=fmt, quality=quality, msaa=msaa, client=client,
+                                       backlog=backlog)
 
     async def render_interpolation(self, r0, r1, alpha, methods, width, height, *, fmt="png",
-                                   quality=85, msaa=True, client=None) -> bytes:
+                                   quality=85, msaa=True, client=None, backlog=None) -> bytes:
         """One labelled panel per method (left to right): the cube under that method's matrix
         at ``alpha``, drawn as it is. Raises quat_core errors for bad quaternions or methods."""
         self.check_size(width, height)
         frame, results = drawlist.interpolation_frame(r0, r1, alpha, methods, width, height)
         labels = drawlist.interpolation_labels(frame, methods, results)
         return await self.render_frame(frame, fmt=fmt, quality=quality, msaa=msaa, client=client,
-                                       labels=labels)
+                                       labels=labels, backlog=backlog)
