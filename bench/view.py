@@ -179,7 +179,8 @@ def bench_page(server: Server, seconds: float, rate: float) -> dict:
         page.mouse.up()
         page.wait_for_timeout(300)
         long = page.evaluate("() => ({events: __viewStats.events, frames: __viewStats.frames,"
-                             " latencies: __viewStats.latencies, stillDelays: __viewStats.stillDelays})")
+                             " latencies: __viewStats.latencies, stillDelays: __viewStats.stillDelays,"
+                             " drawMs: __viewStats.drawMs})")
         # Short drags, each released: the still's delay.
         stills = list(long["stillDelays"])
         for k in range(5):
@@ -200,6 +201,7 @@ def bench_page(server: Server, seconds: float, rate: float) -> dict:
         "frames_per_event": long["frames"] / max(1, long["events"]),
         "latency_ms": {"median": pct(lat, 50), "p90": pct(lat, 90), "p99": pct(lat, 99), "max": max(lat, default=float("nan"))},
         "still_ms": stills,
+        "draw_ms_median": pct(long["drawMs"], 50),
         "console_problems": problems,
     }
 
@@ -327,6 +329,7 @@ def main(argv=None) -> int:
                   f" input from {r['source']}")
             print(f"  event-to-frame: median {lat['median']:.1f} ms, p90 {lat['p90']:.1f} ms, p99 {lat['p99']:.1f} ms,"
                   f" max {lat['max']:.1f} ms   (target: median < 8 ms)")
+            print(f"    of which decoding and drawing the frame in the page: median {r['draw_ms_median']:.1f} ms")
             print(f"  frames per input event: {r['frames_per_event']:.2f} ({r['frames']} frames, {r['events']} events"
                   f" from {r['mouse_moves']} mouse moves)   (target: >= 0.9)")
             st = r["still_ms"]

@@ -66,6 +66,7 @@ export const VIEW_KEYS = {
  *   stills        still (PNG) frames drawn
  *   latencies     ms from each drag's pointer event timeStamp to the frame that showed it
  *   stillDelays   ms from each pointer release (its timeStamp) to the still drawn after it
+ *   drawMs        ms from each frame's bytes arriving to it being drawn (decode + draw)
  */
 class ViewStats {
   constructor() { this.clear(); }
@@ -75,6 +76,7 @@ class ViewStats {
     this.stills = 0;
     this.latencies = [];
     this.stillDelays = [];
+    this.drawMs = [];
   }
   keep(list, value) {
     list.push(value);
@@ -157,6 +159,7 @@ export function mountView(element, options = {}) {
   }
 
   async function draw(reply, blob) {
+    const arrived = performance.now();
     const seq = ++frameSeq;
     const bitmap = await createImageBitmap(blob);
     if (seq < drawnSeq) { bitmap.close(); return; }
@@ -169,6 +172,7 @@ export function mountView(element, options = {}) {
     bitmap.close();
     size = { width: canvas.width, height: canvas.height };
     const now = performance.now();
+    stats.keep(stats.drawMs, now - arrived);
     const shown = reply.input ?? -1;
     for (const [id, stamps] of sent) {
       if (id > shown) break; // Map keeps insertion (= id) order
