@@ -88,7 +88,8 @@ def pct(values, p):
 class Server:
     """``quatlab serve`` on a free loopback port, in its own process."""
 
-    def __init__(self):
+    def __init__(self, deflate: bool = True):
+        self.deflate = deflate
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
             self.port = s.getsockname()[1]
@@ -98,6 +99,9 @@ class Server:
     def __enter__(self):
         code = ("import sys; from server.cli import main; "
                 f"sys.exit(main(['serve', '--host', '127.0.0.1', '--port', '{self.port}']))")
+        if not self.deflate:  # the same app, with uvicorn told not to compress WebSocket messages
+            code = ("import uvicorn; uvicorn.run('server.app:create_app', factory=True, host='127.0.0.1', "
+                    f"port={self.port}, log_level='warning', ws_per_message_deflate=False)")
         self.proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         deadline = time.monotonic() + 30
@@ -315,12 +319,16 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=float, default=60.0, help="input events per second per client")
     ap.add_argument("--clients", type=int, nargs="+", default=[1, 4, 16])
     ap.add_argument("--json", help="also write the figures to this file")
+    ap.add_argument("--no-deflate", action="store_true",
+                    help="serve without permessage-deflate (browsers ask for it; frames are JPEG/PNG already)")
     args = ap.parse_args(argv)
 
     print(f"machine: {machine()}")
     print("caveat: timings depend on everything else running on this machine; rerun on a quiet one.")
     figures: dict = {"machine": machine()}
-    with Server() as server:
+    if args.no_deflate:
+        print("server: uvicorn with ws_per_message_deflate=False")
+    with Server(deflate=not args.no_deflate) as server:
         if args.part in ("page", "both"):
             r = bench_page(server, args.seconds, args.rate)
             figures["page"] = r

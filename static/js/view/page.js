@@ -19,8 +19,9 @@ const help = $("#help");
 const panel = mountFramesPanel($("#numbers"));
 
 function say(text, kind = "info") {
-  messageLine.textContent = text || "";
-  messageLine.dataset.kind = kind;
+  // Only real changes: the line is aria-live, and a drag sends many replies.
+  if (messageLine.textContent !== (text || "")) messageLine.textContent = text || "";
+  if (messageLine.dataset.kind !== kind) messageLine.dataset.kind = kind;
 }
 
 let initial = null;
@@ -55,7 +56,8 @@ const view = mountView($("#view"), {
   keys: false, // bound to the whole page below
   onState(reply) {
     if (modeLine.textContent !== reply.mode) modeLine.textContent = reply.mode;
-    if (reply.message) say(reply.message, reply.render_error ? "error" : "info");
+    // A drag's message is the mode line again: show only what the mode line does not say.
+    if (reply.message) say(reply.message === reply.mode ? "" : reply.message);
     if (reply.render_error && reply.render_error.type === "render_unavailable") {
       say(`No picture: ${reply.render_error.msg}`, "error");
     }
