@@ -414,3 +414,30 @@ def test_on_a_high_density_screen_the_canvas_has_device_pixels(browser, live_ser
     finally:
         context.close()
     assert not problems
+
+
+def test_after_a_dropped_connection_the_page_reconnects_with_its_state(page, live_server, monkeypatch):
+    from server.view.session import ViewSession
+
+    open_view(page, live_server)
+    page.keyboard.press("o")
+    after_o = scene.state_to_dict(scene.key(scene.default_state(), "o")[0])
+    wait_state(page, after_o)
+    real = ViewSession.frames
+    broken = []
+
+    def break_once(self):
+        if not broken:
+            broken.append(True)
+            raise RuntimeError("a deliberate bug: the server closes this connection with 1011")
+        return real(self)
+
+    monkeypatch.setattr(ViewSession, "frames", break_once)
+    page.keyboard.press("m")  # this reply fails: the server closes the connection
+    page.get_by_test_id("status").filter(has_text="reconnecting").wait_for()
+    page.keyboard.press("v")  # while there is no connection: it waits for the next one
+    page.wait_for_function("() => document.querySelector('[data-testid=status]').textContent === 'connected'")
+    assert broken
+    # The new connection got the page's state back, then the waiting key (the key
+    # whose reply failed is lost with its connection).
+    wait_state(page, scene.state_to_dict(scene.key(scene.state_from_dict(after_o), "v")[0]))

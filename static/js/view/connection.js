@@ -6,7 +6,11 @@
 // image; the two are delivered together. If the connection drops, it
 // reconnects with a growing delay and calls onOpen again, so the owner can
 // resend its viewport and state (the server keeps nothing between
-// connections: the state lives in the page and in the URL).
+// connections: the state lives in the page and in the URL). Messages sent
+// while there is no connection wait, and go out after onOpen's (a key pressed
+// during a reconnection is not lost).
+
+const OUTBOX_LIMIT = 256;
 
 export class ViewSocket {
   /**
@@ -20,12 +24,14 @@ export class ViewSocket {
     this.closed = false; // closed by the owner: no reconnection
     this.retryMs = 250;
     this.waitingImage = null; // the state reply whose image comes next
+    this.outbox = []; // messages sent while not connected
     this.open();
   }
 
   open() {
     const ws = new WebSocket(this.url);
     this.ws = ws;
+    this.waitingHello = true; // until the hello, messages wait (onOpen's go first)
     ws.binaryType = "blob"; // createImageBitmap takes a Blob without a copy into JS
     ws.onmessage = (event) => this.receive(event.data);
     ws.onclose = (event) => {
@@ -53,9 +59,13 @@ export class ViewSocket {
     }
     const reply = JSON.parse(data);
     if (reply.type === "hello") {
+      this.waitingHello = false;
       this.retryMs = 250;
       this.handlers.onStatus?.("connected");
       this.handlers.onOpen?.(reply);
+      const waiting = this.outbox;
+      this.outbox = [];
+      for (const message of waiting) this.send(message);
     } else if (reply.type === "state" && reply.image) {
       this.waitingImage = reply;
     } else {
@@ -63,11 +73,14 @@ export class ViewSocket {
     }
   }
 
-  /** Send one message (an object with "type"); false if not connected. */
+  /** Send one message (an object with "type"); it waits if there is no connection now. */
   send(message) {
-    if (!this.ws || this.ws.readyState !== WebSocket.OPEN) return false;
+    if (!this.connected || this.waitingHello) {
+      this.outbox.push(message);
+      if (this.outbox.length > OUTBOX_LIMIT) this.outbox.shift();
+      return;
+    }
     this.ws.send(JSON.stringify(message));
-    return true;
   }
 
   get connected() {

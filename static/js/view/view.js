@@ -252,8 +252,7 @@ export function mountView(element, options = {}) {
     },
     reset() { send({ type: "reset" }); },
     setState(state) {
-      if (!socket.connected) initial = state; // sent when the connection opens
-      send({ type: "state", state });
+      send({ type: "state", state }); // waits for the connection if there is none yet
     },
     still() { send({ type: "still" }); },
     handleKey(event) {
