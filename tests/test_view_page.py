@@ -441,3 +441,14 @@ def test_after_a_dropped_connection_the_page_reconnects_with_its_state(page, liv
     # The new connection got the page's state back, then the waiting key (the key
     # whose reply failed is lost with its connection).
     wait_state(page, scene.state_to_dict(scene.key(scene.state_from_dict(after_o), "v")[0]))
+
+
+def test_without_pointerrawupdate_the_view_falls_back_to_pointermove(page, live_server):
+    # As in a browser without the event: the module checks `"onpointerrawupdate" in window`.
+    page.add_init_script("delete Window.prototype.onpointerrawupdate; delete window.onpointerrawupdate;")
+    open_view(page, live_server)
+    assert not page.evaluate("'onpointerrawupdate' in window")
+    before = page.evaluate("window.__viewStats.stills")
+    box, a, b = mouse_drag(page, "left", (300, 250), (330, 270))
+    wait_for_still_of_new_state(page, before, DEFAULT)
+    assert close(page_state(page), expected_after([("left", a, b)], width=box["w"], height=box["h"]), 1e-9)
