@@ -15,7 +15,7 @@ _PAGE = """<!doctype html>
   <link rel="stylesheet" href="/vendor/swagger-ui/swagger-ui.css">
 </head>
 <body>
-  <div id="swagger-ui"></div>
+  <div id="swagger-ui" data-openapi-url="/openapi.json"></div>
   <script src="/vendor/swagger-ui/swagger-ui-bundle.js"></script>
   <script src="/js/api-docs.js"></script>
 </body>

@@ -15,7 +15,7 @@ import time
 import pytest
 
 from server.app import create_app
-from server.settings import Settings
+from server.settings import Settings, uvicorn_options
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 
@@ -70,8 +70,10 @@ class LiveServer:
         self.port = _free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.ws_url = f"ws://127.0.0.1:{self.port}"
-        config = uvicorn.Config(create_app(settings or Settings()), host="127.0.0.1",
-                                port=self.port, log_level="warning", ws="websockets")
+        settings = settings or Settings()
+        # The same protocol-level options as `quatlab serve`, so tests see the server as deployed.
+        config = uvicorn.Config(create_app(settings), host="127.0.0.1", port=self.port,
+                                log_level="warning", **uvicorn_options(settings))
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 

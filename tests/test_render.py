@@ -9,6 +9,7 @@ colour. Images are small so the whole file runs in a couple of seconds.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import io
 import math
 
@@ -30,6 +31,13 @@ from tests.conftest import need
 W, H = 160, 120
 
 
+def run_async(coro):
+    """asyncio.run on a thread of its own: Playwright's sync API (the session-wide
+    browser of other tests in this worker) keeps an event loop running on this one."""
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, coro).result()
+
+
 @pytest.fixture(scope="module")
 def rclient():
     """One app (so one GL context) for the module's tests; skips locally without EGL."""
@@ -44,7 +52,7 @@ def egl():
     """Skip locally (fail in CI) without EGL; probes with a service of its own, then closes it."""
     svc = RenderService(Settings())
     ok, reason = svc.available, svc.reason
-    asyncio.run(svc.close())
+    run_async(svc.close())
     need(ok, f"EGL rendering unavailable: {reason}")
 
 
@@ -413,7 +421,7 @@ def test_sixteen_concurrent_renders_are_all_correct():
         await app.state.renderer.close()
         return replies, alone
 
-    replies, alone = asyncio.run(main())
+    replies, alone = run_async(main())
     for state, reply, single in zip(states, replies, alone):
         assert reply.status_code == 200
         assert reply.content == single.content  # no mix-up between concurrent jobs
@@ -431,7 +439,7 @@ def test_full_queue_answers_503_with_retry_after(egl):
         await app.state.renderer.close()
         return replies
 
-    replies = asyncio.run(main())
+    replies = run_async(main())
     busy = [r for r in replies if r.status_code == 503]
     ok = [r for r in replies if r.status_code == 200]
     assert busy and ok and len(busy) + len(ok) == 10
@@ -463,7 +471,7 @@ def test_a_busy_client_does_not_starve_another(egl, busy, backlog, n):
         finally:
             await svc.close()
 
-    asyncio.run(main())
+    run_async(main())
     assert sorted(done) == sorted([f"b{i}" for i in range(n)] + ["v"])
     assert done.index("v") <= 1
 
@@ -574,7 +582,7 @@ def test_a_failed_render_resets_the_context_and_the_next_one_works(monkeypatch):
         finally:
             await svc.close()
 
-    data = asyncio.run(main())
+    data = run_async(main())
     assert len(data) == 32 * 32 * 3 and calls["n"] == 2
 
 
@@ -608,7 +616,7 @@ def test_a_dead_render_thread_is_replaced(monkeypatch):
         finally:
             await svc.close()
 
-    assert len(asyncio.run(main())) == 32 * 32 * 3
+    assert len(run_async(main())) == 32 * 32 * 3
     assert svc._thread is not first_thread
 
 
@@ -631,13 +639,13 @@ def test_a_hung_renderer_times_out_instead_of_hanging(monkeypatch):
         finally:
             await svc.close()
 
-    assert asyncio.run(main()) < 0.5
+    assert run_async(main()) < 0.5
 
 
 def test_the_service_is_cheap_until_used():
     svc = RenderService(Settings())
     assert svc._thread is None and svc.reason is None
-    asyncio.run(svc.close())
+    run_async(svc.close())
     assert svc._thread is None  # closing an unused service starts nothing either
 
 
@@ -653,5 +661,5 @@ def test_a_closed_service_starts_again_on_the_next_render():
         await svc.close()
         return first, again
 
-    first, again = asyncio.run(main())
+    first, again = run_async(main())
     assert first == again
