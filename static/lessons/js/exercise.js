@@ -45,9 +45,19 @@ export function parseNumbers(s) {
   return (s.match(NUMBER) || []).map(Number);
 }
 
+const isVector = (v) => Array.isArray(v) && v.every((x) => typeof x === "number");
+
+// A case's input as a student reads it: [a, b, c] for a vector, [[..], [..]]
+// for a matrix, "t = [..], r = [..]" for a rigid body transform (the same
+// names as the answer fields), JSON only for anything else.
 function show(value) {
-  if (Array.isArray(value) && value.every((x) => typeof x === "number")) {
-    return `[${value.map((x) => +x.toPrecision(6)).join(", ")}]`;
+  if (isVector(value)) return `[${value.map((x) => +x.toPrecision(6)).join(", ")}]`;
+  if (Array.isArray(value) && value.length && value.every(isVector)) {
+    return `[${value.map(show).join(", ")}]`;
+  }
+  if (value && typeof value === "object" && !Array.isArray(value)
+      && Object.values(value).every(isVector)) {
+    return Object.entries(value).map(([k, v]) => `${k} = ${show(v)}`).join(", ");
   }
   return JSON.stringify(value, (k, v) => (typeof v === "number" ? +v.toPrecision(6) : v));
 }
