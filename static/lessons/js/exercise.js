@@ -49,14 +49,17 @@ const isVector = (v) => Array.isArray(v) && v.every((x) => typeof x === "number"
 
 // A case's input as a student reads it: [a, b, c] for a vector, [[..], [..]]
 // for a matrix, "t = [..], r = [..]" for a rigid body transform (the same
-// names as the answer fields), JSON only for anything else.
+// names as the answer fields), "width = 640, height = 480" for a viewport,
+// a bare word for a string (the axis z, not "z"); JSON only for anything else.
 function show(value) {
+  if (typeof value === "string") return value;
+  if (typeof value === "number") return String(+value.toPrecision(6));
   if (isVector(value)) return `[${value.map((x) => +x.toPrecision(6)).join(", ")}]`;
   if (Array.isArray(value) && value.length && value.every(isVector)) {
     return `[${value.map(show).join(", ")}]`;
   }
   if (value && typeof value === "object" && !Array.isArray(value)
-      && Object.values(value).every(isVector)) {
+      && Object.values(value).every((v) => isVector(v) || typeof v === "number")) {
     return Object.entries(value).map(([k, v]) => `${k} = ${show(v)}`).join(", ");
   }
   return JSON.stringify(value, (k, v) => (typeof v === "number" ? +v.toPrecision(6) : v));
@@ -134,7 +137,9 @@ function mountOne(el, slug, idx) {
     try {
       const res = await post(`/grade/${suite}`, { seed, n: 1, compare, atol, rtol: 0, answers: [{ id: current.id, output }] });
       const c = res.cases[0];
-      feedback.textContent = c.passed ? `Right! ${c.message || ""}`.trim() : `Not yet: ${c.message || "that is not the answer"}`;
+      // The grader says "correct" on a pass: "Right!" already says it.
+      const extra = c.message && c.message.toLowerCase() !== "correct" ? ` ${c.message}` : "";
+      feedback.textContent = c.passed ? `Right!${extra}` : `Not yet: ${c.message || "that is not the answer"}`;
       feedback.className = `feedback ${c.passed ? "right" : "wrong"}`;
       el.dataset.passed = c.passed ? "1" : "0";
       saveProgress(slug, suite, c.passed);
