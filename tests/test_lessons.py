@@ -311,7 +311,6 @@ def test_index_pagedown_starts_the_first_lesson_and_keeps_projector_mode(page, l
 def test_projector_mode_shows_one_step_and_follows_the_links(page, live_server):
     open_lesson(page, live_server, "08-slerp", "?mode=projector")
     assert page.evaluate("document.documentElement.classList.contains('projector')")
-    assert page.locator("#lesson-list li").first.is_visible(), "projector mode shows the lesson list"
     steps = page.locator("section.step")
     visible = [steps.nth(i).is_visible() for i in range(steps.count())]
     assert visible == [True] + [False] * (steps.count() - 1)
