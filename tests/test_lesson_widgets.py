@@ -115,6 +115,9 @@ def test_moving_things_one_drag_is_a_m_a_inverse_o(page, live_server):
         for sel in ("#result", "#check"):
             got = as_rbt(value(page, sel))
             assert same(got.t, moved.t) and same(got.r, moved.r)
+        # Each frame is shown whole (M with negative components was once cut off at the right).
+        for sel in ("O", "E", "A", "M"):
+            assert page.evaluate(f"(e => e.scrollWidth <= e.clientWidth + 2)(document.getElementById('{sel}'))"), sel
     wait_query(page, "motion", "ego")
 
     # Object motion applied to the live view: its panel shows the moved frame, and the

@@ -144,6 +144,12 @@ def test_lesson_loads_typeset_with_neighbours_and_an_exercise(page, live_server,
         cases = httpx.get(f"{live_server.url}/api/v1/grade/{ex.get_attribute('data-suite')}/cases",
                           params={"seed": ex.get_attribute("data-seed"), "n": 1}).json()["cases"]
         assert case == cases[0], "the question shown is the grader's seeded case"
+        shown = ex.locator(".case-input").text_content()
+        assert "{" not in shown and '"' not in shown, f"the question reads as numbers, not JSON: {shown}"
+    # At a laptop's width no number box (of the steps shown) hides part of its value behind a scrollbar.
+    clipped = page.evaluate("""[...document.querySelectorAll('.value')]
+        .filter((e) => e.offsetParent && e.scrollWidth > e.clientWidth + 2).map((e) => e.id)""")
+    assert clipped == [], f"value boxes too narrow for their formula: {clipped}"
     # No widget reported a server error.
     assert page.locator(".status.error, .feedback.error").count() == 0
 

@@ -273,6 +273,16 @@ def test_projector_mode_has_large_type(page, live_server):
     assert page.evaluate("document.documentElement.classList.contains('projector')")
     big = page.evaluate("parseFloat(getComputedStyle(document.body).fontSize)")
     assert big >= 24 and big >= 1.5 * normal
+    # The large numbers still fit: each of q and t on one line, nothing cut at the panel's edge.
+    page.get_by_test_id("frame-object").filter(has_text="q =").wait_for()
+    fit = page.evaluate("""(() => {
+        const panel = document.querySelector('.panel');
+        const dd = document.querySelector('[data-testid="frame-object"]');
+        const line = parseFloat(getComputedStyle(dd).lineHeight);
+        return { lines: Math.round(dd.getBoundingClientRect().height / line),
+                 inside: panel.scrollWidth <= panel.clientWidth };
+    })()""")
+    assert fit == {"lines": 3, "inside": True}, fit
 
 
 def test_every_button_has_a_label_and_takes_the_keyboard_focus(page, live_server):
