@@ -29,9 +29,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
-import os
-import platform
-import socket
 import statistics
 import subprocess
 import sys
@@ -40,6 +37,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+from bench._common import free_port, machine, percentile, wait_listening  # noqa: E402
 
 MULTIPLY = {"a": [0.9659258262890683, 0.25881904510252074, 0.0, 0.0],
             "b": [0.7071067811865476, 0.0, 0.7071067811865476, 0.0]}
@@ -104,11 +103,9 @@ async def load(port, path, body, seconds, connections) -> dict:
     await asyncio.gather(*(one_connection(port, payload, stop_at, latencies, errors)
                            for _ in range(connections)))
     elapsed = time.perf_counter() - start
-    latencies.sort()
     if errors:
         raise SystemExit(f"{path}: {len(errors)} non-200 replies (first {errors[0]})")
-    return {"rps": len(latencies) / elapsed, "p50": latencies[len(latencies) // 2],
-            "p99": latencies[min(len(latencies) - 1, int(len(latencies) * 0.99))]}
+    return {"rps": len(latencies) / elapsed, "p50": percentile(latencies, 50), "p99": percentile(latencies, 99)}
 
 
 async def timed_post(port, path, body, repeats) -> list[float]:
@@ -128,26 +125,6 @@ async def timed_post(port, path, body, repeats) -> list[float]:
 
 
 # ---------------------------------------------------------------- the run
-
-def machine() -> str:
-    cpu = platform.processor() or "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load_avg = " ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
-    return (f"{platform.system()} {platform.machine()}, {cpu}, {os.cpu_count()} cores, "
-            f"Python {platform.python_version()}, load average {load_avg}")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
 
 def batch_body(n=10_000) -> dict:
     ops = []
@@ -190,15 +167,7 @@ def main(argv=None) -> int:
          "--workers", "1", "--log-level", "warning", "--no-access-log"],
         cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
-                break
-            except OSError:
-                if time.monotonic() > deadline or server.poll() is not None:
-                    raise SystemExit("uvicorn did not start: " + server.stderr.read().decode()[-2000:])
-                time.sleep(0.1)
+        wait_listening(server, port)
         print("machine:", machine())
         print(f"one uvicorn worker; client: {args.connections} keep-alive connections on the same machine "
               f"(it competes with the server for the cores: compare ratios, not absolute figures)")

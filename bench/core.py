@@ -26,7 +26,6 @@ are still shared); rerun before you trust a ratio.
 from __future__ import annotations
 
 import os
-import platform
 import sys
 import time
 
@@ -34,6 +33,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
+from bench._common import machine  # noqa: E402
 from quat_core import quat as Q  # noqa: E402
 
 try:
@@ -50,20 +50,11 @@ LIBS = ("quat_core", "scipy", "numpy-quaternion", "py loop")
 LOOP_CAP = 10_000  # the py loop runs on at most this many elements
 
 
-def machine() -> str:
-    model = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
+def machine_line() -> str:
+    """The machine, plus what numpy's speed depends on (its version, OpenBLAS overrides)."""
     blas = ", ".join(f"{k}={os.environ[k]}" for k in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
                      if k in os.environ) or "no OPENBLAS_* override"
-    return (f"{model}; {os.cpu_count()} logical cores; Python {platform.python_version()}, "
-            f"numpy {np.__version__}; {blas}")
+    return machine(f"numpy {np.__version__}", blas)
 
 
 #: The clock: CPU time of this process by default, so that other programs on a shared
@@ -224,7 +215,7 @@ def main(argv=None):
     sizes = (1, 10 ** 3) if "--quick" in argv else (1, 10 ** 3, 10 ** 6)
     if "--wall" in argv:
         CLOCK = time.perf_counter
-    print("machine:", machine())
+    print("machine:", machine_line())
     print("clock:", "wall time (perf_counter)" if CLOCK is time.perf_counter
           else "CPU time of this process (process_time)")
     if Rotation is None or npq is None:

@@ -26,14 +26,13 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
-import platform
-import statistics
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench._common import machine, percentile  # noqa: E402
 from quat_core import quat as Q  # noqa: E402
 from quat_core import rbt  # noqa: E402
 from quat_core import scene as S  # noqa: E402
@@ -43,16 +42,6 @@ from server.render.service import RenderService  # noqa: E402
 from server.settings import Settings  # noqa: E402
 
 SIZES = ((640, 480), (1280, 720))
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "?"
 
 
 def states(n: int):
@@ -67,9 +56,8 @@ def states(n: int):
 
 def stats(samples) -> str:
     """'median / p90 (min)' in ms; the minimum shows the uncontended cost on a busy machine."""
-    ms = sorted(s * 1e3 for s in samples)
-    p90 = ms[min(len(ms) - 1, int(0.9 * len(ms)))]
-    return f"{statistics.median(ms):.2f} / {p90:.2f} ({ms[0]:.2f})"
+    ms = [s * 1e3 for s in samples]
+    return f"{percentile(ms, 50):.2f} / {percentile(ms, 90):.2f} ({min(ms):.2f})"
 
 
 def bench_split(renderer: GLRenderer, width: int, height: int, msaa: bool, frames: int) -> dict:
@@ -161,8 +149,8 @@ def main() -> int:
     frames = 30 if args.quick else args.frames
 
     renderer = GLRenderer()
-    print(f"machine: {cpu_model()}, {os.cpu_count()} cores; GL: {renderer.renderer_name} "
-          f"({renderer.ctx.info.get('GL_VERSION', '?')}); LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}")
+    print("machine:", machine(f"GL: {renderer.renderer_name} ({renderer.ctx.info.get('GL_VERSION', '?')})",
+                              f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}"))
     print(f"{frames} frames per row; times in ms as 'median / p90 (min)'. Noisy on a shared machine.")
     print()
     head = ("size", "msaa", "build", "draw", "read-back", "PNG", "JPEG q85", "frame (JPEG)", "service", "fps")

@@ -34,9 +34,6 @@ import argparse
 import asyncio
 import json
 import math
-import os
-import platform
-import socket
 import statistics
 import subprocess
 import sys
@@ -51,36 +48,13 @@ except ImportError:  # websockets < 13
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from bench._common import free_port, machine, percentile, wait_listening  # noqa: E402
+
 WIDTH, HEIGHT = 640, 480
 CHROMIUM_ARGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
 ]
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        load = "load %.2f %.2f %.2f" % os.getloadavg()
-    except OSError:
-        load = ""
-    return f"{cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}, Python {platform.python_version()}, {load}"
-
-
-def pct(values, p):
-    if not values:
-        return float("nan")
-    values = sorted(values)
-    k = (len(values) - 1) * p / 100
-    lo, hi = math.floor(k), math.ceil(k)
-    return values[lo] + (values[hi] - values[lo]) * (k - lo)
 
 
 # ---------------------------------------------------------------- the server
@@ -90,9 +64,7 @@ class Server:
 
     def __init__(self, deflate: bool = True):
         self.deflate = deflate
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            self.port = s.getsockname()[1]
+        self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.ws_url = f"ws://127.0.0.1:{self.port}"
 
@@ -104,17 +76,7 @@ class Server:
                     f"port={self.port}, log_level='warning', ws_per_message_deflate=False)")
         self.proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            if self.proc.poll() is not None:
-                raise RuntimeError("the server did not start: " + self.proc.stderr.read().decode()[-2000:])
-            try:
-                with socket.create_connection(("127.0.0.1", self.port), timeout=0.2):
-                    break
-            except OSError:
-                time.sleep(0.05)
-        else:
-            raise RuntimeError("the server did not start in 30 s")
+        wait_listening(self.proc, self.port)
         self._warm()
         return self
 
@@ -203,9 +165,9 @@ def bench_page(server: Server, seconds: float, rate: float) -> dict:
         "source": "pointerrawupdate" if raw else "pointermove",
         "mouse_moves": n, "events": long["events"], "frames": long["frames"],
         "frames_per_event": long["frames"] / max(1, long["events"]),
-        "latency_ms": {"median": pct(lat, 50), "p90": pct(lat, 90), "p99": pct(lat, 99), "max": max(lat, default=float("nan"))},
+        "latency_ms": {"median": percentile(lat, 50), "p90": percentile(lat, 90), "p99": percentile(lat, 99), "max": max(lat, default=float("nan"))},
         "still_ms": stills,
-        "draw_ms_median": pct(long["drawMs"], 50),
+        "draw_ms_median": percentile(long["drawMs"], 50),
         "console_problems": problems,
     }
 
@@ -299,9 +261,9 @@ async def one_client(url: str, seconds: float, rate: float, index: int, start_at
         await ws.send(json.dumps({"type": "up"}))
         task.cancel()
     return {"fps": frames / elapsed, "frames": frames, "events": n, "drags_sent": ident - 1,
-            "latency_median_ms": pct(latencies, 50), "latency_p90_ms": pct(latencies, 90),
-            "render_median_ms": pct(render_ms, 50),
-            "latency_last_second_ms": pct([l for t, l in timeline if t > elapsed - 1.05], 50)}
+            "latency_median_ms": percentile(latencies, 50), "latency_p90_ms": percentile(latencies, 90),
+            "render_median_ms": percentile(render_ms, 50),
+            "latency_last_second_ms": percentile([l for t, l in timeline if t > elapsed - 1.05], 50)}
 
 
 async def bench_capacity(server: Server, clients: int, seconds: float, rate: float) -> list[dict]:
@@ -342,7 +304,7 @@ def main(argv=None) -> int:
                   f" from {r['mouse_moves']} mouse moves)   (target: >= 0.9)")
             st = r["still_ms"]
             print(f"  still after release: " + ", ".join(f"{s:.0f}" for s in st) + " ms"
-                  f" (median {pct(st, 50):.0f}, max {max(st, default=float('nan')):.0f})   (target: <= 50 ms)")
+                  f" (median {percentile(st, 50):.0f}, max {max(st, default=float('nan')):.0f})   (target: <= 50 ms)")
             if r["console_problems"]:
                 print("  console problems:", r["console_problems"])
         if args.part in ("capacity", "both"):

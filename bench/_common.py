@@ -1,0 +1,76 @@
+"""Helpers the benchmarks share: the machine's description, percentiles, starting a server.
+
+Each was written once per benchmark before; one copy keeps their figures comparable
+(the same percentile, the same machine line).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+
+def cpu_model() -> str:
+    """The CPU's model name from /proc/cpuinfo (Linux), else what ``platform`` knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown CPU"
+
+
+def machine(*extra: str) -> str:
+    """One line naming what the figures were measured on: CPU, cores, OS, Python, load
+    average (other programs running make every figure worse), then ``extra``."""
+    try:
+        load = "load %.2f %.2f %.2f" % os.getloadavg()
+    except (AttributeError, OSError):  # no load average on this OS
+        load = "load ?"
+    return ", ".join([cpu_model(), f"{os.cpu_count()} CPUs", f"{platform.system()} {platform.release()}",
+                      f"Python {platform.python_version()}", load, *extra])
+
+
+def percentile(values, p: float) -> float:
+    """The p-th percentile (0..100) of values, interpolating linearly between the two
+    nearest samples (numpy's default); nan for no values."""
+    if not values:
+        return float("nan")
+    values = sorted(values)
+    k = (len(values) - 1) * p / 100
+    lo, hi = math.floor(k), math.ceil(k)
+    return values[lo] + (values[hi] - values[lo]) * (k - lo)
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_listening(proc: subprocess.Popen, port: int, timeout: float = 30) -> None:
+    """Wait until ``proc`` (started with ``stderr=PIPE``) accepts connections on ``port``.
+
+    If it exits first or takes longer than ``timeout`` seconds, it is killed and
+    ``SystemExit`` says why (with the end of its stderr)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+                return
+        except OSError:
+            pass
+        if proc.poll() is not None:
+            raise SystemExit("the server did not start: " + proc.stderr.read().decode()[-2000:])
+        if time.monotonic() > deadline:
+            proc.kill()
+            proc.wait()
+            raise SystemExit(f"the server did not start in {timeout:g} s")
+        time.sleep(0.05)
