@@ -1,4 +1,5 @@
-"""Request limits (and, later, security headers), as plain ASGI middleware.
+"""Request limits, as plain ASGI middleware (security headers and the WebSocket
+guard are ``server/security.py``).
 
 ``install`` also puts the API's fast path for operations (``server.api._ops.FastPath``)
 inside the limits.
@@ -30,7 +31,7 @@ class BodyLimit:
                 try:
                     length = int(value)
                 except ValueError:
-                    length = None
+                    pass  # not a number: count the bytes instead
                 break
         if length is not None:
             if length > self.max_bytes:

@@ -84,6 +84,9 @@ def operation(router: APIRouter, path: str, body: type[BaseModel], reply: type[B
               summary: str, batch: bool = True):
     """Register ``handler`` as ``POST path`` (and as a batch op unless ``batch=False``)."""
 
+    full = router.prefix + path  # "/quat/multiply"
+    name = full.strip("/").replace("/", ".")  # "quat.multiply"
+
     def register(handler):
         example = body.model_config["json_schema_extra"]["examples"][0]
         # The reply example is the handler's own answer, as JSON carries it.
@@ -98,11 +101,9 @@ def operation(router: APIRouter, path: str, body: type[BaseModel], reply: type[B
         router.add_api_route(
             path, route, methods=["POST"], response_model=reply, summary=summary,
             description=inspect.cleandoc(handler.__doc__ or ""),
-            operation_id=(router.prefix + path).strip("/").replace("/", "_"),
+            operation_id=name.replace(".", "_"),
             responses={200: {"content": {"application/json": {"example": example_reply}}},
                        413: {"description": "request body too large"}})
-        full = router.prefix + path
-        name = full.strip("/").replace("/", ".")
         ROUTES[full] = Op(name, full, body, reply, handler, example, example_reply)
         if batch:
             OPS[name] = ROUTES[full]
