@@ -15,9 +15,6 @@ import math
 
 import numpy as np
 
-#: Floats per vertex: position (3), normal (3), colour (3).
-STRIDE = 9
-
 WHITE = (1.0, 1.0, 1.0)
 
 # The six faces of a cube: (normal, first in-face axis, second in-face axis),
@@ -46,8 +43,7 @@ FACE_COLOURS = (
 
 def _quad(corners, normal, colour):
     """Two triangles (0, 1, 2), (0, 2, 3) of a quad given counter-clockwise."""
-    rows = [(*corners[i], *normal, *colour) for i in (0, 1, 2, 0, 2, 3)]
-    return rows
+    return [(*corners[i], *normal, *colour) for i in (0, 1, 2, 0, 2, 3)]
 
 
 def cube(size: float = 1.0, colours=None) -> np.ndarray:
