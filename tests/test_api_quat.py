@@ -12,34 +12,19 @@ import numpy as np
 import pytest
 import quaternion as npq
 from fastapi.testclient import TestClient
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
 
 from quat_core import quat as Q
 from server.app import create_app
 from server.settings import Settings
-
-FUZZ = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-
-# Rounded to 1e-9: a component like 1e-277 squares to 0 and makes quat_core's exact
-# "no vector part" test disagree with the components (reported; not what these tests are about).
-comp = st.floats(-3, 3, allow_nan=False, allow_infinity=False).map(lambda x: round(x, 9))
-any_quat = st.lists(comp, min_size=4, max_size=4).filter(lambda q: sum(c * c for c in q) > 0.01)
-unit_quat = any_quat.map(lambda q: [c / math.sqrt(sum(x * x for x in q)) for c in q])
-vec3 = st.lists(comp, min_size=3, max_size=3)
-
+from tests.api_helpers import FUZZ, any_quat, post, unit_quat, vec3
 
 @pytest.fixture(scope="module")
 def api():
     with TestClient(create_app(Settings())) as c:
         yield c
-
-
-def post(api, path, body):
-    r = api.post("/api/v1" + path, json=body)
-    assert r.status_code == 200, r.text
-    return r.json()["result"]
 
 
 def rot(q):

@@ -7,20 +7,15 @@ import math
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
 
 from quat_core import rbt as R
 from server.app import create_app
 from server.settings import Settings
+from tests.api_helpers import FUZZ, post, unit_quat, vec3
 
-FUZZ = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-
-comp = st.floats(-3, 3, allow_nan=False, allow_infinity=False).map(lambda x: round(x, 9))
-unit_quat = st.lists(comp, min_size=4, max_size=4).filter(lambda q: sum(c * c for c in q) > 0.01).map(
-    lambda q: [c / math.sqrt(sum(x * x for x in q)) for c in q])
-vec3 = st.lists(comp, min_size=3, max_size=3)
 rbt = st.builds(lambda t, r: {"t": t, "r": r}, vec3, unit_quat)
 cvec4 = st.builds(lambda v, w: v + [w], vec3, st.sampled_from([0.0, 1.0]))
 
@@ -29,12 +24,6 @@ cvec4 = st.builds(lambda v, w: v + [w], vec3, st.sampled_from([0.0, 1.0]))
 def api():
     with TestClient(create_app(Settings())) as c:
         yield c
-
-
-def post(api, path, body):
-    r = api.post("/api/v1" + path, json=body)
-    assert r.status_code == 200, r.text
-    return r.json()["result"]
 
 
 def mat(a) -> np.ndarray:
