@@ -20,11 +20,8 @@ from quat_core import scene as S
 from quat_core.errors import QuatError
 from quat_core.interpolation import METHODS
 
-try:  # the API's scene-state model, so /render refuses a bad state exactly as /scene/drag does
-    from server.api.scene import State as StateModel
-except ImportError:  # pragma: no cover - only while server/api/scene.py does not exist
-    StateModel = dict
-
+from ..api.models import Num
+from ..api.scene import State  # the API's scene-state model: /render refuses a bad state as /scene/drag does
 from .encode import MEDIA_TYPES
 from .service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
 
@@ -36,7 +33,6 @@ MIN_SIDE = 16
 MAX_PANELS = 8
 
 Side = Annotated[int, Strict(), Field(description=f"pixels, {MIN_SIDE} to max_image_side (2048 by default)")]
-Num = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 Quat = Annotated[list[Num], Field(min_length=4, max_length=4, description="unit quaternion [w, x, y, z]")]
 Quality = Annotated[int, Strict(), Field(ge=1, le=100, description="JPEG quality, 1 to 100")]
 
@@ -46,7 +42,7 @@ _DEFAULT_STATE = S.state_to_dict(S.default_state())
 class RenderBody(BaseModel):
     model_config = ConfigDict(extra="ignore", json_schema_extra={"examples": [
         {"state": _DEFAULT_STATE, "width": 640, "height": 480, "format": "png"}]})
-    state: StateModel = Field(description="the scene state object (GET /scene/default gives one)")
+    state: State = Field(description="the scene state object (GET /scene/default gives one)")
     width: Side
     height: Side
     format: Literal["png", "jpeg"] = "png"
@@ -131,9 +127,8 @@ async def render(body: RenderBody, request: Request):
     too_large = _check_sizes(request, body.width, body.height)
     if too_large is not None:
         return too_large
-    raw = body.state if isinstance(body.state, dict) else body.state.model_dump()
     try:
-        state = S.state_from_dict(raw)
+        state = body.state.to_core()
     except QuatError as exc:
         raise _unprocessable(("state",), str(exc), exc.type) from None
     try:
