@@ -67,9 +67,9 @@ def _motion(d: gen.Draws) -> dict:
     vp = _viewport(d)
     mode = d.choice(["arcball_on_object", "arcball_on_world", "ego"])
     eye = _eye(d)
-    target = eye if mode == "ego" else (
-        {"t": [d.number(-1.5, 1.5), d.number(-1, 1), d.number(-1, 1)], "r": d.unit_quat()}
-        if mode == "arcball_on_object" else eye)
+    # An object of its own for arcball_on_object; ego and arcball_on_world move the eye.
+    target = ({"t": [d.number(-1.5, 1.5), d.number(-1, 1), d.number(-1, 1)], "r": d.unit_quat()}
+              if mode == "arcball_on_object" else eye)
     p0 = _pixel(d, vp)
     p1 = [p0[0] + d.integer(-40, 40), p0[1] + d.integer(-40, 40)]
     return {"viewport": vp, "eye": eye, "target": target, "mode": mode,
@@ -86,7 +86,6 @@ def _arcball(d: gen.Draws) -> dict:
 
 def _slerp_no_cn(i):  # the long way: pow(q1 q0^-1, a) q0 without cn
     return list(Q._mul(Q._pow(Q._mul(i["q1"], Q._conj(i["q0"])), i["alpha"], "t", Q.PY), i["q0"]))
-
 
 
 SUITES: dict[str, Suite] = {s.name: s for s in [
