@@ -10,6 +10,7 @@ systems' result files.
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Literal, Optional
 
 from fastapi import APIRouter, HTTPException, Query
@@ -127,22 +128,13 @@ def cases(suite: Suite, seed: int, n: int) -> list[dict]:
     return [suite.case(seed, i) for i in range(n)]
 
 
-def _schema(annotation) -> dict:
-    return TypeAdapter(annotation).json_schema()
-
-
-_SUITES_REPLY = None
-
-
+@functools.cache  # built on the first request, then reused: the suites are fixed at import
 def suites_reply() -> dict:
-    global _SUITES_REPLY
-    if _SUITES_REPLY is None:
-        _SUITES_REPLY = {"suites": [
-            {"name": s.name, "endpoint": s.endpoint, "description": s.description,
-             "input_schema": OPS[s.op].body.model_json_schema(),
-             "output_schema": _schema(OPS[s.op].reply.model_fields["result"].annotation)}
-            for s in SUITES.values()]}
-    return _SUITES_REPLY
+    return {"suites": [
+        {"name": s.name, "endpoint": s.endpoint, "description": s.description,
+         "input_schema": OPS[s.op].body.model_json_schema(),
+         "output_schema": TypeAdapter(OPS[s.op].reply.model_fields["result"].annotation).json_schema()}
+        for s in SUITES.values()]}
 
 
 _SUITES_EXAMPLE = {"suites": [{"name": "slerp", "endpoint": "/quat/slerp", "description": SUITES["slerp"].description,
