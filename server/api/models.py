@@ -54,6 +54,11 @@ class Viewport(BaseModel):
     height: Pixels
 
 
+# Rotations the worked examples of several routers use.
+R30X = [0.9659258262890683, 0.25881904510252074, 0.0, 0.0]  # makeXRotation(30)
+R90Y = [0.7071067811865476, 0.0, 0.7071067811865476, 0.0]  # makeYRotation(90)
+
+
 def ex(*examples: dict) -> ConfigDict:
     """A model config carrying worked request examples for the OpenAPI document."""
     return ConfigDict(extra="ignore", json_schema_extra={"examples": list(examples)})

@@ -12,12 +12,11 @@ from quat_core import interpolation as I
 from quat_core import motion as M
 
 from ._ops import operation
-from .models import (Body, MatrixOut, Num, Out, Pixel, Pixel2Out, Quat, QuatOut, Rbt, RbtOut, Vec3, Vec3Out,
+from .models import (R90Y, Body, MatrixOut, Num, Out, Pixel, Pixel2Out, Quat, QuatOut, Rbt, RbtOut, Vec3, Vec3Out,
                      Viewport, ex, rbt_out)
 
 router = APIRouter(tags=["interpolation and motion"])
 
-_R90Y = [0.7071067811865476, 0.0, 0.7071067811865476, 0.0]
 _EYE = {"t": [0, 0.25, 4], "r": [1, 0, 0, 0]}
 _CUBE = {"t": [-1, 0, 0], "r": [1, 0, 0, 0]}
 
@@ -25,7 +24,7 @@ _CUBE = {"t": [-1, 0, 0], "r": [1, 0, 0, 0]}
 # ---------------------------------------------------------------- /interpolate
 
 class InterpolateBody(Body):
-    model_config = ex({"r0": [1, 0, 0, 0], "r1": _R90Y, "alpha": 0.5, "method": "matrix_lerp"})
+    model_config = ex({"r0": [1, 0, 0, 0], "r1": R90Y, "alpha": 0.5, "method": "matrix_lerp"})
     r0: Quat = Field(description="unit quaternion at alpha = 0")
     r1: Quat = Field(description="unit quaternion at alpha = 1")
     alpha: Num

@@ -10,13 +10,10 @@ from pydantic import Field
 from quat_core import quat as Q
 
 from ._ops import operation
-from .models import (AxisAngleReply, Body, Cvec4, Cvec4Reply, Matrix, MatrixReply, Num, NumberReply, Quat,
-                     QuatReply, Vec3, ex)
+from .models import (R30X, R90Y, AxisAngleReply, Body, Cvec4, Cvec4Reply, Matrix, MatrixReply, Num, NumberReply,
+                     Quat, QuatReply, Vec3, ex)
 
 router = APIRouter(prefix="/quat", tags=["quaternions"])
-
-R30X = [0.9659258262890683, 0.25881904510252074, 0.0, 0.0]  # makeXRotation(30)
-R90Y = [0.7071067811865476, 0.0, 0.7071067811865476, 0.0]  # makeYRotation(90)
 
 
 class Two(Body):

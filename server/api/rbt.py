@@ -8,14 +8,13 @@ from pydantic import Field
 from quat_core import rbt as R
 
 from ._ops import operation
-from .models import Body, Cvec4, Cvec4Reply, Matrix, MatrixReply, Num, Rbt, RbtReply, ex, rbt_out
+from .models import R30X, R90Y, Body, Cvec4, Cvec4Reply, Matrix, MatrixReply, Num, Rbt, RbtReply, ex, rbt_out
 
 router = APIRouter(prefix="/rbt", tags=["rigid body transforms"])
 
-_R90Y = [0.7071067811865476, 0.0, 0.7071067811865476, 0.0]
-_A = {"t": [1, 2, 3], "r": _R90Y}
+_A = {"t": [1, 2, 3], "r": R90Y}
 _B = {"t": [0, 0, -1], "r": [1, 0, 0, 0]}
-_C = {"t": [0, 1, 0], "r": [0.9659258262890683, 0.25881904510252074, 0.0, 0.0]}
+_C = {"t": [0, 1, 0], "r": R30X}
 
 
 class Two(Body):
@@ -47,7 +46,7 @@ class MixedFrame(Body):
 
 
 class DoMToOWrtA(Body):
-    model_config = ex({"m": {"t": [0, 0, 0], "r": _R90Y}, "o": _A, "a": {"t": [1, 2, 3], "r": [1, 0, 0, 0]}})
+    model_config = ex({"m": {"t": [0, 0, 0], "r": R90Y}, "o": _A, "a": {"t": [1, 2, 3], "r": [1, 0, 0, 0]}})
     m: Rbt = Field(description="the motion M, expressed in A")
     o: Rbt = Field(description="the frame O to move")
     a: Rbt = Field(description="the auxiliary frame A")
