@@ -170,7 +170,7 @@ def _scene_frame(state, width, height, arcball_scale) -> Frame:
             radius = S.arcball_radius(state, width, height, fovy)
         else:
             radius = float(arcball_scale) * screen_radius(width, height)
-        model = np.array(rbt.to_matrix(rbt.RigTForm(tuple(center), Q.IDENTITY)), dtype=float) @ _scale(radius)
+        model = _matrix(rbt.RigTForm(tuple(center), Q.IDENTITY)) @ _scale(radius)
         draws.append(_draw("sphere", eye_inv, model, ARCBALL_COLOUR, "solid"))
     view = View((0, 0, width, height), projection, _eye_lights(eye_inv, S.LIGHTS), _drawable(*draws))
     return Frame(width, height, (view,))
