@@ -141,13 +141,16 @@ def state_from_dict(d) -> SceneState:
     )
 
 
+def rbt_to_dict(a: R.RigTForm) -> dict:
+    """An RBT as the contract's JSON object ``{"t": [x, y, z], "r": [w, x, y, z]}`` (plain floats)."""
+    return {"t": [float(c) for c in a.t], "r": [float(c) for c in a.r]}
+
+
 def state_to_dict(s: SceneState) -> dict:
     """The contract's JSON state object (plain lists, floats and strings)."""
-    def rbt(a):
-        return {"t": [float(c) for c in a.t], "r": [float(c) for c in a.r]}
-
-    return {"version": s.version, "sky": rbt(s.sky), "cube1": rbt(s.cube1), "cube2": rbt(s.cube2),
-            "eye": s.eye, "object": s.object, "sky_frame": s.sky_frame, "arcball": bool(s.arcball)}
+    return {"version": s.version, "sky": rbt_to_dict(s.sky), "cube1": rbt_to_dict(s.cube1),
+            "cube2": rbt_to_dict(s.cube2), "eye": s.eye, "object": s.object, "sky_frame": s.sky_frame,
+            "arcball": bool(s.arcball)}
 
 
 # ---------------------------------------------------------------- modes

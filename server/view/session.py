@@ -172,13 +172,9 @@ class ViewSession:
         aux = MODES[mode].aux(obj, eye) if mode is not None else None
         modelview = rbt.to_matrix(rbt.multiply(rbt.inverse(eye), obj))
         return {
-            "object": {"name": s.object, "rbt": _rbt_json(obj)},
-            "eye": {"name": s.eye, "rbt": _rbt_json(eye)},
-            "a": None if aux is None else _rbt_json(aux),
+            "object": {"name": s.object, "rbt": scene.rbt_to_dict(obj)},
+            "eye": {"name": s.eye, "rbt": scene.rbt_to_dict(eye)},
+            "a": None if aux is None else scene.rbt_to_dict(aux),
             "drag_mode": mode,
             "modelview": [[float(c) for c in row] for row in modelview],
         }
-
-
-def _rbt_json(a) -> dict:
-    return {"t": [float(c) for c in a.t], "r": [float(c) for c in a.r]}
