@@ -42,6 +42,11 @@ def from_scipy(r: Rotation) -> np.ndarray:
     return np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
 
 
+def close(a, b, tol=1e-9) -> bool:
+    """a = b component-wise, within tol absolute and relative."""
+    return bool(np.allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float), atol=tol, rtol=tol))
+
+
 def same_rotation(p, q, tol=1e-9) -> bool:
     """p = q or p = -q, component-wise within tol."""
     p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)

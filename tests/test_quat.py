@@ -17,15 +17,11 @@ from quat_core import quat as Q
 from quat_core.errors import (NonFiniteError, NotRotationError, NotUnitError, OutOfRangeError,
                               ShapeError, UndefinedAxisError, ZeroNormError)
 
-from .quat_strategies import (alpha, angle_between, angle_deg, cvec4, from_scipy, quats,
+from .quat_strategies import (alpha, angle_between, angle_deg, close, cvec4, from_scipy, quats,
                               same_rotation, to_scipy, unit_alpha, units, vec3)
 
 # deadline=None: a loaded CI machine must not turn a slow example into a failure.
 FAST = settings(max_examples=150, deadline=None)
-
-
-def close(a, b, tol=1e-9):
-    return np.allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float), atol=tol, rtol=tol)
 
 
 # ---------------------------------------------------------------- algebra
