@@ -12,3 +12,5 @@ def test_docs_page_renders_every_endpoint_from_vendored_swagger(page, live_serve
     for path in ("/api/v1/rbt/do_m_to_o_wrt_a", "/api/v1/motion", "/api/v1/batch", "/api/v1/grade/suites"):
         assert page.locator(f'[data-path="{path}"]').count() >= 1, path
     assert all(u.startswith(live_server.url) for u in requests), "a request left the server (CDN?)"
+    page.click(".quatlab-nav >> text=Lessons")
+    page.wait_for_url("**/lessons/")
