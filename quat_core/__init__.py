@@ -9,6 +9,10 @@ Modules, one per idea of the chapter:
 * ``euler``         XYZ Euler angles, and their (bad) interpolation
 * ``interpolation`` the chapter's comparison: matrix lerp, Euler, slerp, lerp, and
                     frame changes to test invariance
+* ``projection``    the course's perspective projection, and eye space <-> pixels
+* ``arcball``       a mouse drag as a rotation on a ball around a centre
+* ``motion``        the motion callback: a drag moves a frame (arcball or ego, A M A^-1 O)
+* ``scene``         "Hello World 3D": ground, two cubes, a sky camera, as one JSON state
 * ``errors``        one exception per kind of bad input, each with the API's 422 ``type``
 
 Every function takes single values as lists/tuples (and returns tuples, on a
