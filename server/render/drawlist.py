@@ -28,6 +28,8 @@ from quat_core.errors import OutOfRangeError
 from quat_core.interpolation import interpolate
 from quat_core.projection import course_fovy, make_projection
 
+#: The smallest image side drawn: POST /render refuses less (422), the live view never asks for less.
+MIN_SIDE = 16
 #: The sky behind everything (the course's clear colour, 128/200/255).
 CLEAR_COLOUR = (128 / 255, 200 / 255, 255 / 255)
 #: The ground's colour (the course's 0.1, 0.95, 0.1).

@@ -22,13 +22,12 @@ from quat_core.interpolation import METHODS
 
 from ..api.models import Num
 from ..api.scene import State  # the API's scene-state model: /render refuses a bad state as /scene/drag does
+from .drawlist import MIN_SIDE
 from .encode import MEDIA_TYPES
 from .service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
 
 router = APIRouter(tags=["rendering"])
 
-#: The smallest image side (smaller: 422).
-MIN_SIDE = 16
 #: Most panels in one interpolation image.
 MAX_PANELS = 8
 

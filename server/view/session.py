@@ -24,12 +24,11 @@ from quat_core import scene
 from quat_core.errors import QuatError
 from quat_core.motion import MODES
 
+from ..render.drawlist import MIN_SIDE  # the smallest side drawn, as POST /render
 from .protocol import Message, ProtocolError
 
 #: The viewport a connection starts with, until the page sends its own.
 DEFAULT_VIEWPORT = (640, 480, 1.0)
-#: Smallest rendered side (the renderer's minimum, as POST /render).
-MIN_SIDE = 16
 
 
 @dataclass(frozen=True)
