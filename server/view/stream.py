@@ -202,7 +202,7 @@ class ViewStream:
                 data = await self.renderer.render(state, width, height, fmt=fmt, quality=JPEG_QUALITY,
                                                   msaa=still, client=self.client_key)
             except RenderUnavailable as e:
-                install = f" (install: {e.install})" if getattr(e, "install", None) else ""
+                install = f" (install: {e.install})" if e.install else ""
                 reply["render_error"] = {"type": "render_unavailable", "msg": f"{e.reason}{install}"}
                 if still:
                     self.shown, self.still_due = snapshot, None  # no point retrying
