@@ -17,24 +17,24 @@ _B = {"t": [0, 0, -1], "r": [1, 0, 0, 0]}
 _C = {"t": [0, 1, 0], "r": R30X}
 
 
-class Two(Body):
+class RbtPair(Body):
     model_config = ex({"a": _A, "b": _B})
     a: Rbt
     b: Rbt
 
 
-class One(Body):
+class RbtOne(Body):
     model_config = ex({"a": _A})
     a: Rbt
 
 
-class ApplyBody(Body):
+class RbtApplyBody(Body):
     model_config = ex({"a": _A, "v": [1, 0, 0, 1]})
     a: Rbt
     v: Cvec4
 
 
-class FromMatrix(Body):
+class RbtFromMatrix(Body):
     model_config = ex({"matrix": [[0, 0, 1, 1], [0, 1, 0, 2], [-1, 0, 0, 3], [0, 0, 0, 1]]})
     matrix: Matrix = Field(description="rigid 4x4 matrix, bottom row [0, 0, 0, 1]")
 
@@ -68,32 +68,32 @@ class CatmullRom(Body):
     alpha: Num = Field(description="position on the segment k1 -> k2, 0 to 1")
 
 
-@operation(router, "/multiply", Two, RbtReply, summary="product (t1 + r1 t2, r1 r2)")
-def multiply(body: Two) -> dict:
+@operation(router, "/multiply", RbtPair, RbtReply, summary="product (t1 + r1 t2, r1 r2)")
+def multiply(body: RbtPair) -> dict:
     """``(t1, r1)(t2, r2) = (t1 + r1 t2, r1 r2)``: first b, then a."""
     return {"result": rbt_out(R.multiply(body.a.pair(), body.b.pair()))}
 
 
-@operation(router, "/inverse", One, RbtReply, summary="inverse (−r⁻¹t, r⁻¹)")
-def inverse(body: One) -> dict:
+@operation(router, "/inverse", RbtOne, RbtReply, summary="inverse (−r⁻¹t, r⁻¹)")
+def inverse(body: RbtOne) -> dict:
     """``(t, r)⁻¹ = (−r⁻¹ t, r⁻¹)``."""
     return {"result": rbt_out(R.inverse(body.a.pair()))}
 
 
-@operation(router, "/apply", ApplyBody, Cvec4Reply, summary="(t, r)[c, w] = [r c + w t, w]")
-def apply(body: ApplyBody) -> dict:
+@operation(router, "/apply", RbtApplyBody, Cvec4Reply, summary="(t, r)[c, w] = [r c + w t, w]")
+def apply(body: RbtApplyBody) -> dict:
     """``(t, r) [c, w] = [r c + w t, w]``: a point (w = 1) turns and moves, a vector (w = 0) only turns."""
     return {"result": R.apply(body.a.pair(), body.v)}
 
 
-@operation(router, "/to_matrix", One, MatrixReply, summary="4×4 matrix T(t)·R(r)")
-def to_matrix(body: One) -> dict:
+@operation(router, "/to_matrix", RbtOne, MatrixReply, summary="4×4 matrix T(t)·R(r)")
+def to_matrix(body: RbtOne) -> dict:
     """The 4×4 matrix ``T(t) R(r)``, row-major, translation in column 3."""
     return {"result": R.to_matrix(body.a.pair())}
 
 
-@operation(router, "/from_matrix", FromMatrix, RbtReply, summary="RBT of a rigid 4×4 matrix")
-def from_matrix(body: FromMatrix) -> dict:
+@operation(router, "/from_matrix", RbtFromMatrix, RbtReply, summary="RBT of a rigid 4×4 matrix")
+def from_matrix(body: RbtFromMatrix) -> dict:
     """``t`` from column 3, ``r`` as ``/quat/from_matrix`` gives it (``w ≥ 0``)."""
     return {"result": rbt_out(R.from_matrix(body.matrix))}
 
