@@ -9,7 +9,7 @@ PORT   ?= 8000
 # pytest-xdist workers; CI machines here have 2 cores.
 JOBS   ?= 2
 
-.PHONY: serve test install bench golden clean
+.PHONY: serve test install bench bench-reliability golden clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "QuatLab needs Python >= 3.10")'
@@ -31,11 +31,15 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	@scripts/setup.sh egl chromium
-	$(BIN)/python -m pip install -q -e '.[bench]'
 	$(BIN)/python bench/core.py
 	$(BIN)/python bench/api.py
 	$(BIN)/python bench/render.py
 	$(BIN)/python bench/view.py
+
+# Load, soak, faults and scale-out (about 8 minutes; see docs/reliability.md).
+bench-reliability: $(STAMP)
+	@scripts/setup.sh egl
+	$(BIN)/python bench/reliability.py
 
 # Regenerate the golden images of the renderer tests (see tests/golden/README.md).
 golden: $(STAMP)
