@@ -48,7 +48,6 @@ import json
 import math
 import multiprocessing
 import os
-import platform
 import random
 import shutil
 import signal
@@ -64,6 +63,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from bench._common import free_port, machine, percentile  # noqa: E402
+
 VIEW = "/api/v1/view"
 RATE_HZ = 60  # a browser's pointermove rate
 FURIOUS_HZ = 600  # a client dragging as fast as it may (the default limit is 1000/s)
@@ -71,34 +72,6 @@ MULTIPLY = {"a": [0.5, 0.5, 0.5, 0.5], "b": [0.0, 1.0, 0.0, 0.0]}
 
 
 # ---------------------------------------------------------------- small helpers
-
-def machine() -> str:
-    cpu = platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{cpu}, {os.cpu_count()} CPUs, {platform.system()} {platform.release()}, "
-            f"Python {platform.python_version()}, load {' '.join('%.2f' % v for v in os.getloadavg())}")
-
-
-def pct(values, p):
-    if not values:
-        return float("nan")
-    values = sorted(values)
-    k = (len(values) - 1) * p / 100
-    lo, hi = math.floor(k), math.ceil(k)
-    return values[lo] + (values[hi] - values[lo]) * (k - lo)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
 
 def rss_kib(pid: int) -> int:
     """Resident memory of a process in KiB (VmRSS)."""
@@ -416,12 +389,12 @@ def part_load(args) -> dict:
         "frames_per_s_per_client_max": max(frames), "furious_frames_per_s": furious.frames / seconds,
         "lowest_client_share": min(frames) / share if share else 0.0,
         "furious_share": (furious.frames / seconds) / share if share else 0.0,
-        "drag_to_frame_ms_median": pct(lat, 50), "drag_to_frame_ms_p99": pct(lat, 99),
+        "drag_to_frame_ms_median": percentile(lat, 50), "drag_to_frame_ms_p99": percentile(lat, 99),
         "render_busy_replies": sum(len(v.render_errors) for v in views + [furious]),
         "view_errors": len(view_errors), "api_requests": len(latencies),
         "api_requests_per_s": len(latencies) / seconds,
-        "api_ms_p50": pct(latencies, 50), "api_ms_p99": pct(latencies, 99), "api_ms_max": max(latencies or [0]),
-        "api_alone_ms_p50": pct(baseline, 50), "api_alone_ms_p99": pct(baseline, 99),
+        "api_ms_p50": percentile(latencies, 50), "api_ms_p99": percentile(latencies, 99), "api_ms_max": max(latencies or [0]),
+        "api_alone_ms_p50": percentile(baseline, 50), "api_alone_ms_p99": percentile(baseline, 99),
         "api_errors": len(api_errors),
     }
     out["pass"] = (not view_errors and not api_errors and out["lowest_client_share"] >= 0.5
@@ -880,7 +853,7 @@ def part_capacity(args) -> dict:
             fps = [v.frames / seconds for v in views]
             lat = [x for v in views for x in v.latencies]
             step = {"viewers": n, "fps_median": statistics.median(fps), "fps_min": min(fps),
-                    "latency_ms_p95": pct(lat, 95), "errors": sum(len(v.errors) for v in views)}
+                    "latency_ms_p95": percentile(lat, 95), "errors": sum(len(v.errors) for v in views)}
             out["steps"].append(step)
             print("  capacity: %(viewers)3d dragging viewers: median %(fps_median).1f fps, min %(fps_min).1f fps, "
                   "p95 drag-to-frame %(latency_ms_p95).0f ms, %(errors)d errors" % step)

@@ -303,7 +303,7 @@ def main(argv=None) -> int:
             print(f"  frames per input event: {r['frames_per_event']:.2f} ({r['frames']} frames, {r['events']} events"
                   f" from {r['mouse_moves']} mouse moves)   (target: >= 0.9)")
             st = r["still_ms"]
-            print(f"  still after release: " + ", ".join(f"{s:.0f}" for s in st) + " ms"
+            print("  still after release: " + ", ".join(f"{s:.0f}" for s in st) + " ms"
                   f" (median {percentile(st, 50):.0f}, max {max(st, default=float('nan')):.0f})   (target: <= 50 ms)")
             if r["console_problems"]:
                 print("  console problems:", r["console_problems"])

@@ -10,11 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quat_core import arcball as B
-from quat_core import projection as P
 from quat_core import quat as Q
 from quat_core import rbt as R
 from quat_core.errors import NotUnitError, ZeroNormError
-from tests.quat_strategies import angle_between, same_rotation, to_scipy, units
+from tests.quat_strategies import angle_between, same_rotation, to_scipy
 
 pixel = st.floats(-2000.0, 2000.0, allow_nan=False)
 pixels = st.tuples(pixel, pixel)
