@@ -236,7 +236,8 @@ def matrix_cells(value, name: str, xp, sizes=(3, 4)) -> tuple:
         except TypeError:
             raise ShapeError(f"{name} must be a 3x3 or 4x4 list of rows") from None
         if n not in sizes:
-            raise ShapeError(f"{name} must be 3x3 or 4x4, got {n} rows")
+            allowed = " or ".join(f"{k}x{k}" for k in sizes)
+            raise ShapeError(f"{name} must be {allowed}, got {n} rows")
         return tuple(_single(row, n, f"{name} row {i}") for i, row in enumerate(value)), n
     arr, n = matrix_array(value, name, sizes)
     return tuple(tuple(arr[..., i, j] for j in range(n)) for i in range(n)), n

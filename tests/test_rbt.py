@@ -220,3 +220,9 @@ def test_errors():
         B.from_matrix([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [1, 0, 0, 1]])
     with pytest.raises(ShapeError):
         B.from_matrix([[1, 0, 0], [0, 1, 0], [0, 0, 1]])
+
+
+def test_from_matrix_says_an_rbt_needs_a_4x4():
+    """A 3x3 has no translation: the message must not offer 3x3 as an option."""
+    with pytest.raises(ShapeError, match=r"must be 4x4, got 3 rows"):
+        B.from_matrix([[1, 0, 0], [0, 1, 0], [0, 0, 1]])
