@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import platform
+import struct
 import socket
 import subprocess
 import time
@@ -74,3 +75,18 @@ def wait_listening(proc: subprocess.Popen, port: int, timeout: float = 30) -> No
             proc.wait()
             raise SystemExit(f"the server did not start in {timeout:g} s")
         time.sleep(0.05)
+
+
+def ws_frame(opcode: int, payload: bytes) -> bytes:
+    """One final, masked WebSocket frame as a client sends it (RFC 6455 section 5.2),
+    built by hand so tests and benchmarks can also send what no library would."""
+    n = len(payload)
+    head = bytes([0x80 | opcode])
+    if n < 126:
+        head += bytes([0x80 | n])
+    elif n < 65536:
+        head += bytes([0x80 | 126]) + struct.pack("!H", n)
+    else:
+        head += bytes([0x80 | 127]) + struct.pack("!Q", n)
+    mask = os.urandom(4)
+    return head + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload))

@@ -63,7 +63,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from bench._common import free_port, machine, percentile  # noqa: E402
+from bench._common import free_port, machine, percentile, ws_frame  # noqa: E402
 
 VIEW = "/api/v1/view"
 RATE_HZ = 60  # a browser's pointermove rate
@@ -542,18 +542,6 @@ class RawWebSocket:
             raise RuntimeError(f"handshake refused: {head[:80]!r}")
         return self
 
-    def frame(self, opcode: int, payload: bytes, fin=True, declared: int | None = None) -> bytes:
-        n = len(payload) if declared is None else declared
-        head = bytes([(0x80 if fin else 0) | opcode])
-        if n < 126:
-            head += bytes([0x80 | n])
-        elif n < 65536:
-            head += bytes([0x80 | 126]) + struct.pack("!H", n)
-        else:
-            head += bytes([0x80 | 127]) + struct.pack("!Q", n)
-        mask = os.urandom(4)
-        return head + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
-
     async def read(self) -> tuple[int, bytes]:
         b0, b1 = await self.reader.readexactly(2)
         n = b1 & 0x7F
@@ -651,7 +639,7 @@ def part_faults(args) -> dict:
             vanished = 0
             for i in range(100):
                 raw = await RawWebSocket(srv.port).open()
-                raw.writer.write(raw.frame(1, json.dumps({"type": "drag", "button": "left", "from": [10, 10],
+                raw.writer.write(ws_frame(1, json.dumps({"type": "drag", "button": "left", "from": [10, 10],
                                                           "to": [40 + i, 30]}).encode()))
                 await raw.writer.drain()
                 await asyncio.sleep(0.002 * (i % 10))  # some before the frame, some during
@@ -662,7 +650,7 @@ def part_faults(args) -> dict:
             # 4. half a message, then gone
             for _ in range(20):
                 raw = await RawWebSocket(srv.port).open()
-                whole = raw.frame(1, b'{"type": "key", "key": "v"}' + b" " * 1000)
+                whole = ws_frame(1, b'{"type": "key", "key": "v"}' + b" " * 1000)
                 raw.writer.write(whole[: len(whole) // 3])
                 await raw.writer.drain()
                 raw.abort()
@@ -675,7 +663,7 @@ def part_faults(args) -> dict:
                 stuck.append(raw)
             for k in range(int(phase_len * RATE_HZ)):
                 for j, raw in enumerate(stuck):
-                    raw.writer.write(raw.frame(1, json.dumps({"type": "drag", "button": "left",
+                    raw.writer.write(ws_frame(1, json.dumps({"type": "drag", "button": "left",
                                                               "from": [100, 100], "to": [100 + k % 50, 90 + j]}).encode()))
                 await asyncio.sleep(1 / RATE_HZ)
             for raw in stuck:
@@ -694,7 +682,7 @@ def part_faults(args) -> dict:
             for _ in range(10 if args.quick else 30):
                 for name, opcode, payload in cases:
                     raw = await RawWebSocket(srv.port).open()
-                    raw.writer.write(raw.frame(opcode, payload))
+                    raw.writer.write(ws_frame(opcode, payload))
                     try:
                         answer = await raw.answer()
                     except (asyncio.TimeoutError, asyncio.IncompleteReadError) as e:

@@ -36,6 +36,7 @@ from hypothesis import HealthCheck, given, settings as hyp_settings, strategies 
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
+from bench._common import ws_frame
 from quat_core import scene
 from server.settings import Settings
 
@@ -66,21 +67,8 @@ class RawWS:
         head, _, self.buf = self.buf.partition(b"\r\n\r\n")
         assert b" 101 " in head.split(b"\r\n")[0], head[:100]
 
-    @staticmethod
-    def frame(opcode: int, payload: bytes) -> bytes:
-        n = len(payload)
-        head = bytes([0x80 | opcode])
-        if n < 126:
-            head += bytes([0x80 | n])
-        elif n < 65536:
-            head += bytes([0x80 | 126]) + struct.pack("!H", n)
-        else:
-            head += bytes([0x80 | 127]) + struct.pack("!Q", n)
-        mask = os.urandom(4)
-        return head + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
-
     def send(self, opcode: int, payload: bytes) -> None:
-        self.sock.sendall(self.frame(opcode, payload))
+        self.sock.sendall(ws_frame(opcode, payload))
 
     def _exactly(self, n: int) -> bytes:
         while len(self.buf) < n:
@@ -298,7 +286,7 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
                 ws.close()  # RST: no close frame
             for _ in range(10):  # half a message, then gone
                 ws = RawWS(srv.port)
-                whole = RawWS.frame(1, b'{"type": "key", "key": "v"}' + b" " * 500)
+                whole = ws_frame(1, b'{"type": "key", "key": "v"}' + b" " * 500)
                 ws.sock.sendall(whole[: len(whole) // 2])
                 ws.close()
             stuck = [RawWS(srv.port) for _ in range(3)]  # drag, never read
