@@ -1,9 +1,18 @@
-"""GET /docs: Swagger UI from static/vendor (FastAPI's default loads it from a CDN).
+"""GET /docs: Swagger UI from static/vendor (FastAPI's default loads it from a CDN);
+/openapi.json with the request schemas of the operations.
 
 The page has no inline script, so it passes the Content-Security-Policy.
+
+The operations' routes read their bodies themselves (``server/api/pipeline.py``:
+one validation, in the pipeline), so FastAPI does not know their request models;
+:func:`install` adds them to the document's components, where each route's
+``requestBody`` refers to them.
 """
 
 from fastapi import FastAPI
+from pydantic.json_schema import models_json_schema
+
+from .api._ops import ROUTES
 from fastapi.responses import HTMLResponse
 
 _PAGE = """<!doctype html>
@@ -27,6 +36,20 @@ _PAGE = """<!doctype html>
 
 
 def install(app: FastAPI) -> None:
+    make_document = app.openapi
+
+    _, defs = models_json_schema([(op.body, "validation") for op in ROUTES.values()],
+                                 ref_template="#/components/schemas/{model}")
+
+    def openapi() -> dict:
+        doc = make_document()  # FastAPI's, cached until a route is added
+        schemas = doc.setdefault("components", {}).setdefault("schemas", {})
+        for name, schema in defs.get("$defs", {}).items():
+            schemas.setdefault(name, schema)
+        return doc
+
+    app.openapi = openapi
+
     @app.get("/docs", include_in_schema=False)
     def docs() -> HTMLResponse:
         return HTMLResponse(_PAGE)

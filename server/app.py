@@ -8,6 +8,7 @@ from fastapi import FastAPI
 
 from . import __version__, api_docs, errors, middleware, security, static
 from .api import router as api_router
+from .pool import WorkPool
 from .render.routes import router as render_router
 from .render.service import RenderService
 from .settings import Settings
@@ -19,10 +20,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # The GL context starts lazily on the first render, on its own thread, so
     # an app used only for math (or without EGL) never touches GL.
     renderer = RenderService(settings)
+    # Worker processes for heavy requests, started on the first one (server/pool.py).
+    pool = WorkPool(settings.work_processes, settings.work_queue, settings.work_per_address)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         yield
+        pool.close()
         await renderer.close()
 
     app = FastAPI(
@@ -38,6 +42,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.state.renderer = renderer
+    app.state.pool = pool
 
     errors.install(app)
     middleware.install(app, settings)

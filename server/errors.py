@@ -26,7 +26,6 @@ from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
-from starlette.routing import Match, Mount
 
 from quat_core.errors import QuatError
 
@@ -80,47 +79,121 @@ def domain_detail(exc: QuatError, loc=("body",)) -> dict:
     return {"loc": list(loc), "msg": str(exc), "type": exc.type}
 
 
+#: The ``type`` of the one detail entry of an error reply that has no more specific one.
+STATUS_TYPES = {400: "bad_request", 404: "not_found", 405: "method_not_allowed", 413: "too_large",
+                422: "value_error", 429: "too_many_requests", 503: "unavailable"}
+
+
+class Refused(Exception):
+    """A request answered with an error: ``status``, the contract's ``detail`` list, headers.
+
+    Raised anywhere below a route (the pipeline, the worker pool, a handler); it
+    becomes its reply here, in one shape: ``{"detail": [{"loc", "msg", "type"}]}``."""
+
+    def __init__(self, status: int, detail: list[dict], headers: dict | None = None):
+        super().__init__(detail[0]["msg"] if detail else str(status))
+        self.status, self.detail, self.headers = status, detail, headers
+
+    @classmethod
+    def one(cls, status: int, msg: str, type_: str | None = None, loc=(), headers=None) -> "Refused":
+        return cls(status, [{"loc": list(loc), "msg": msg, "type": type_ or STATUS_TYPES.get(status, "error")}],
+                   headers)
+
+    @classmethod
+    def domain(cls, exc: QuatError, loc=("body",)) -> "Refused":
+        return cls(422, [domain_detail(exc, loc)])
+
+    def body(self) -> bytes:
+        return json.dumps({"detail": self.detail}, separators=(",", ":")).encode()
+
+    def response(self) -> JSONResponse:
+        return JSONResponse({"detail": self.detail}, status_code=self.status, headers=self.headers)
+
+
+def log_client_error(request_or_scope, status: int, detail) -> None:
+    """A client's error is one log line (never a traceback): status, method, path, what."""
+    scope = getattr(request_or_scope, "scope", request_or_scope)
+    what = detail[0].get("type", "") + ": " + str(detail[0].get("msg", ""))[:160] if detail else ""
+    log.info("%d %s %s %s", status, scope.get("method", "?"), scope.get("path", "?"), what)
+
+
+def error_reply(scope, refused: Refused) -> JSONResponse:
+    log_client_error(scope, refused.status, refused.detail)
+    return refused.response()
+
+
 def unprocessable(detail: list[dict]) -> JSONResponse:
     return JSONResponse({"detail": detail}, status_code=422)
 
 
 async def _on_validation(request: Request, exc: RequestValidationError):
-    return unprocessable(validation_detail(exc.errors()))
+    return error_reply(request, Refused(422, validation_detail(exc.errors())))
 
 
 async def _on_domain(request: Request, exc: QuatError):
-    return unprocessable([domain_detail(exc)])
+    return error_reply(request, Refused.domain(exc))
 
 
-def _api_route_exists(request: Request) -> bool:
-    """Whether some API route has this path (for another method)."""
-    return any(not isinstance(r, Mount) and r.matches(request.scope)[0] != Match.NONE
-               for r in request.app.router.routes)
+async def _on_refused(request: Request, exc: Refused):
+    return error_reply(request, exc)
 
 
 async def _on_http(request: Request, exc: StarletteHTTPException):
-    # The pages' catch-all mount answers any non-GET with 405; under /api/ a path
-    # that no route has is unknown (404), not a known path with the wrong method.
-    if exc.status_code == 405 and request.url.path.startswith("/api/") and not _api_route_exists(request):
-        return JSONResponse({"detail": "Not Found"}, status_code=404)
     # FastAPI answers 400 when it cannot even parse the body (e.g. JSON nested thousands
     # deep); like every other bad input, that is a 422.
     if exc.status_code == 400 and request.url.path.startswith("/api/"):
-        return unprocessable([{"loc": ["body"], "msg": f"the body could not be parsed as JSON ({exc.detail})",
-                               "type": "json_invalid"}])
-    return await http_exception_handler(request, exc)
+        return error_reply(request, Refused.one(422, f"the body could not be parsed as JSON ({exc.detail})",
+                                                "json_invalid", ("body",)))
+    if isinstance(exc.detail, list):
+        detail = exc.detail
+    else:
+        loc = ("path",) if exc.status_code == 404 else ()
+        detail = Refused.one(exc.status_code, str(exc.detail), loc=loc).detail
+    return error_reply(request, Refused(exc.status_code, detail, exc.headers))
 
 
-async def _on_unexpected(request: Request, exc: Exception):
-    log.exception("unexpected error on %s %s", request.method, request.url.path)
-    return JSONResponse({"detail": [{"loc": [], "msg": "internal error: this is a bug in QuatLab, "
-                                     "please report it with the request that caused it",
-                                     "type": "internal"}]}, status_code=500)
+def internal_error_body() -> bytes:
+    return json.dumps({"detail": [{"loc": [], "msg": "internal error: this is a bug in QuatLab, please report "
+                                   "it with the request that caused it", "type": "internal"}]}).encode()
+
+
+class CatchAll:
+    """ASGI middleware, innermost: an exception no handler took becomes the JSON 500
+    (one traceback in the log: it is a bug), inside the security headers.
+
+    Starlette's own handler for ``Exception`` answers from its outermost layer, outside
+    every middleware, so its 500 would lack the headers."""
+
+    def __init__(self, app):
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        started = False
+
+        async def tracking_send(message):
+            nonlocal started
+            started = started or message["type"] == "http.response.start"
+            await send(message)
+
+        try:
+            await self.app(scope, receive, tracking_send)
+        except Exception:  # noqa: BLE001 - the last line of defence
+            log.exception("unexpected error on %s %s", scope.get("method"), scope.get("path"))
+            if started:
+                return  # too late for a reply: the connection ends
+            body = internal_error_body()
+            await send({"type": "http.response.start", "status": 500,
+                        "headers": [(b"content-type", b"application/json"),
+                                    (b"content-length", str(len(body)).encode())]})
+            await send({"type": "http.response.body", "body": body})
 
 
 def install(app: FastAPI) -> None:
-    """Register the handlers: schema errors, quat_core errors, HTTP errors and the catch-all."""
+    """Register the handlers (schema, quat_core, Refused, HTTP errors) and the catch-all."""
     app.add_exception_handler(RequestValidationError, _on_validation)
     app.add_exception_handler(QuatError, _on_domain)
+    app.add_exception_handler(Refused, _on_refused)
     app.add_exception_handler(StarletteHTTPException, _on_http)
-    app.add_exception_handler(Exception, _on_unexpected)
+    app.add_middleware(CatchAll)  # the first added: innermost, inside every other middleware

@@ -1,82 +1,129 @@
-"""Request limits, as plain ASGI middleware (security headers and the WebSocket
-guard are ``server/security.py``).
+"""What every HTTP request passes before a route, as plain ASGI middleware (security
+headers and the WebSocket guard are ``server/security.py``, the catch-all 500 is
+``server/errors.py``).
 
-``install`` also puts the API's fast path for operations (``server.api._ops.FastPath``)
-inside the limits.
+Outermost first, as ``install`` adds them:
 
-:class:`BodyLimit` answers ``413`` to a request body larger than
-``settings.max_body_bytes``: at once when ``Content-Length`` says so, and by
-counting the bytes as they arrive when it does not (a chunked upload), so a
-client cannot stream an unbounded body into ``json.loads``.
+* :class:`BodyLimit` reads the whole request body before anything else sees it:
+  ``413`` for more than ``settings.max_body_bytes`` (at once when
+  ``Content-Length`` says so, else by counting the bytes as they arrive, so a
+  chunked upload cannot stream an unbounded body into a parser), ``408`` when it
+  has not arrived in full within ``settings.body_timeout_s`` (a client sending a
+  byte a second cannot hold a connection and a task for ever).
+* :class:`HeadAsGet` answers ``HEAD`` on every API ``GET`` (FastAPI's routes do
+  not): the GET's status and headers, no body.
+* ``server.pool.Admission`` remembers the request for the worker pool.
+* ``server.api.pipeline.OpsRouter`` finds a POST operation with one dict lookup.
+
+Idle keep-alive connections are closed by uvicorn (``settings.keep_alive_s``,
+``uvicorn_options``); a request whose *headers* trickle in never reaches the app
+(uvicorn has no header timeout): that is the front end's job, and
+``deploy/nginx.conf`` does it (``client_header_timeout``), tested with a real nginx.
 """
 
 from __future__ import annotations
 
-import json
+import asyncio
+
+from .errors import Refused, log_client_error
 
 
 class BodyLimit:
-    """ASGI middleware: 413 for an HTTP request body over ``max_bytes``."""
+    """ASGI middleware: 413 for an HTTP request body over ``max_bytes``, 408 for one slower
+    than ``timeout_s``; the app then reads the body from memory."""
 
-    def __init__(self, app, max_bytes: int):
+    def __init__(self, app, max_bytes: int, timeout_s: float = 15.0):
         self.app = app
         self.max_bytes = max_bytes
+        self.timeout_s = timeout_s
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        length = None
         for name, value in scope.get("headers", ()):
             if name == b"content-length":
-                try:
-                    length = int(value)
-                except ValueError:
-                    pass  # not a number: count the bytes instead
+                if value.isdigit() and int(value) > self.max_bytes:
+                    return await self._refuse(scope, send, 413)
                 break
-        if length is not None:
-            if length > self.max_bytes:
-                return await self._too_large(send)
-            # The server (h11/httptools) stops at Content-Length, so no counting is needed.
-            return await self.app(scope, receive, send)
-        # No length given (chunked, or no body): read it all, counting, then replay it.
-        messages, size = [], 0
-        while True:
+        first = await receive()
+        if len(first.get("body", b"")) > self.max_bytes:
+            return await self._refuse(scope, send, 413)
+        if first["type"] != "http.request" or not first.get("more_body", False):
+            messages = [first]  # the whole body in one piece: the usual case, nothing to wait for
+        else:
+            try:
+                messages = await asyncio.wait_for(self._rest(first, receive), self.timeout_s)
+            except asyncio.TimeoutError:
+                return await self._refuse(scope, send, 408)
+            if messages is None:
+                return await self._refuse(scope, send, 413)
+        replay = iter(messages)
+
+        async def replayed():
+            for message in replay:
+                return message
+            return await receive()  # after the body: the disconnect, whenever it comes
+
+        return await self.app(scope, replayed, send)
+
+    async def _rest(self, first, receive):
+        """Every message of the body (None when it grows past the limit)."""
+        messages, size = [first], len(first.get("body", b""))
+        while messages[-1].get("more_body", False):
             message = await receive()
             messages.append(message)
             if message["type"] != "http.request":
                 break  # a disconnect: hand it on
             size += len(message.get("body", b""))
             if size > self.max_bytes:
-                return await self._too_large(send)
-            if not message.get("more_body", False):
-                break
-        replay = iter(messages)
+                return None
+        return messages
 
-        async def replayed():
-            try:
-                return next(replay)
-            except StopIteration:
-                return await receive()
-
-        return await self.app(scope, replayed, send)
-
-    async def _too_large(self, send):
-        body = json.dumps({"detail": [{
-            "loc": ["body"], "type": "too_large",
-            "msg": f"the request body is larger than {self.max_bytes} bytes; send less "
-                   f"(split a batch into several requests)"}]}).encode()
-        await send({"type": "http.response.start", "status": 413,
+    async def _refuse(self, scope, send, status: int):
+        if status == 413:
+            refused = Refused.one(413, f"the request body is larger than {self.max_bytes} bytes; send less "
+                                       f"(split a batch into several requests)", "too_large", ("body",))
+        else:
+            refused = Refused.one(408, f"the request body did not arrive within {self.timeout_s:g} s",
+                                  "timeout", ("body",))
+        log_client_error(scope, refused.status, refused.detail)
+        body = refused.body()
+        await send({"type": "http.response.start", "status": refused.status,
                     "headers": [(b"content-type", b"application/json"),
                                 (b"content-length", str(len(body)).encode()),
                                 (b"connection", b"close")]})
         await send({"type": "http.response.body", "body": body})
 
 
+class HeadAsGet:
+    """ASGI middleware: ``HEAD`` under ``prefix`` is served as ``GET`` without the body."""
+
+    def __init__(self, app, prefix: str = "/api/"):
+        self.app = app
+        self.prefix = prefix
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http" or scope["method"] != "HEAD" or not scope["path"].startswith(self.prefix):
+            return await self.app(scope, receive, send)
+
+        async def headers_only(message):
+            if message["type"] == "http.response.body":
+                if message.get("more_body", False):
+                    return
+                message = {"type": "http.response.body", "body": b""}
+            await send(message)
+
+        await self.app({**scope, "method": "GET"}, receive, headers_only)
+
+
 def install(app, settings) -> None:
     """Add the middleware to ``app``. Each ``add_middleware`` wraps the ones before it,
     so the last added runs first: the body limit sees every request before the
-    API's fast path (``server.api._ops.FastPath``) answers any."""
-    from .api._ops import FastPath
+    API's operations router answers any."""
+    from .api.pipeline import OpsRouter
+    from .pool import Admission
 
-    app.add_middleware(FastPath)
-    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(OpsRouter)
+    app.add_middleware(Admission)
+    app.add_middleware(HeadAsGet)
+    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)

@@ -51,6 +51,18 @@ class Settings:
     max_view_clients: int = field(default=256, metadata={"help": "concurrent live-view connections per process (close 1013 beyond)"})
     #: Open connections (HTTP and WebSocket) per process before new requests get 503.
     max_connections: int = field(default=1000, metadata={"help": "open connections per process before new requests get 503"})
+    #: Worker processes for heavy requests (large /batch and blend bodies, grading), at a
+    #: lower OS priority than the server: all but one core by default.
+    work_processes: int = field(default=max(1, (os.cpu_count() or 2) - 1), metadata={"help": "worker processes for heavy requests (large /batch, grading), at lower priority"})
+    #: Heavy requests that may wait for a worker before new ones get 503.
+    work_queue: int = field(default=32, metadata={"help": "heavy requests that may wait for a worker before new ones get 503"})
+    #: Heavy requests one client address may have waiting or running before it gets 429
+    #: (generous: a lecture hall behind one NAT address is one address).
+    work_per_address: int = field(default=24, metadata={"help": "heavy requests one client address may have waiting or running (429 beyond)"})
+    #: Seconds without a request before an idle keep-alive connection is closed.
+    keep_alive_s: float = field(default=5.0, metadata={"help": "seconds an idle keep-alive connection is kept open"})
+    #: Seconds a request body may take to arrive in full (a slow upload is cut with 408).
+    body_timeout_s: float = field(default=15.0, metadata={"help": "seconds a request body may take to arrive (408 beyond)"})
     #: Allowed WebSocket Origins besides the serving host ("*" allows any).
     allowed_origins: str = field(default="", metadata={"help": "comma-separated extra WebSocket origins ('*' for any)"})
     #: CORS origins for the REST API (empty: CORS off).
@@ -139,4 +151,7 @@ def uvicorn_options(settings: Settings) -> dict:
         # Beyond this many connections (or tasks) a new request gets 503 at once
         # instead of slowing every connection down.
         "limit_concurrency": settings.max_connections,
+        # An idle keep-alive connection is closed after this long (slow headers and
+        # slow bodies: see server/middleware.py and deploy/nginx.conf).
+        "timeout_keep_alive": settings.keep_alive_s,
     }

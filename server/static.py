@@ -14,15 +14,20 @@ tree too). This module adds two things:
 - a WebSocket to an unknown path is closed with code 1008 ("no WebSocket
   here") instead of crashing ``StaticFiles``, which speaks only HTTP;
 - ``mount`` is called last in ``create_app``, so every API route wins over a
-  file of the same name, and an unknown path under ``/api/`` still gets the
-  API's JSON 404.
+  file of the same name; what reaches it under ``/api/`` is no file but an API
+  path no route took: a known path with the wrong method gets the API's JSON
+  ``405`` with an ``Allow`` header naming the methods it has, anything else the
+  API's JSON ``404``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from starlette.routing import Match, Mount
 from starlette.staticfiles import StaticFiles
+
+from .errors import Refused, error_reply
 
 #: The folder served at ``/``: the repository's ``static/``.
 STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
@@ -35,7 +40,23 @@ class Pages(StaticFiles):
         if scope["type"] == "websocket":
             await send({"type": "websocket.close", "code": 1008, "reason": "no WebSocket at this path"})
             return
+        if scope["type"] == "http" and scope["path"].startswith("/api/"):
+            return await error_reply(scope, api_miss(scope))(scope, receive, send)
         await super().__call__(scope, receive, send)
+
+
+def api_miss(scope) -> Refused:
+    """The 405 (with the methods that path has) or 404 of an API request no route took."""
+    routes = [r for r in scope["app"].router.routes if not isinstance(r, Mount)]
+    allowed = {method for method in ("GET", "POST", "PUT", "PATCH", "DELETE")
+               if any(r.matches({**scope, "method": method})[0] == Match.FULL for r in routes)}
+    if "GET" in allowed:
+        allowed.add("HEAD")  # server/middleware.HeadAsGet
+    if allowed:
+        names = ", ".join(sorted(allowed))
+        return Refused.one(405, f"{scope['method']} is not allowed here; this path answers {names}",
+                           loc=("method",), headers={"Allow": names})
+    return Refused.one(404, f"no API endpoint at {scope['path']}; GET /openapi.json lists them", loc=("path",))
 
 
 def mount(app, directory: Path | str = STATIC_DIR) -> None:

@@ -103,11 +103,11 @@ def test_overflowing_result_is_422_out_of_range(api):
 
 
 def test_unknown_path_and_suite_are_404(api):
-    assert api.post(V1 + "/quat/nope", json={}).status_code == 404
-    assert api.get(V1 + "/nothing").status_code == 404
-    assert api.get(V1 + "/grade/nope/cases").status_code == 404
-    r = api.post(V1 + "/grade/nope", json={"answers": []})
-    assert r.status_code == 404 and "suites" in r.json()["detail"]
+    assert detail(api.post(V1 + "/quat/nope", json={}), 404)[0]["type"] == "not_found"
+    assert detail(api.get(V1 + "/nothing"), 404)[0]["type"] == "not_found"
+    assert detail(api.get(V1 + "/grade/nope/cases"), 404)[0]["type"] == "not_found"
+    d = detail(api.post(V1 + "/grade/nope", json={"answers": []}), 404)
+    assert "suites" in d[0]["msg"]
 
 
 def test_body_over_the_limit_is_413_by_content_length():

@@ -1,4 +1,5 @@
-"""The fast path (server.api._ops.FastPath) answers exactly what the FastAPI route would."""
+"""The operations router (server.api.pipeline.OpsRouter) answers exactly what the FastAPI route
+would: both are doors into the same pipeline."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import json
 import pytest
 from fastapi.testclient import TestClient
 
-from server.api._ops import ROUTES, FastPath
+from server.api._ops import ROUTES
+from server.api.pipeline import OpsRouter
 from server.app import create_app
 from server.settings import Settings
 
@@ -16,7 +18,7 @@ V1 = "/api/v1"
 
 def without_fast_path():
     app = create_app(Settings())
-    app.user_middleware = [m for m in app.user_middleware if m.cls is not FastPath]
+    app.user_middleware = [m for m in app.user_middleware if m.cls is not OpsRouter]
     return app
 
 
@@ -44,20 +46,13 @@ def test_fast_and_framework_paths_agree(both, path):
         if a.status_code == 200:
             assert a.json() == b.json()
         else:
-            da, db = a.json()["detail"], b.json()["detail"]
-            assert [(kind(d), d["loc"]) for d in da] == [(kind(d), d["loc"]) for d in db], (path, text)
+            assert a.content == b.content, (path, text)  # one pipeline: byte for byte the same
 
 
-def kind(d):
-    # FastAPI validates an already-parsed body ("model_attributes_type" for a list), pydantic's JSON
-    # mode says "model_type": the same error under two names.
-    return "model_type" if d["type"] == "model_attributes_type" else d["type"]
-
-
-def test_a_body_that_is_not_json_goes_to_the_framework(both):
-    fast, _ = both
-    r = fast.post(V1 + "/quat/norm", content='{"q": [3, 4, 0, 0]}', headers={"content-type": "text/plain"})
-    assert r.status_code in (200, 422)  # FastAPI's own answer, never a 500
-    r = fast.post(V1 + "/quat/norm", content='{"q": [3, 4, 0, 0]}',
-                  headers={"content-type": "application/json; charset=utf-8"})
-    assert r.status_code == 200 and r.json() == {"result": 5.0}
+def test_the_content_type_does_not_change_the_answer(both):
+    fast, slow = both
+    for client in (fast, slow):
+        for kind in ("text/plain", "application/json; charset=utf-8", None):
+            r = client.post(V1 + "/quat/norm", content='{"q": [3, 4, 0, 0]}',
+                            headers={"content-type": kind} if kind else {})
+            assert r.status_code == 200 and r.json() == {"result": 5.0}

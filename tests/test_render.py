@@ -517,7 +517,7 @@ def test_without_egl_the_server_serves_math_and_render_says_what_to_install(monk
             reply = c.post("/api/v1/render", json={"state": state_dict(), "width": 64, "height": 64})
             assert reply.status_code == 503
             assert "libegl1 libegl-mesa0 libgl1-mesa-dri" in reply.json()["install"]
-            assert "EGL" in reply.json()["detail"]
+            assert "EGL" in reply.json()["detail"][0]["msg"]
         assert c.get("/openapi.json").status_code == 200
         math_reply = c.post("/api/v1/quat/multiply", json={"a": [1, 0, 0, 0], "b": [0, 1, 0, 0]})
         assert math_reply.status_code in (200, 404)  # 404 only while the math router is not there
@@ -551,7 +551,7 @@ def test_a_process_whose_egl_finds_no_device_still_serves_math():
     assert out.returncode == 0, out.stderr
     result = json.loads(out.stdout.strip().splitlines()[-1])
     status, body = result["render"]
-    assert status == 503 and "EGL" in body["detail"]
+    assert status == 503 and "EGL" in body["detail"][0]["msg"]
     assert body["install"] == "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri"
     assert result["math"] == [200, {"result": [0.0, 1.0, 0.0, 0.0]}]
     assert out.stderr.count("rendering unavailable") == 1  # logged once

@@ -1,27 +1,28 @@
 """POST /batch (many operations in one request) and GET /version.
 
-A batch runs each op exactly as its own endpoint would, without HTTP: the
-same pydantic model validates its ``args`` and the same handler computes the
-reply (see ``_ops``). Each entry of ``results`` is that endpoint's whole reply
+A batch runs each op exactly as its own endpoint would, without HTTP: through
+the same pipeline (``pipeline.reply``: the same model, handler and checks). Each entry of ``results`` is that endpoint's whole reply
 body, or ``{"error": {"type", "msg"}}``; one bad op does not fail the others.
 """
 
 from __future__ import annotations
 
+import inspect
+import json
 from typing import Any
 
 import pydantic_core
-
 from fastapi import APIRouter, Request
-from fastapi.responses import JSONResponse, Response
-from pydantic import BaseModel, Field, ValidationError
-
-from quat_core.errors import QuatError
+from fastapi.responses import Response
+from pydantic import BaseModel, Field
 
 from .. import __version__
-from ..errors import domain_detail
-from . import gen, motion, quat, rbt  # noqa: F401 - importing them registers their ops
-from ._ops import OPS, call, dumps
+from ..errors import Refused, log_client_error
+from ..pool import offload
+from ..settings import Settings
+from . import gen
+from ._ops import OPS
+from .pipeline import cost_us, dumps, reply
 
 router = APIRouter(tags=["batch and meta"])
 
@@ -44,12 +45,12 @@ def _loc(loc) -> str:
     return out or "args"
 
 
-def _error(type_: str, msg: str) -> dict:
-    return {"error": {"type": type_, "msg": msg}}
+def _error(type_: str, msg: str) -> bytes:
+    return dumps({"error": {"type": type_, "msg": msg}})
 
 
-def run_one(item) -> dict:
-    """One op's reply body, or its error entry."""
+def run_one(item) -> bytes:
+    """One op's reply body (JSON), or its error entry: the op's own pipeline, without HTTP."""
     if not isinstance(item, dict) or not isinstance(item.get("op"), str):
         return _error("model_type", 'each op must be an object {"op": "quat.multiply", "args": {...}}')
     op, args = item["op"], item.get("args", {})
@@ -58,78 +59,76 @@ def run_one(item) -> dict:
         return _error("unknown_op", f"unknown op {op!r}; ops are POST paths with '.' for '/', "
                                     f"e.g. 'quat.multiply' (GET /openapi.json lists them)")
     try:
-        return call(entry.handler, entry.body.model_validate(args))
-    except ValidationError as exc:
-        errors = exc.errors(include_url=False, include_input=False)
-        first = errors[0]
-        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
-        return _error(first["type"], f"{_loc(first['loc'])}: {first['msg']}{more}")
-    except QuatError as exc:
-        d = domain_detail(exc)
-        return _error(d["type"], d["msg"])
+        return reply(entry, args, loc=())
+    except Refused as r:
+        first = r.detail[0]
+        more = f" (and {len(r.detail) - 1} more)" if len(r.detail) > 1 else ""
+        where = f"{_loc(first['loc'])}: " if first["loc"] else ""
+        return _error(first["type"], f"{where}{first['msg']}{more}")
 
 
-def render(results: list) -> bytes:
-    """``{"results": [...]}`` as JSON; an op whose reply overflowed becomes an error entry."""
-    try:
-        return dumps({"results": results})
-    except QuatError:  # rare: find the op(s) that overflowed, keep the others
-        parts = []
-        for r in results:
-            try:
-                parts.append(dumps(r))
-            except QuatError as exc:
-                parts.append(dumps(_error(exc.type, str(exc))))
-        return b'{"results":[' + b",".join(parts) + b"]}"
-
-
-def _envelope_error(type_: str, msg: str, loc=("body",)) -> JSONResponse:
-    return JSONResponse({"detail": [{"loc": list(loc), "msg": msg, "type": type_}]}, status_code=422)
-
-
-_OPS_DOC = ", ".join(sorted(OPS))
-
-
-@router.post("/batch", response_model=BatchReply, summary="many operations in one request",
-             openapi_extra={"requestBody": {"required": True, "content": {"application/json": {"schema": {
-                 "type": "object", "required": ["ops"], "examples": [EXAMPLE],
-                 "properties": {"ops": {"type": "array", "description": "up to 10,000 ops (413 beyond)",
-                                        "items": {"type": "object", "required": ["op"], "properties": {
-                                            "op": {"type": "string", "description": "one of " + _OPS_DOC},
-                                            "args": {"type": "object",
-                                                     "description": "that endpoint's request body"}}}}}}}}}},
-             responses={413: {"description": "more ops than the server's limit (10,000 by default)"},
-                        200: {"content": {"application/json": {"example": {"results": [
-                            {"result": [0.0, 1.0, 0.0, 0.0]},
-                            {"error": {"type": "zero_norm", "msg": "q is (nearly) the zero quaternion, ..."}},
-                            {"result": [1.0, 2.0, 3.0, 1.0]}]}}}}})
-async def batch(request: Request):
-    """Run up to 10,000 ops in order. ``op`` is the path of a POST endpoint under ``/quat``,
-    ``/rbt``, ``/interpolate``, ``/motion`` or ``/arcball`` with ``.`` for ``/``; ``args`` is its body.
-    Each result is that endpoint's whole reply, or ``{error: {type, msg}}`` with ``type``
-    ``unknown_op``, a schema error's type (``missing``, ``finite_number``...) or a domain
-    type (``zero_norm``...). Each op is validated by its endpoint's own model and run by its
-    own handler, without HTTP in between (so 10,000 ops take tens of milliseconds)."""
+def run(raw: bytes, max_ops: int) -> tuple[int, bytes]:
+    """``(status, body)`` of ``POST /batch`` with the JSON body ``raw``: what a worker process runs."""
     # Read by hand rather than through a pydantic envelope model: building 10,000 envelope
     # models would cost as much as running the ops, and a malformed op should fail alone.
     try:
         # pydantic's parser: twice as fast as json.loads here, and it refuses JSON nested
         # thousands deep with an error rather than a RecursionError. (NaN gets through,
         # to be refused by each op's model like any other non-finite number.)
-        body = pydantic_core.from_json(await request.body())
+        body = pydantic_core.from_json(raw)
     except ValueError as exc:
-        return _envelope_error("json_invalid", f"the body is not valid JSON: {str(exc)[:200]}")
+        return _refused(422, "json_invalid", f"the body is not valid JSON: {str(exc)[:200]}", ("body",))
     if not isinstance(body, dict) or "ops" not in body:
-        return _envelope_error("missing", 'the body must be an object {"ops": [...]}', ("body", "ops"))
+        return _refused(422, "missing", 'the body must be an object {"ops": [...]}', ("body", "ops"))
     ops = body["ops"]
     if not isinstance(ops, list):
-        return _envelope_error("list_type", "ops must be a list", ("body", "ops"))
-    limit = request.app.state.settings.max_batch_ops
-    if len(ops) > limit:
-        return JSONResponse({"detail": [{"loc": ["body", "ops"], "type": "too_large",
-                                         "msg": f"a batch holds at most {limit} ops, got {len(ops)}; "
-                                                f"split it into several requests"}]}, status_code=413)
-    return Response(render([run_one(item) for item in ops]), media_type="application/json")
+        return _refused(422, "list_type", "ops must be a list", ("body", "ops"))
+    if len(ops) > max_ops:
+        return _refused(413, "too_large", f"a batch holds at most {max_ops} ops, got {len(ops)}; "
+                                          f"split it into several requests", ("body", "ops"))
+    return 200, b'{"results":[' + b",".join([run_one(item) for item in ops]) + b"]}"
+
+
+def _refused(status, type_, msg, loc) -> tuple[int, bytes]:
+    return status, Refused.one(status, msg, type_, loc).body()
+
+
+_OPS_DOC = ", ".join(sorted(OPS))
+_MAX_OPS = f"{Settings.max_batch_ops:,}"
+
+
+_BATCH_DOC = f"""Run up to max_batch_ops ({_MAX_OPS} by default) ops in order. ``op`` is the path of a
+    POST endpoint under ``/quat``, ``/rbt``, ``/interpolate``, ``/motion`` or ``/arcball`` with
+    ``.`` for ``/``; ``args`` is its body. Each result is that endpoint's whole reply, or
+    ``{{error: {{type, msg}}}}`` with ``type`` ``unknown_op``, a schema error's type (``missing``,
+    ``finite_number``...) or a domain type (``zero_norm``...). Each op goes through its
+    endpoint's own pipeline (model, handler, checks) without HTTP in between; a large batch
+    runs in a worker process (503 with Retry-After when they are all busy)."""
+
+
+@router.post("/batch", response_model=BatchReply, summary="many operations in one request",
+             description=inspect.cleandoc(_BATCH_DOC),
+             openapi_extra={"requestBody": {"required": True, "content": {"application/json": {"schema": {
+                 "type": "object", "required": ["ops"], "examples": [EXAMPLE],
+                 "properties": {"ops": {"type": "array",
+                                        "description": f"up to max_batch_ops ({_MAX_OPS} by default) ops "
+                                                       f"(413 beyond)",
+                                        "items": {"type": "object", "required": ["op"], "properties": {
+                                            "op": {"type": "string", "description": "one of " + _OPS_DOC},
+                                            "args": {"type": "object",
+                                                     "description": "that endpoint's request body"}}}}}}}}}},
+             responses={413: {"description": f"more ops than max_batch_ops ({_MAX_OPS} by default)"},
+                        503: {"description": "the worker pool is full (with Retry-After)"},
+                        200: {"content": {"application/json": {"example": {"results": [
+                            {"result": [0.0, 1.0, 0.0, 0.0]},
+                            {"error": {"type": "zero_norm", "msg": "q is (nearly) the zero quaternion, ..."}},
+                            {"result": [1.0, 2.0, 3.0, 1.0]}]}}}}})
+async def batch(request: Request):
+    raw = await request.body()
+    status, content = await offload(cost_us(raw), run, raw, request.app.state.settings.max_batch_ops)
+    if status != 200:
+        log_client_error(request, status, json.loads(content)["detail"])
+    return Response(content, status_code=status, media_type="application/json")
 
 
 class VersionReply(BaseModel):

@@ -17,6 +17,7 @@ from fastapi import APIRouter, HTTPException, Query
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
 from ..errors import safe_json
+from ..pool import US_PER_CASE, offload
 from . import gen
 from ._ops import OPS
 from .compare import grade_case
@@ -231,7 +232,7 @@ async def post_grade(suite: str, body: GradeBody,
     missing or unreadable answer fails its case with a message; unknown and repeated ids are
     named in ``notes``. ``?format=gradescope`` returns a Gradescope results.json,
     ``?format=prairielearn`` a PrairieLearn grader result."""
-    g = grade(_suite(suite), body)
+    g = await offload(body.n * US_PER_CASE, grade, _suite(suite), body)  # a worker process unless tiny
     if format == "gradescope":
         return gradescope(g)
     if format == "prairielearn":

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
-from fastapi import APIRouter
 from pydantic import BaseModel, Field
 
 from quat_core import arcball as A
@@ -15,7 +14,7 @@ from ._ops import operation
 from .models import (R90Y, Body, MatrixOut, Num, Out, Pixel, Pixel2Out, Quat, QuatOut, Rbt, RbtOut, Vec3, Vec3Out,
                      Viewport, ex, rbt_out)
 
-router = APIRouter(tags=["interpolation and motion"])
+TAG = "interpolation and motion"
 
 _EYE = {"t": [0, 0.25, 4], "r": [1, 0, 0, 0]}
 _CUBE = {"t": [-1, 0, 0], "r": [1, 0, 0, 0]}
@@ -45,8 +44,8 @@ class InterpolateReply(BaseModel):
     result: Interpolated
 
 
-@operation(router, "/interpolate", InterpolateBody, InterpolateReply,
-           summary="one in-between frame by matrix lerp, Euler angles, slerp or lerp")
+@operation("/interpolate", InterpolateBody, InterpolateReply,
+           summary="one in-between frame by matrix lerp, Euler angles, slerp or lerp", tag=TAG)
 def interpolate(body: InterpolateBody) -> dict:
     """Interpolate from r0 to r1 by ``method`` and report whether the result is still a rotation.
 
@@ -88,7 +87,7 @@ class ArcballReply(ArcballOut):
     result: QuatOut = Field(description="[0, v1][0, −v0] in eye coordinates (identity if the centre is behind)")
 
 
-@operation(router, "/arcball", ArcballBody, ArcballReply, summary="the arcball rotation of one drag")
+@operation("/arcball", ArcballBody, ArcballReply, summary="the arcball rotation of one drag", tag=TAG)
 def arcball(body: ArcballBody) -> dict:
     """The arcball rotation ``[0, v1][0, −v0]`` of a drag ``from → to``, in eye coordinates.
 
@@ -124,7 +123,7 @@ class MotionReply(BaseModel):
     arcball: Optional[ArcballOut] = Field(description="null when the arcball is not in use")
 
 
-@operation(router, "/motion", MotionBody, MotionReply, summary="one event of the course's motion callback")
+@operation("/motion", MotionBody, MotionReply, summary="one event of the course's motion callback", tag=TAG)
 def motion(body: MotionBody) -> dict:
     """Move ``target`` by one mouse motion event: build M from the drag, pick A by the mode,
     and return ``do_m_to_o_wrt_a(M, target, A)``.

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Literal
 
-from fastapi import APIRouter
 from pydantic import Field
 
 from quat_core import quat as Q
@@ -13,7 +12,7 @@ from ._ops import operation
 from .models import (R30X, R90Y, AxisAngleReply, Body, Cvec4, Cvec4Reply, Matrix, MatrixReply, Num, NumberReply,
                      Quat, QuatReply, Vec3, ex)
 
-router = APIRouter(prefix="/quat", tags=["quaternions"])
+TAG = "quaternions"
 
 
 class Two(Body):
@@ -88,7 +87,7 @@ class BlendBody(Body):
     weights: list[Num] = Field(min_length=1, max_length=10_000)
 
 
-@operation(router, "/multiply", Two, QuatReply, summary="product a·b (rotation a after b)")
+@operation("/quat/multiply", Two, QuatReply, summary="product a·b (rotation a after b)", tag=TAG)
 def multiply(body: Two) -> dict:
     """The quaternion product ``a·b = [w1w2 − c1·c2, w1c2 + w2c1 + c1×c2]``.
 
@@ -96,31 +95,31 @@ def multiply(body: Two) -> dict:
     return {"result": Q.multiply(body.a, body.b)}
 
 
-@operation(router, "/inverse", One, QuatReply, summary="inverse conj(q)/|q|²")
+@operation("/quat/inverse", One, QuatReply, summary="inverse conj(q)/|q|²", tag=TAG)
 def inverse(body: One) -> dict:
     """``q⁻¹ = conj(q)/|q|²``, for unit and non-unit q. A zero q (``|q| ≤ 1e-8``) is ``zero_norm``."""
     return {"result": Q.inverse(body.q)}
 
 
-@operation(router, "/conjugate", One, QuatReply, summary="conjugate [w, −x, −y, −z]")
+@operation("/quat/conjugate", One, QuatReply, summary="conjugate [w, −x, −y, −z]", tag=TAG)
 def conjugate(body: One) -> dict:
     """``[w, −x, −y, −z]``: the inverse of a unit quaternion."""
     return {"result": Q.conjugate(body.q)}
 
 
-@operation(router, "/norm", One, NumberReply, summary="norm |q|")
+@operation("/quat/norm", One, NumberReply, summary="norm |q|", tag=TAG)
 def norm(body: One) -> dict:
     """``|q| = sqrt(w² + x² + y² + z²)``."""
     return {"result": Q.norm(body.q)}
 
 
-@operation(router, "/normalize", One, QuatReply, summary="unit quaternion q/|q|")
+@operation("/quat/normalize", One, QuatReply, summary="unit quaternion q/|q|", tag=TAG)
 def normalize(body: One) -> dict:
     """``q/|q|``; a zero q is ``zero_norm``."""
     return {"result": Q.normalize(body.q)}
 
 
-@operation(router, "/apply", ApplyBody, Cvec4Reply, summary="rotate a Cvec4: q * [c, w]")
+@operation("/quat/apply", ApplyBody, Cvec4Reply, summary="rotate a Cvec4: q * [c, w]", tag=TAG)
 def apply(body: ApplyBody) -> dict:
     """The vector part of ``q [0, c] q⁻¹`` for ``v = [c, w]``, with ``w`` copied through.
 
@@ -128,32 +127,32 @@ def apply(body: ApplyBody) -> dict:
     return {"result": Q.apply(body.q, body.v)}
 
 
-@operation(router, "/make_rotation", MakeRotation, QuatReply, summary="the book's makeX/Y/ZRotation(deg)")
+@operation("/quat/make_rotation", MakeRotation, QuatReply, summary="the book's makeX/Y/ZRotation(deg)", tag=TAG)
 def make_rotation(body: MakeRotation) -> dict:
     """``makeXRotation(θ) = [cos θ/2, sin θ/2, 0, 0]`` (and likewise for y, z); θ in degrees."""
     return {"result": Q.make_rotation(body.axis, body.angle_deg)}
 
 
-@operation(router, "/from_axis_angle", FromAxisAngle, QuatReply, summary="[cos θ/2, sin θ/2 · k]")
+@operation("/quat/from_axis_angle", FromAxisAngle, QuatReply, summary="[cos θ/2, sin θ/2 · k]", tag=TAG)
 def from_axis_angle(body: FromAxisAngle) -> dict:
     """``[cos θ/2, sin θ/2 · axis/|axis|]``; a zero axis is ``zero_norm``."""
     return {"result": Q.from_axis_angle(body.axis, body.angle_deg)}
 
 
-@operation(router, "/to_axis_angle", UnitOne, AxisAngleReply, summary="axis and angle of a unit q")
+@operation("/quat/to_axis_angle", UnitOne, AxisAngleReply, summary="axis and angle of a unit q", tag=TAG)
 def to_axis_angle(body: UnitOne) -> dict:
     """``θ = 2·atan2(|xyz|, w)`` in [0, 360] and the unit axis; ``axis`` is null when x = y = z = 0."""
     axis, angle = Q.to_axis_angle(body.q)
     return {"result": {"axis": axis, "angle_deg": angle}}
 
 
-@operation(router, "/to_matrix", AnyOne, MatrixReply, summary="4×4 rotation matrix of q/|q|")
+@operation("/quat/to_matrix", AnyOne, MatrixReply, summary="4×4 rotation matrix of q/|q|", tag=TAG)
 def to_matrix(body: AnyOne) -> dict:
     """The 4×4 matrix (row-major, column vectors) of the rotation ``q/|q|``; q and −q agree."""
     return {"result": Q.to_matrix(body.q)}
 
 
-@operation(router, "/from_matrix", FromMatrix, QuatReply, summary="unit quaternion of a rotation matrix")
+@operation("/quat/from_matrix", FromMatrix, QuatReply, summary="unit quaternion of a rotation matrix", tag=TAG)
 def from_matrix(body: FromMatrix) -> dict:
     """The unit quaternion of a 3×3 or 4×4 rotation (a 4×4's translation is ignored), with ``w ≥ 0``.
 
@@ -162,13 +161,13 @@ def from_matrix(body: FromMatrix) -> dict:
     return {"result": Q.from_matrix(body.matrix)}
 
 
-@operation(router, "/cn", One, QuatReply, summary="conditional negation cn(q)")
+@operation("/quat/cn", One, QuatReply, summary="conditional negation cn(q)", tag=TAG)
 def cn(body: One) -> dict:
     """``−q`` if ``w < 0``, else ``q``: the same rotation, by the short way (half-angle ≤ 90°)."""
     return {"result": Q.cn(body.q)}
 
 
-@operation(router, "/pow", PowBody, QuatReply, summary="power q^α of a unit q")
+@operation("/quat/pow", PowBody, QuatReply, summary="power q^α of a unit q", tag=TAG)
 def pow(body: PowBody) -> dict:  # noqa: A001 - the book's name
     """``[cos αφ, sin αφ · k]`` with ``φ = atan2(|xyz|, w)``: α times the angle about the same axis.
 
@@ -176,7 +175,7 @@ def pow(body: PowBody) -> dict:  # noqa: A001 - the book's name
     return {"result": Q.pow(body.q, body.alpha)}
 
 
-@operation(router, "/slerp", SlerpBody, QuatReply, summary="slerp(q0, q1, α) = pow(cn(q1 q0⁻¹), α) q0")
+@operation("/quat/slerp", SlerpBody, QuatReply, summary="slerp(q0, q1, α) = pow(cn(q1 q0⁻¹), α) q0", tag=TAG)
 def slerp(body: SlerpBody) -> dict:
     """Spherical linear interpolation, the short way: ``pow(cn(q1 q0⁻¹), α) · q0``.
 
@@ -185,13 +184,13 @@ def slerp(body: SlerpBody) -> dict:
     return {"result": Q.slerp(body.q0, body.q1, body.alpha, method=body.method)}
 
 
-@operation(router, "/lerp", LerpBody, QuatReply, summary="normalize((1−α) q0 + α q1)")
+@operation("/quat/lerp", LerpBody, QuatReply, summary="normalize((1−α) q0 + α q1)", tag=TAG)
 def lerp(body: LerpBody) -> dict:
     """``normalize((1−α) q0 + α q1)``, q1 first negated when ``q0·q1 < 0`` unless ``short_way`` is false."""
     return {"result": Q.lerp(body.q0, body.q1, body.alpha, short_way=body.short_way)}
 
 
-@operation(router, "/blend", BlendBody, QuatReply, summary="normalized weighted sum of unit quaternions")
+@operation("/quat/blend", BlendBody, QuatReply, summary="normalized weighted sum of unit quaternions", tag=TAG)
 def blend(body: BlendBody) -> dict:
     """``normalize(Σ wᵢ sᵢ qᵢ)``, each ``qᵢ`` aligned in sign with the first.
 

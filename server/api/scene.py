@@ -17,7 +17,8 @@ from quat_core import scene as S
 from ._ops import operation
 from .models import Body, Num, Pixel, Rbt, RbtOut, Viewport, ex
 
-router = APIRouter(prefix="/scene", tags=["scene"])
+TAG = "scene"
+router = APIRouter(prefix="/scene", tags=[TAG])  # GET /scene/default; the POSTs are operations
 
 Frame = Literal["sky", "cube1", "cube2"]
 
@@ -90,8 +91,8 @@ async def default() -> dict:
     return {"state": S.state_to_dict(S.default_state())}
 
 
-@operation(router, "/drag", DragBody, StateMessageReply, summary="one mouse motion event on the scene",
-           batch=False)
+@operation("/scene/drag", DragBody, StateMessageReply, summary="one mouse motion event on the scene",
+           batch=False, tag=TAG)
 def drag(body: DragBody) -> dict:
     """Move the current object as the course does: a cube moved from elsewhere uses
     ``arcball_on_object``; an object moved while it is the eye, ``ego``; the sky seen from
@@ -102,7 +103,7 @@ def drag(body: DragBody) -> dict:
     return {"state": S.state_to_dict(res.state), "message": res.message}
 
 
-@operation(router, "/key", KeyBody, StateMessageReply, summary="a key press: v, o, m or a", batch=False)
+@operation("/scene/key", KeyBody, StateMessageReply, summary="a key press: v, o, m or a", batch=False, tag=TAG)
 def key(body: KeyBody) -> dict:
     """``v`` cycles the eye (sky, cube 1, cube 2), ``o`` the object to move, ``m`` toggles the sky
     camera's frame (world-sky / sky-sky), ``a`` the arcball."""

@@ -34,6 +34,9 @@ class Suite:
     def endpoint(self) -> str:
         return OPS[self.op].path
 
+    def __reduce__(self):  # pickled by name, for the worker processes (its functions are lambdas)
+        return (named, (self.name,))
+
     def case(self, seed: int, index: int) -> dict:
         return {"id": f"{self.name}-{index}", "input": self.make(gen.Draws(self.name, seed, index))}
 
@@ -158,3 +161,7 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
     Suite("motion", "motion", "one event of the motion callback: the moved target", _motion, "rbt"),
 ]}
 
+
+def named(name: str) -> Suite:
+    """The suite called ``name`` (how a Suite is unpickled in a worker process)."""
+    return SUITES[name]

@@ -22,6 +22,7 @@ from quat_core.interpolation import METHODS
 
 from ..api.models import Num
 from ..api.scene import State  # the API's scene-state model: /render refuses a bad state as /scene/drag does
+from ..errors import Refused
 from .drawlist import MIN_SIDE
 from .encode import MEDIA_TYPES
 from .service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
@@ -74,8 +75,8 @@ def _check_sizes(request: Request, width: int, height: int, panels: int = 1):
         if v < MIN_SIDE:
             raise _unprocessable((name,), f"{name} must be at least {MIN_SIDE} pixels, got {v}", "out_of_range")
     if width > max_side or height > max_side:
-        return JSONResponse({"detail": f"images are at most {max_side} pixels a side; "
-                                       f"asked for {width}x{height}"}, status_code=413)
+        return Refused.one(413, f"images are at most {max_side} pixels a side; asked for {width}x{height}",
+                           "too_large", ("body", "width" if width > max_side else "height")).response()
     if width // panels < MIN_SIDE:
         raise _unprocessable(("width",), f"{panels} panels need a width of at least {MIN_SIDE * panels} "
                                          f"pixels ({MIN_SIDE} each), got {width}", "out_of_range")
@@ -89,27 +90,29 @@ def _client(request: Request):
 
 
 def _unavailable(exc: RenderUnavailable) -> JSONResponse:
-    body = {"detail": exc.reason}
+    refused = Refused.one(503, exc.reason, "unavailable")
+    body = {"detail": refused.detail}
     if exc.install:
         body["install"] = exc.install
     return JSONResponse(body, status_code=503)
 
 
 def _busy(exc: RenderBusy) -> JSONResponse:
-    return JSONResponse({"detail": f"{exc.reason}; retry in {exc.retry_after} s"}, status_code=503,
-                        headers={"Retry-After": str(exc.retry_after)})
+    return Refused.one(503, f"{exc.reason}; retry in {exc.retry_after} s", "busy",
+                       headers={"Retry-After": str(exc.retry_after)}).response()
 
 
-_MESSAGE = {"type": "object", "properties": {"detail": {"type": "string"}}, "required": ["detail"]}
+_ERROR = {"$ref": "#/components/schemas/HTTPValidationError"}  # the one error shape: {"detail": [...]}
 _IMAGE_RESPONSES = {
     200: {"content": {"image/png": {}, "image/jpeg": {}}, "description": "the image"},
     413: {"description": "an image side larger than max_image_side",
-          "content": {"application/json": {"schema": _MESSAGE}}},
+          "content": {"application/json": {"schema": _ERROR}}},
     503: {"description": "rendering unavailable (no EGL: `install` names the packages) or busy "
                          "(with a Retry-After header)",
           "content": {"application/json": {"schema": {
               "type": "object", "required": ["detail"],
-              "properties": {"detail": {"type": "string"}, "install": {"type": "string"}}}}}},
+              "properties": {"detail": {"type": "array", "items": {"$ref": "#/components/schemas/ValidationError"}},
+                             "install": {"type": "string"}}}}}},
 }
 
 
@@ -160,6 +163,9 @@ async def render_interpolation(body: InterpolationBody, request: Request):
                                                    backlog=HTTP_BACKLOG)
     except QuatError as exc:
         raise _unprocessable(_loc_of(exc), str(exc), exc.type) from None
+    except (ArithmeticError, ValueError):  # alpha of 1e308: the methods' arithmetic overflows
+        raise _unprocessable(("alpha",), "alpha is too large to interpolate with (the arithmetic "
+                             "overflowed); use a moderate alpha, e.g. between -10 and 10", "out_of_range") from None
     except RenderUnavailable as exc:
         return _unavailable(exc)
     except RenderBusy as exc:
