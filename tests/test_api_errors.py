@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
+import time
 
 import pytest
 from fastapi.testclient import TestClient
 
+from server.api._ops import ROUTES
 from server.app import create_app
 from server.settings import Settings
 
@@ -172,3 +175,152 @@ def test_json_nested_too_deep_is_422(api, path):
     body = {"/batch": '{"ops": %s}', "/grade/cn": '{"answers": [{"id": "cn-0", "output": %s}]}'}.get(path, '{"q": %s}')
     d = detail(raw(api, path, body % deep))
     assert d[0]["type"] == "json_invalid"
+
+
+# ---------------------------------------------------------------- one shape for every status
+
+def _doc_paths(api, method):
+    doc = api.get("/openapi.json").json()
+    return [p.replace("{suite}", "slerp") for p, item in doc["paths"].items()
+            if p.startswith(V1) and method in item]
+
+
+def test_every_get_answers_head_with_the_gets_status_and_no_body(api):
+    for path in _doc_paths(api, "get"):
+        get, head = api.get(path), api.head(path)
+        assert head.status_code == get.status_code == 200, path
+        assert head.content == b"" and head.headers["content-type"] == get.headers["content-type"], path
+
+
+def _allow_is_correct(api, path, r):
+    """Every method Allow names is served at path (not 404/405), and the one refused is not named."""
+    allowed = r.headers["allow"].split(", ")
+    assert r.request.method not in allowed
+    for method in allowed:
+        assert api.request(method, path, json={}).status_code not in (404, 405), (path, method)
+    return allowed
+
+
+def test_a_wrong_method_is_405_with_a_correct_allow(api):
+    for path in _doc_paths(api, "post"):
+        r = api.get(path)
+        assert detail(r, 405)[0]["type"] == "method_not_allowed"
+        assert "POST" in _allow_is_correct(api, path, r)
+    for path in _doc_paths(api, "get"):
+        r = api.delete(path)
+        detail(r, 405)
+        assert {"GET", "HEAD"} <= set(_allow_is_correct(api, path, r))
+
+
+@pytest.mark.parametrize("request_", [
+    ("post", "/quat/nope", {}, 404), ("get", "/nothing", None, 404), ("get", "/grade/nope/cases", None, 404),
+    ("get", "/quat/multiply", None, 405), ("put", "/version", None, 405),
+    ("post", "/render", {"state": {}, "width": 4096, "height": 16}, 422),
+    ("post", "/grade/slerp", {"answers": "x"}, 422),
+])
+def test_every_error_status_has_the_one_shape(api, request_):
+    method, path, body, status = request_
+    r = api.request(method, V1 + path, json=body)
+    detail(r, status)
+    assert r.headers["x-content-type-options"] == "nosniff"  # the security headers too
+
+
+def test_an_oversized_image_is_413_in_the_one_shape(api):
+    from quat_core import scene
+
+    state = scene.state_to_dict(scene.default_state())
+    d = detail(api.post(V1 + "/render", json={"state": state, "width": 4096, "height": 16}), 413)
+    assert d[0]["type"] == "too_large" and "2048" in d[0]["msg"]
+
+
+def test_a_500_has_the_one_shape_and_the_security_headers():
+    app = create_app(Settings())
+
+    async def boom():
+        raise RuntimeError("secret internal detail")
+
+    app.add_api_route("/api/v1/boom", boom)
+    app.router.routes.insert(0, app.router.routes.pop())
+    with TestClient(app, raise_server_exceptions=False) as c:
+        r = c.get("/api/v1/boom")
+    assert detail(r, 500)[0]["type"] == "internal"
+    assert r.headers["x-content-type-options"] == "nosniff" and "content-security-policy" in r.headers
+
+
+def test_a_client_error_is_one_log_line_never_a_traceback(api, caplog):
+    caplog.set_level("INFO")
+    for path, body in [("/quat/inverse", {"q": [0, 0, 0, 0]}), ("/quat/multiply", {"a": "x"}),
+                       ("/grade/nope", {"answers": []}), ("/batch", {"ops": 3})]:
+        caplog.clear()
+        api.post(V1 + path, json=body)
+        records = [r for r in caplog.records if r.name.startswith("quatlab")]
+        assert len(records) == 1, (path, [r.getMessage() for r in records])
+        assert records[0].exc_info is None and "\n" not in records[0].getMessage()
+        assert records[0].getMessage().startswith(("404", "422")), records[0].getMessage()
+
+
+def test_a_body_that_trickles_in_is_cut_with_408():
+    import socket as sockets
+
+    from .conftest import LiveServer
+
+    with LiveServer(Settings(body_timeout_s=0.5)) as server:
+        with sockets.create_connection(("127.0.0.1", server.port), timeout=5) as s:
+            s.sendall(b"POST /api/v1/quat/norm HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                      b"Content-Length: 100\r\n\r\n{\"q\": [")
+            t0 = time.monotonic()
+            reply = s.recv(65536)
+            waited = time.monotonic() - t0
+    assert reply.startswith(b"HTTP/1.1 408") and b'"type":"timeout"' in reply and b"nosniff" in reply
+    assert 0.3 < waited < 3
+
+
+def test_an_idle_keep_alive_connection_is_closed():
+    import socket as sockets
+
+    from .conftest import LiveServer
+
+    with LiveServer(Settings(keep_alive_s=0.5)) as server:
+        with sockets.create_connection(("127.0.0.1", server.port), timeout=5) as s:
+            s.sendall(b"GET /api/v1/version HTTP/1.1\r\nHost: x\r\n\r\n")
+            assert s.recv(65536).startswith(b"HTTP/1.1 200")
+            t0 = time.monotonic()
+            assert s.recv(65536) == b""  # the server closed it
+            assert time.monotonic() - t0 < 3
+
+
+# ---------------------------------------------------------------- big numbers
+
+BIG = "1" + "0" * 400  # an integer no double can hold
+
+
+@pytest.mark.parametrize("path", sorted(ROUTES))
+def test_an_integer_beyond_double_range_is_422_in_every_operation(api, path):
+    example = json.dumps(ROUTES[path].example)
+    text = re.sub(r"(?<![\w.\-])(-?\d+(\.\d+)?)(?=[,\]}])", BIG, example, count=1)
+    assert text != example
+    d = detail(raw(api, path, text))  # 422 with a message, wherever the integer is
+    assert d[0]["loc"][0] == "body" and len(d[0]["msg"]) > 10
+
+
+def test_an_integer_beyond_double_range_in_a_graded_answer_is_unreadable(api):
+    text = '{"n": 2, "answers": [{"id": "cn-0", "output": [%s, 0, 0, 0]}, {"id": "cn-1", "output": -%s}]}' % (BIG, BIG)
+    r = raw(api, "/grade/cn", text)
+    assert r.status_code == 200, r.text
+    cases = r.json()["cases"]
+    assert [c["passed"] for c in cases] == [False, False]
+    assert all("cannot read" in c["message"] for c in cases)
+
+
+@pytest.mark.parametrize("alpha", [1e308, -1e308, 1e200, -1e200])
+@pytest.mark.parametrize("method", ["euler_xyz", "lerp", "slerp", "matrix_lerp"])
+def test_huge_alpha_is_an_answer_or_422_out_of_range_never_500(api, alpha, method):
+    body = {"r0": [1, 0, 0, 0], "r1": [0, 0, 0, 1], "alpha": alpha}
+    r = api.post(V1 + "/interpolate", json={**body, "method": method})
+    assert r.status_code in (200, 422), r.text
+    if r.status_code == 422:
+        assert detail(r)[0]["type"] == "out_of_range"
+    r = api.post(V1 + "/render/interpolation", json={**body, "methods": [method], "width": 32, "height": 32})
+    assert r.status_code in (200, 422, 503), r.text  # 503: no EGL on this machine
+    if r.status_code == 422:
+        assert detail(r)[0]["type"] == "out_of_range"

@@ -21,7 +21,7 @@ from ..pool import US_PER_CASE, offload
 from . import gen
 from ._ops import OPS
 from .compare import grade_case
-from .models import Num
+from .models import Answers, Num
 from .suites import SUITES, Suite
 
 router = APIRouter(prefix="/grade", tags=["grading"])
@@ -60,7 +60,7 @@ class GradeBody(BaseModel):
         "answers": [{"id": "slerp-0", "output": [1, 0, 0, 0]}, {"id": "slerp-1", "output": "not sure"}]}]})
     seed: int = Field(0, ge=0, lt=MAX_SEED, strict=True)
     n: int = Field(10, ge=1, le=MAX_CASES, strict=True)
-    answers: list[Any] = Field(description='[{id, output}, ...]; an unreadable answer fails its case')
+    answers: Answers = Field(description='[{id, output}, ...]; an unreadable answer fails its case')
     compare: Literal["rotation", "exact"] = "exact"
     atol: Num = Field(1e-6, ge=0)
     rtol: Num = Field(1e-6, ge=0)
