@@ -283,7 +283,10 @@ def test_an_idle_keep_alive_connection_is_closed():
     with LiveServer(Settings(keep_alive_s=0.5)) as server:
         with sockets.create_connection(("127.0.0.1", server.port), timeout=5) as s:
             s.sendall(b"GET /api/v1/version HTTP/1.1\r\nHost: x\r\n\r\n")
-            assert s.recv(65536).startswith(b"HTTP/1.1 200")
+            reply = b""
+            while not reply.endswith(b"}"):  # the whole reply (its body is a JSON object)
+                reply += s.recv(65536)
+            assert reply.startswith(b"HTTP/1.1 200")
             t0 = time.monotonic()
             assert s.recv(65536) == b""  # the server closed it
             assert time.monotonic() - t0 < 3

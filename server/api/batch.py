@@ -45,12 +45,19 @@ def _loc(loc) -> str:
     return out or "args"
 
 
-def _error(type_: str, msg: str) -> bytes:
-    return dumps({"error": {"type": type_, "msg": msg}})
+def _error(type_: str, msg: str) -> dict:
+    return {"error": {"type": type_, "msg": msg}}
 
 
-def run_one(item) -> bytes:
-    """One op's reply body (JSON), or its error entry: the op's own pipeline, without HTTP."""
+def _entry(refused: Refused) -> dict:
+    first = refused.detail[0]
+    more = f" (and {len(refused.detail) - 1} more)" if len(refused.detail) > 1 else ""
+    where = f"{_loc(first['loc'])}: " if first["loc"] and first["loc"] != ["body"] else ""
+    return _error(first["type"], f"{where}{first['msg']}{more}")
+
+
+def run_one(item) -> dict:
+    """One op's reply body, or its error entry: the op's own pipeline, without HTTP."""
     if not isinstance(item, dict) or not isinstance(item.get("op"), str):
         return _error("model_type", 'each op must be an object {"op": "quat.multiply", "args": {...}}')
     op, args = item["op"], item.get("args", {})
@@ -61,10 +68,21 @@ def run_one(item) -> bytes:
     try:
         return reply(entry, args, loc=())
     except Refused as r:
-        first = r.detail[0]
-        more = f" (and {len(r.detail) - 1} more)" if len(r.detail) > 1 else ""
-        where = f"{_loc(first['loc'])}: " if first["loc"] else ""
-        return _error(first["type"], f"{where}{first['msg']}{more}")
+        return _entry(r)
+
+
+def render(results: list) -> bytes:
+    """``{"results": [...]}`` as JSON; an op whose reply overflowed becomes its error entry."""
+    try:
+        return dumps({"results": results})  # one encoding: much faster than 10,000 small ones
+    except Refused:  # rare: find the op(s) that overflowed, keep the others
+        parts = []
+        for r in results:
+            try:
+                parts.append(dumps(r))
+            except Refused as refused:
+                parts.append(dumps(_entry(refused)))
+        return b'{"results":[' + b",".join(parts) + b"]}"
 
 
 def run(raw: bytes, max_ops: int) -> tuple[int, bytes]:
@@ -86,7 +104,7 @@ def run(raw: bytes, max_ops: int) -> tuple[int, bytes]:
     if len(ops) > max_ops:
         return _refused(413, "too_large", f"a batch holds at most {max_ops} ops, got {len(ops)}; "
                                           f"split it into several requests", ("body", "ops"))
-    return 200, b'{"results":[' + b",".join([run_one(item) for item in ops]) + b"]}"
+    return 200, render([run_one(item) for item in ops])
 
 
 def _refused(status, type_, msg, loc) -> tuple[int, bytes]:

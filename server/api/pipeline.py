@@ -14,7 +14,8 @@ limits and error shaping exist here once:
   request by its cost (:mod:`server.pool`): cheap ones run inline, heavy ones
   in the pool of worker processes, refused at once when it is full;
 * ``/batch`` (``batch.py``) calls :func:`reply` per op and writes each
-  :class:`Refused` as the ``{error: {type, msg}}`` entry the contract wants.
+  :class:`Refused` as the ``{error: {type, msg}}`` entry the contract wants;
+  :func:`dumps` turns a reply with an overflow in it into one too.
 
 The two HTTP doors are the FastAPI route (:func:`add_routes`: documents the
 operation in OpenAPI and serves it) and :class:`OpsRouter`, a router in front of
@@ -56,10 +57,11 @@ def dumps(value) -> bytes:
         raise overflow("the result") from None
 
 
-def reply(op: Op, body, loc=("body",)) -> bytes:
-    """The JSON reply of ``op`` on ``body`` (raw JSON bytes, or parsed JSON), or :class:`Refused`.
+def reply(op: Op, body, loc=("body",)) -> dict:
+    """The reply of ``op`` on ``body`` (raw JSON bytes, or parsed JSON), or :class:`Refused`.
 
-    ``loc`` prefixes the location of a schema error ("body" for HTTP, nothing for /batch)."""
+    ``loc`` prefixes the location of a schema error ("body" for HTTP, nothing for /batch).
+    The reply is sent through :func:`dumps`, which refuses a non-finite number in it."""
     try:
         if isinstance(body, (bytes, bytearray, str)):
             parsed = op.body.model_validate_json(body)
@@ -71,7 +73,7 @@ def reply(op: Op, body, loc=("body",)) -> bytes:
             e["loc"] = (*loc, *e["loc"])
         raise Refused(422, validation_detail(errors)) from None
     try:
-        return dumps(op.handler(parsed))
+        return op.handler(parsed)
     except QuatError as exc:
         raise Refused.domain(exc, loc) from None
     except (ArithmeticError, ValueError):  # math on huge but finite inputs: OverflowError, inf - inf...
@@ -81,7 +83,7 @@ def reply(op: Op, body, loc=("body",)) -> bytes:
 def execute(path: str, raw: bytes) -> tuple[int, bytes]:
     """``(status, body)`` of ``POST /api/v1<path>`` with the JSON body ``raw``."""
     try:
-        return 200, reply(ROUTES[path], raw)
+        return 200, dumps(reply(ROUTES[path], raw))
     except Refused as r:
         return r.status, r.body()
 
@@ -107,7 +109,7 @@ async def serve(op: Op, raw: bytes, scope) -> tuple[int, bytes, dict | None]:
 
 def example_reply(op: Op) -> dict:
     """The handler's own answer to the operation's request example."""
-    return json.loads(reply(op, op.example))
+    return json.loads(dumps(reply(op, op.example)))
 
 
 # ---------------------------------------------------------------- the HTTP doors
