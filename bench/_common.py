@@ -1,19 +1,26 @@
-"""Helpers the benchmarks share: the machine's description, percentiles, starting a server.
+"""Helpers the benchmarks and the tests share: the machine's description, percentiles,
+starting a server in its own process, a raw HTTP request, a raw WebSocket client.
 
-Each was written once per benchmark before; one copy keeps their figures comparable
-(the same percentile, the same machine line).
+Each was written once per benchmark (and once more in the tests) before; one copy keeps
+their figures comparable (the same percentile, the same machine line) and their servers
+alike (the real ``quatlab serve`` command line).
 """
 
 from __future__ import annotations
 
+import base64
+import json
 import math
 import os
 import platform
-import struct
 import socket
+import struct
 import subprocess
+import sys
 import time
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def cpu_model() -> str:
@@ -90,3 +97,153 @@ def ws_frame(opcode: int, payload: bytes) -> bytes:
         head += bytes([0x80 | 127]) + struct.pack("!Q", n)
     mask = os.urandom(4)
     return head + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
+
+
+# ---------------------------------------------------------------- a server in its own process
+
+class ServeProcess:
+    """``quatlab serve`` (the real command line, ``flags`` added) on a free loopback port, in
+    its own process; ready (``GET /api/v1/version`` answers) when the ``with`` block starts.
+
+    ``app``: instead of the real app, a uvicorn factory ``"module:function"`` (a benchmark's
+    app with an extra route), served with the same options as ``quatlab serve``.
+    ``cpus``: pin it with taskset (e.g. ``"0"``). ``env``: extra environment variables."""
+
+    def __init__(self, *flags: str, app: str | None = None, cpus: str | None = None, env: dict | None = None,
+                 timeout: float = 60):
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.ws_url = f"ws://127.0.0.1:{self.port}"
+        self.flags, self.app, self.cpus, self.env, self.timeout = list(flags), app, cpus, env, timeout
+
+    def command(self) -> list[str]:
+        argv = ["serve", "--host", "127.0.0.1", "--port", str(self.port), *self.flags]
+        if self.app is None:
+            code = f"import sys; from server.cli import main; sys.exit(main({argv!r}))"
+        else:
+            code = ("import uvicorn; from server.settings import Settings, uvicorn_options; "
+                    f"uvicorn.run({self.app!r}, factory=True, host='127.0.0.1', port={self.port}, "
+                    "log_level='warning', access_log=False, **uvicorn_options(Settings.from_env()))")
+        cmd = [sys.executable, "-c", code]
+        return ["taskset", "-c", self.cpus, *cmd] if self.cpus is not None else cmd
+
+    def __enter__(self):
+        env = {**os.environ, "PYTHONPATH": str(ROOT), **(self.env or {})}
+        self.proc = subprocess.Popen(self.command(), cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.PIPE)
+        deadline = time.monotonic() + self.timeout
+        while True:
+            try:
+                if http_once(self.port, "GET", "/api/v1/version", timeout=2)[0] == 200:
+                    return self
+            except OSError:
+                pass
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                self.__exit__()
+                raise RuntimeError("the server did not start: " + self.stderr_tail())
+            time.sleep(0.1)
+
+    def stderr_tail(self) -> str:
+        try:
+            return self.proc.stderr.read().decode("utf-8", "replace")[-2000:]
+        except (OSError, ValueError):
+            return ""
+
+    def __exit__(self, *exc):
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.proc.stderr.close()
+
+
+def http_once(port: int, method: str, path: str, body=None, timeout=30) -> tuple[int, bytes]:
+    """One HTTP/1.1 request on a fresh connection (blocking): (status, body)."""
+    data = b"" if body is None else (body if isinstance(body, bytes) else json.dumps(body).encode())
+    head = (f"{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
+            f"Content-Length: {len(data)}\r\nConnection: close\r\n\r\n").encode()
+    with socket.create_connection(("127.0.0.1", port), timeout=timeout) as s:
+        s.sendall(head + data)
+        reply = b""
+        while chunk := s.recv(65536):
+            reply += chunk
+    return int(reply[9:12]), reply.partition(b"\r\n\r\n")[2]
+
+
+# ---------------------------------------------------------------- a raw WebSocket client
+
+class RawWS:
+    """A blocking WebSocket client that can send what a well-behaved one cannot (invalid
+    UTF-8, half frames, binary junk) and reads frames as they come (RFC 6455)."""
+
+    def __init__(self, port: int, path: str = "/api/v1/view", timeout: float = 5.0):
+        self.sock = socket.create_connection(("127.0.0.1", port), timeout=timeout)
+        key = base64.b64encode(os.urandom(16)).decode()
+        self.sock.sendall((f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+                           f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
+                           f"Sec-WebSocket-Version: 13\r\n\r\n").encode())
+        self.buf = b""
+        while b"\r\n\r\n" not in self.buf:
+            chunk = self.sock.recv(4096)
+            if not chunk:
+                raise ConnectionError("closed during the handshake")
+            self.buf += chunk
+        head, _, self.buf = self.buf.partition(b"\r\n\r\n")
+        if b" 101 " not in head.split(b"\r\n")[0]:
+            raise ConnectionError(f"handshake refused: {head[:100]!r}")
+
+    def send(self, opcode: int, payload: bytes) -> None:
+        self.sock.sendall(ws_frame(opcode, payload))
+
+    def send_raw(self, data: bytes) -> None:
+        self.sock.sendall(data)
+
+    def _exactly(self, n: int) -> bytes:
+        while len(self.buf) < n:
+            chunk = self.sock.recv(65536)
+            if not chunk:
+                raise ConnectionError("connection closed")
+            self.buf += chunk
+        out, self.buf = self.buf[:n], self.buf[n:]
+        return out
+
+    def read(self) -> tuple[int, bytes]:
+        """The next frame: (opcode, payload); 8 is a close (code and reason in the payload)."""
+        b0, b1 = self._exactly(2)
+        n = b1 & 0x7F
+        if n == 126:
+            n = struct.unpack("!H", self._exactly(2))[0]
+        elif n == 127:
+            n = struct.unpack("!Q", self._exactly(8))[0]
+        return b0 & 0x0F, self._exactly(n)
+
+    def until(self, stop) -> tuple:
+        """Read until a close, ``("close", code, reason)``, or until ``stop(reply)`` is true for a
+        JSON text message, ``("ok", [error types seen before it])``."""
+        errors = []
+        while True:
+            opcode, payload = self.read()
+            if opcode == 8:
+                code = struct.unpack("!H", payload[:2])[0] if len(payload) >= 2 else 1005
+                return ("close", code, payload[2:].decode("utf-8", "replace"))
+            if opcode == 1:
+                reply = json.loads(payload)
+                if reply.get("type") == "error":
+                    errors.append(reply["error"]["type"])
+                    assert reply["error"]["msg"], reply  # a message a student can act on
+                if stop(reply):
+                    return ("ok", errors)
+
+    def abort(self) -> None:
+        """Drop the TCP connection without a close frame (a laptop lid shut, a tab killed)."""
+        try:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+        except OSError:
+            pass
+        self.sock.close()
+
+    def close(self) -> None:
+        self.sock.close()

@@ -48,6 +48,8 @@ from urllib.parse import urlsplit
 from starlette.datastructures import Headers
 from starlette.middleware.cors import CORSMiddleware
 
+from .settings import Settings
+
 log = logging.getLogger("quatlab.security")
 
 # WebSocket close codes (RFC 6455 section 7.4.1).
@@ -215,21 +217,23 @@ def _reason(text: str) -> str:
 class WebSocketGuard:
     """ASGI middleware for WebSocket connections: Origin, connection cap, rates, stuck sends.
 
+    Every limit is read from ``settings`` (the one object, ``server/settings.py``).
+
     ``active`` counts this process's open WebSocket connections (one app, one
     event loop: a plain integer is safe).
     """
 
-    def __init__(self, app, allowed_origins: str = "", max_clients: int = 256,
-                 max_messages_per_s: float = 1000, max_bytes_per_s: float = 256 * 1024,
-                 max_message_bytes: int = 64 * 1024, send_timeout_s: float = 40.0):
+    def __init__(self, app, settings=None):
+        settings = settings or Settings()
         self.app = app
-        self.send_timeout_s = float(send_timeout_s)
-        self.allowed_origins = allowed_origins
-        self.max_clients = int(max_clients)
-        self.max_messages_per_s = float(max_messages_per_s)
-        self.max_bytes_per_s = float(max_bytes_per_s)
+        # As long as uvicorn's ping + pong timeout: a client is dead after that.
+        self.send_timeout_s = 2 * settings.ws_ping_interval_s
+        self.allowed_origins = settings.allowed_origins
+        self.max_clients = settings.max_view_clients
+        self.max_messages_per_s = float(settings.ws_max_messages_per_s)
+        self.max_bytes_per_s = float(settings.ws_max_bytes_per_s)
         # A burst must hold at least one message of the largest size allowed.
-        self.byte_burst = max(self.max_bytes_per_s, float(max_message_bytes))
+        self.byte_burst = max(self.max_bytes_per_s, float(settings.ws_max_message_bytes))
         self.active = 0
 
     async def __call__(self, scope, receive, send):
@@ -328,10 +332,4 @@ def install(app, settings) -> None:
             CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST", "OPTIONS"],
             allow_headers=["content-type"], expose_headers=["retry-after"], max_age=600)
     app.add_middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors)
-    app.add_middleware(WebSocketGuard, allowed_origins=settings.allowed_origins,
-                       max_clients=settings.max_view_clients,
-                       max_messages_per_s=settings.ws_max_messages_per_s,
-                       max_bytes_per_s=settings.ws_max_bytes_per_s,
-                       max_message_bytes=settings.ws_max_message_bytes,
-                       # as long as uvicorn's ping + pong timeout: a client is dead after that
-                       send_timeout_s=2 * settings.ws_ping_interval_s)
+    app.add_middleware(WebSocketGuard, settings=settings)

@@ -36,7 +36,7 @@ from hypothesis import HealthCheck, given, settings as hyp_settings, strategies 
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from bench._common import ws_frame
+from bench._common import RawWS, ServeProcess, ws_frame
 from quat_core import scene
 from server.settings import Settings
 
@@ -48,91 +48,16 @@ LIMIT = 4096  # ws_max_message_bytes of the fuzzed server: "huge" is cheap to ma
 KNOWN_TYPES = ("viewport", "down", "drag", "up", "key", "reset", "state", "still")
 
 
-# ------------------------------------------------------------------ a raw WebSocket client
+# ------------------------------------------------------------------ the raw WebSocket client
 
-class RawWS:
-    """A client that can send what a well-behaved one cannot (invalid UTF-8, half frames)."""
-
-    def __init__(self, port: int, timeout: float = 5.0):
-        self.sock = socket.create_connection(("127.0.0.1", port), timeout=timeout)
-        key = base64.b64encode(os.urandom(16)).decode()
-        self.sock.sendall((f"GET {VIEW} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
-                           f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n\r\n").encode())
-        self.buf = b""
-        while b"\r\n\r\n" not in self.buf:
-            chunk = self.sock.recv(4096)
-            if not chunk:
-                raise ConnectionError("closed during the handshake")
-            self.buf += chunk
-        head, _, self.buf = self.buf.partition(b"\r\n\r\n")
-        assert b" 101 " in head.split(b"\r\n")[0], head[:100]
-
-    def send(self, opcode: int, payload: bytes) -> None:
-        self.sock.sendall(ws_frame(opcode, payload))
-
-    def _exactly(self, n: int) -> bytes:
-        while len(self.buf) < n:
-            chunk = self.sock.recv(65536)
-            if not chunk:
-                raise ConnectionError("connection closed")
-            self.buf += chunk
-        out, self.buf = self.buf[:n], self.buf[n:]
-        return out
-
-    def read(self) -> tuple[int, bytes]:
-        b0, b1 = self._exactly(2)
-        n = b1 & 0x7F
-        if n == 126:
-            n = struct.unpack("!H", self._exactly(2))[0]
-        elif n == 127:
-            n = struct.unpack("!Q", self._exactly(8))[0]
-        return b0 & 0x0F, self._exactly(n)
-
-    def answer(self, probe_id: int):
-        """What the server made of our message, up to the probe's reply.
-
-        ('close', code, reason), or ('ok', [error types]) once the state reply to
-        the probe (a ``reset`` with ``id=probe_id``) has come.
-        """
-        errors = []
-        while True:
-            opcode, payload = self.read()
-            if opcode == 8:
-                code = struct.unpack("!H", payload[:2])[0] if len(payload) >= 2 else 1005
-                return ("close", code, payload[2:].decode("utf-8", "replace"))
-            if opcode == 1:
-                reply = json.loads(payload)
-                if reply["type"] == "error":
-                    errors.append(reply["error"]["type"])
-                    assert reply["error"]["msg"], reply  # a message a student can act on
-                elif reply["type"] == "state" and reply["input"] == probe_id:
-                    return ("ok", errors)
-
-    def close(self):
-        self.sock.close()
+def probe_answer(ws: RawWS, probe_id: int):
+    """What the server made of our message, up to the probe's reply: ('close', code, reason), or
+    ('ok', [error types]) once the state reply to the probe (a ``reset`` with ``id=probe_id``) came."""
+    return ws.until(lambda reply: reply.get("type") == "state" and reply.get("input") == probe_id)
 
 
 def reset_probe(ident: int) -> bytes:
     return json.dumps({"type": "reset", "id": ident}).encode()
-
-
-class DeployedServer(LiveServer):
-    """``LiveServer`` with the uvicorn options ``quatlab serve`` uses (``settings.uvicorn_options``)."""
-
-    def __init__(self, settings: Settings):
-        import threading
-
-        import uvicorn
-
-        from server.app import create_app
-        from server.settings import uvicorn_options
-
-        super().__init__(settings)
-        options = uvicorn_options(settings)
-        config = uvicorn.Config(create_app(settings), host="127.0.0.1", port=self.port,
-                                log_level="warning", **options)
-        self.server = uvicorn.Server(config)
-        self.thread = threading.Thread(target=self.server.run, daemon=True)
 
 
 def find_guard(app):
@@ -242,7 +167,7 @@ def test_fuzzed_messages_get_an_error_or_a_clear_close_and_others_are_served(fuz
         ws.send(1 if kind == "text" else 2, payload)
         if not closes:
             ws.send(1, reset_probe(conn.probe))
-        answer = ws.answer(conn.probe)
+        answer = probe_answer(ws, conn.probe)
     except (ConnectionError, OSError) as e:  # a reset without a close frame
         answer = ("dropped", str(e))
     if answer[0] != "ok":
@@ -310,7 +235,7 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
 
 def test_a_client_that_stops_reading_is_dropped_by_the_ping_timeout():
     """It drags and never reads (nor answers pings): the server's sends back up, then it is let go."""
-    with DeployedServer(Settings(ws_ping_interval_s=0.5)) as srv:
+    with LiveServer(Settings(ws_ping_interval_s=0.5)) as srv:
         app = srv.server.config.app
         with connect(srv.ws_url + VIEW, open_timeout=5) as bystander:  # answers pings: stays
             bystander.recv(timeout=5)
@@ -447,42 +372,10 @@ def test_without_egl_the_view_says_so_and_the_math_api_works(monkeypatch):
 
 # ------------------------------------------------------------------ scale-out
 
-def _start_serve(*flags: str):
-    """``quatlab serve`` with ``flags`` on a free port, in its own process; (process, port)."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    code = f"import sys; from server.cli import main; sys.exit(main({['serve', '--port', str(port), *flags]!r}))"
-    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 30
-    while True:
-        try:
-            if httpx.get(f"http://127.0.0.1:{port}/api/v1/version", timeout=1).status_code == 200:
-                return proc, port
-        except httpx.HTTPError:
-            pass
-        if proc.poll() is not None or time.monotonic() > deadline:
-            proc.kill()
-            raise AssertionError("quatlab serve did not start: " + proc.stderr.read().decode()[-1500:])
-        time.sleep(0.1)
-
-
-def _stop(proc):
-    if proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    proc.stderr.close()
-
-
 def test_serve_flags_reach_every_worker_process():
     """--workers 2 --max-view-clients 1: three viewers cannot all fit, whichever workers they reach."""
-    proc, port = _start_serve("--workers", "2", "--max-view-clients", "1")
-    try:
+    with ServeProcess("--workers", "2", "--max-view-clients", "1") as server:
+        port = server.port
         with ExitStack() as stack:
             outcomes = []
             for _ in range(3):
@@ -495,15 +388,13 @@ def test_serve_flags_reach_every_worker_process():
             assert full, outcomes  # 2 workers x 1 viewer each: the third is turned away
             assert all(code == 1013 and "1 live views" in reason for code, reason in full), outcomes
             assert outcomes.count("hello") >= 1
-    finally:
-        _stop(proc)
 
 
 # ------------------------------------------------------------------ graceful shutdown
 
 def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
-    proc, port = _start_serve()
-    try:
+    with ServeProcess() as server:
+        port, proc = server.port, server.proc
         ws = connect(f"ws://127.0.0.1:{port}{VIEW}", open_timeout=5)
         ws.recv(timeout=5)
         # a request that takes a while: a big batch, sent, then SIGTERM before its answer
@@ -526,5 +417,3 @@ def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
         assert e.value.rcvd is not None and e.value.rcvd.code == 1012  # service restart: reconnect
         # uvicorn re-raises the SIGTERM it handled once it is done: "ended by SIGTERM", not killed
         assert proc.wait(timeout=20) in (0, -signal.SIGTERM)
-    finally:
-        _stop(proc)

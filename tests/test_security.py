@@ -316,9 +316,7 @@ def test_a_client_over_the_byte_rate_is_closed_1008_with_a_reason():
 
 
 def test_over_max_connections_a_request_gets_503_at_once():
-    from .test_reliability import DeployedServer
-
-    with DeployedServer(Settings(max_connections=3)) as srv, ExitStack() as stack:
+    with LiveServer(Settings(max_connections=3)) as srv, ExitStack() as stack:
         idle = [stack.enter_context(socket.create_connection(("127.0.0.1", srv.port), timeout=5))
                 for _ in range(3)]
         time.sleep(0.2)  # the server has accepted them
