@@ -18,21 +18,28 @@ from __future__ import annotations
 import json
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT))
 
-from reliability import Server, ViewClient, free_port, http_once  # noqa: E402
+from bench._common import ServeProcess, free_port, http_once  # noqa: E402
+from bench.clients import ViewClient, warm_render  # noqa: E402
 
 
-def loopback_conf(port: int, upstreams: list[int]) -> str:
+def loopback_conf(port: int, upstreams: list[int], timeouts_s: int | None = None) -> str:
+    """deploy/nginx.conf for loopback: plain HTTP on ``port``, ``upstreams`` behind it, and
+    (``timeouts_s``) the client header and body timeouts shortened, for a test that waits on them."""
     conf = (ROOT / "deploy" / "nginx.conf").read_text()
+    if timeouts_s is not None:
+        conf, n = re.subn(r"(client_(?:header|body)_timeout)\s+\d+s;", rf"\1 {timeouts_s}s;", conf)
+        assert n == 2, "deploy/nginx.conf must set client_header_timeout and client_body_timeout"
     conf = re.sub(r"server \{\s*listen 80;.*?\n\}\n", "", conf, flags=re.S)  # the redirect
     conf = conf.replace("listen 443 ssl;", f"listen 127.0.0.1:{port};")
     conf = re.sub(r"\n\s*ssl_certificate.*", "", conf)
@@ -44,27 +51,16 @@ def loopback_conf(port: int, upstreams: list[int]) -> str:
             + conf + "\n}\n")
 
 
-def main() -> int:
-    import asyncio
+NGINX = shutil.which("nginx") or "/usr/sbin/nginx"
 
-    from websockets.exceptions import InvalidStatus
-    from websockets.sync.client import connect
 
-    nginx = shutil.which("nginx") or "/usr/sbin/nginx"
-    if not Path(nginx).exists():
-        print("nginx is not installed (apt-get install nginx)")
-        return 2
-    failures: list[str] = []
-
-    def check(ok: bool, what: str) -> None:
-        print(("  ok    " if ok else "  FAIL  ") + what)
-        if not ok:
-            failures.append(what)
-
-    with Server() as a, Server() as b, tempfile.TemporaryDirectory() as tmp:
+@contextmanager
+def nginx_in_front(upstreams: list[int], timeouts_s: int | None = None):
+    """nginx (deploy/nginx.conf made loopback) in front of ``upstreams``; yields its port."""
+    with tempfile.TemporaryDirectory() as tmp:
         port = free_port()
-        (Path(tmp) / "nginx.conf").write_text(loopback_conf(port, [a.port, b.port]))
-        proc = subprocess.Popen([nginx, "-p", tmp, "-c", "nginx.conf", "-g", "daemon off;"],
+        (Path(tmp) / "nginx.conf").write_text(loopback_conf(port, upstreams, timeouts_s))
+        proc = subprocess.Popen([NGINX, "-p", tmp, "-c", "nginx.conf", "-g", "daemon off;"],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         try:
             deadline = time.monotonic() + 10
@@ -75,9 +71,48 @@ def main() -> int:
                 except OSError:
                     pass
                 if proc.poll() is not None or time.monotonic() > deadline:
-                    print("nginx did not start:", proc.stderr.read().decode()[-1500:])
-                    return 1
+                    raise RuntimeError("nginx did not start: " + proc.stderr.read().decode()[-1500:])
                 time.sleep(0.1)
+            yield port, Path(tmp)
+        finally:
+            proc.terminate()
+            proc.wait(timeout=10)
+            proc.stderr.close()
+
+
+def slow_headers_are_cut(port: int, timeout_s: float) -> bool:
+    """Headers sent in part and then nothing: nginx ends the connection within about ``timeout_s``."""
+    with socket.create_connection(("127.0.0.1", port), timeout=timeout_s + 10) as s:
+        s.sendall(b"GET /api/v1/version HTTP/1.1\r\nHost: 127.0.0.1\r\n")  # no blank line: not done
+        t0 = time.monotonic()
+        try:
+            reply = s.recv(4096)
+        except ConnectionResetError:
+            reply = b""
+        waited = time.monotonic() - t0
+    return (reply == b"" or reply.startswith(b"HTTP/1.1 408")) and waited < timeout_s + 5
+
+
+def main() -> int:
+    import asyncio
+
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    if not Path(NGINX).exists():
+        print("nginx is not installed (apt-get install nginx)")
+        return 2
+    failures: list[str] = []
+
+    def check(ok: bool, what: str) -> None:
+        print(("  ok    " if ok else "  FAIL  ") + what)
+        if not ok:
+            failures.append(what)
+
+    with ServeProcess() as a, ServeProcess() as b:
+        warm_render(a.port)
+        warm_render(b.port)
+        with nginx_in_front([a.port, b.port]) as (port, tmp):
             print(f"nginx on 127.0.0.1:{port} in front of QuatLab on {a.port} and {b.port}")
             status, body = http_once(port, "GET", "/")
             check(status == 200 and b"<html" in body.lower(), "GET / through nginx")
@@ -114,9 +149,8 @@ def main() -> int:
             log = (Path(tmp) / "access.log").read_text()
             views_on = {p: len(re.findall(rf"127\.0\.0\.1:{p} 101 ", log)) for p in (a.port, b.port)}
             check(all(views_on.values()), f"both QuatLab processes took live views: {views_on}")
-        finally:
-            proc.terminate()
-            proc.wait(timeout=10)
+        with nginx_in_front([a.port], timeouts_s=2) as (port, _):
+            check(slow_headers_are_cut(port, 2), "headers that trickle in are cut off (client_header_timeout)")
     print("all checks passed" if not failures else f"{len(failures)} check(s) failed")
     return 1 if failures else 0
 

@@ -36,7 +36,7 @@ from hypothesis import HealthCheck, given, settings as hyp_settings, strategies 
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from bench._common import RawWS, ServeProcess, ws_frame
+from bench._common import RawWS, ServeProcess, http_once, ws_frame
 from quat_core import scene
 from server.settings import Settings
 
@@ -417,3 +417,16 @@ def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
         assert e.value.rcvd is not None and e.value.rcvd.code == 1012  # service restart: reconnect
         # uvicorn re-raises the SIGTERM it handled once it is done: "ended by SIGTERM", not killed
         assert proc.wait(timeout=20) in (0, -signal.SIGTERM)
+
+
+# ------------------------------------------------------------------ the front end's timeouts
+
+def test_behind_the_documented_nginx_slow_headers_are_cut_and_the_api_answers():
+    """uvicorn has no header timeout: deploy/nginx.conf's client_header_timeout is the guard (real nginx)."""
+    from deploy.check_nginx import NGINX, nginx_in_front, slow_headers_are_cut
+
+    need(Path(NGINX).exists(), "nginx is not installed (apt-get install nginx)")
+    with ServeProcess() as server, nginx_in_front([server.port], timeouts_s=1) as (port, _):
+        assert slow_headers_are_cut(port, 1)
+        status, body = http_once(port, "POST", "/api/v1/quat/norm", {"q": [3, 4, 0, 0]})
+        assert status == 200 and json.loads(body) == {"result": 5.0}
