@@ -127,18 +127,19 @@ MOTION = {"viewport": {"width": 640, "height": 480}, "eye": {"t": [0, 0.25, 4], 
           "from": [200, 240], "to": [220, 230]}
 
 
-def hostile_clients(port: int, ws_url: str, stop_at: float, statuses: dict) -> list:
-    """The hostile mix: coroutines that loop the heaviest requests there are until ``stop_at``."""
+def hostile_clients(port: int, ws_url: str, stop_at: float, statuses: dict, views: int = 2) -> list:
+    """The hostile mix: coroutines that loop the heaviest requests there are until ``stop_at``
+    (``views``: how many of the key-pressing 16384x16384 live views)."""
     batch = json.dumps({"ops": [{"op": "motion", "args": MOTION}] * 10_000}).encode()
     grade = {"n": 1000, "answers": []}
     loops = [request_loop(port, stop_at, "POST", "/api/v1/grade/motion", grade, statuses=statuses)
              for _ in range(2)]
     loops += [request_loop(port, stop_at, "POST", "/api/v1/batch", batch, statuses=statuses) for _ in range(2)]
-    loops += [KeyPresser(ws_url).run(stop_at) for _ in range(2)]
+    loops += [KeyPresser(ws_url).run(stop_at) for _ in range(views)]
     return loops
 
 
-async def bystander_phase(server, seconds: float, hostile: bool) -> dict:
+async def bystander_phase(server, seconds: float, hostile: bool, views: int = 2) -> dict:
     """The bystander's frame rate and /version's latency for ``seconds``, with or without the mix."""
     loop = asyncio.get_running_loop()
     stop = loop.time() + seconds
@@ -150,7 +151,7 @@ async def bystander_phase(server, seconds: float, hostile: bool) -> dict:
              request_loop(server.port, stop, "GET", "/api/v1/version", statuses=version_statuses,
                           latencies=version_ms, every_s=0.02)]
     if hostile:
-        tasks += hostile_clients(server.port, server.ws_url, stop, hostile_statuses)
+        tasks += hostile_clients(server.port, server.ws_url, stop, hostile_statuses, views)
     await asyncio.gather(*tasks)
     return {"fps": bystander.frames / seconds, "stills": bystander.stills,
             "drag_to_frame_ms_p50": percentile(bystander.latencies, 50),
@@ -163,14 +164,14 @@ def part_hostile(args) -> dict:
     seconds = 10 if args.quick else 30
     with serve() as server:
         solo = asyncio.run(bystander_phase(server, seconds, hostile=False))
-        mixed = asyncio.run(bystander_phase(server, seconds, hostile=True))
+        mixed = asyncio.run(bystander_phase(server, seconds, hostile=True, views=args.hostile_views))
         answers_after = http_once(server.port, "GET", "/api/v1/version")[0]
     statuses = {**mixed["hostile_statuses"]}
     for k, v in mixed["version_statuses"].items():
         statuses[k] = statuses.get(k, 0) + v
     bad_5xx = sum(n for s, n in statuses.items() if not isinstance(s, int) or (s >= 500 and s != 503))
     out = {
-        "machine": machine(), "seconds_per_phase": seconds,
+        "machine": machine(), "seconds_per_phase": seconds, "hostile_views": args.hostile_views,
         "bystander_fps_solo": solo["fps"], "bystander_fps_hostile": mixed["fps"],
         "bystander_share": mixed["fps"] / solo["fps"] if solo["fps"] else 0.0,
         "bystander_drag_to_frame_ms_p50_solo": solo["drag_to_frame_ms_p50"],
@@ -585,6 +586,8 @@ def main(argv=None) -> int:
     parser.add_argument("--load-processes", type=int, default=2, help="load generator processes (scale part)")
     parser.add_argument("--max-viewers", type=int, default=128, help="capacity: stop the doubling here")
     parser.add_argument("--idle-viewers", type=int, default=200, help="capacity: connected viewers not dragging")
+    parser.add_argument("--hostile-views", type=int, default=2,
+                        help="hostile: key-pressing live views with a 16384x16384 viewport (default 2)")
     parser.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = parser.parse_args(argv)
     # SIGTERM ends the bench like Ctrl-C: the servers it started are stopped on the way out.

@@ -94,6 +94,9 @@ class Refused(Exception):
         super().__init__(detail[0]["msg"] if detail else str(status))
         self.status, self.detail, self.headers = status, detail, headers
 
+    def __reduce__(self):  # raised in a worker process, re-raised here
+        return (Refused, (self.status, self.detail, self.headers))
+
     @classmethod
     def one(cls, status: int, msg: str, type_: str | None = None, loc=(), headers=None) -> "Refused":
         return cls(status, [{"loc": list(loc), "msg": msg, "type": type_ or STATUS_TYPES.get(status, "error")}],

@@ -17,11 +17,12 @@ from fastapi import APIRouter, HTTPException, Query
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
 from ..errors import safe_json
-from ..pool import US_PER_CASE, offload
+from ..pool import US_PER_CASE
 from . import gen
 from ._ops import OPS
 from .compare import grade_case
 from .models import Answers, Num
+from .pipeline import offload_reply
 from .suites import SUITES, Suite
 
 router = APIRouter(prefix="/grade", tags=["grading"])
@@ -232,9 +233,10 @@ async def post_grade(suite: str, body: GradeBody,
     missing or unreadable answer fails its case with a message; unknown and repeated ids are
     named in ``notes``. ``?format=gradescope`` returns a Gradescope results.json,
     ``?format=prairielearn`` a PrairieLearn grader result."""
-    g = await offload(body.n * US_PER_CASE, grade, _suite(suite), body)  # a worker process unless tiny
-    if format == "gradescope":
-        return gradescope(g)
-    if format == "prairielearn":
-        return prairielearn(g)
-    return g
+    return await offload_reply(body.n * US_PER_CASE, graded, _suite(suite), body, format)  # a worker process
+
+
+def graded(s: Suite, body: GradeBody, format: str) -> dict:  # noqa: A002
+    """The grade in the format asked for (what a worker process runs)."""
+    g = grade(s, body)
+    return gradescope(g) if format == "gradescope" else prairielearn(g) if format == "prairielearn" else g

@@ -107,6 +107,17 @@ async def serve(op: Op, raw: bytes, scope) -> tuple[int, bytes, dict | None]:
     return status, content, None
 
 
+def json_of(fn, *args) -> bytes:
+    """``fn(*args)`` as JSON bytes (see :func:`dumps`)."""
+    return dumps(fn(*args))
+
+
+async def offload_reply(cost_us: float, fn, *args) -> Response:
+    """A route's reply ``fn(*args)``, computed *and encoded* where it runs (a worker process
+    for heavy work): FastAPI would otherwise validate and encode a large reply on the event loop."""
+    return Response(await pool.offload(cost_us, json_of, fn, *args), media_type="application/json")
+
+
 def example_reply(op: Op) -> dict:
     """The handler's own answer to the operation's request example."""
     return json.loads(dumps(reply(op, op.example)))
