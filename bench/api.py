@@ -5,7 +5,9 @@
 
 One uvicorn worker serves the real app (``create_app()``) plus a bench-only
 route ``POST /bench/bare`` that returns a constant without reading the body:
-the cost of FastAPI and uvicorn themselves. The client sends the very same
+the cost of FastAPI and uvicorn themselves. A second server runs the same app
+without ``OpsRouter`` (``server/api/pipeline.py``), so every operation is found
+by FastAPI's router route by route: the measurement behind keeping that router. The client sends the very same
 ``/quat/multiply`` body to it, so the bytes on the wire are alike. The
 endpoints are measured in interleaved rounds (bare, multiply, slerp, bare,
 ...) so that a noisy neighbour hurts them alike; each figure is the median
@@ -30,7 +32,6 @@ import argparse
 import asyncio
 import json
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -38,18 +39,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from bench._common import free_port, machine, percentile, wait_listening  # noqa: E402
+from bench._common import ServeProcess, machine, percentile  # noqa: E402
 
 MULTIPLY = {"a": [0.9659258262890683, 0.25881904510252074, 0.0, 0.0],
             "b": [0.7071067811865476, 0.0, 0.7071067811865476, 0.0]}
 SLERP = {"q0": [1.0, 0.0, 0.0, 0.0], "q1": [0.7071067811865476, 0.0, 0.7071067811865476, 0.0], "alpha": 0.3}
 
 
-def bench_app():
+def bench_app(ops_router: bool = True):
     """The real app plus the bench-only bare endpoint (uvicorn factory)."""
+    from server.api.pipeline import OpsRouter
     from server.app import create_app
 
     app = create_app()
+    if not ops_router:  # every operation found by FastAPI's router, route by route
+        app.user_middleware = [m for m in app.user_middleware if m.cls is not OpsRouter]
 
     async def bare():
         return {"result": [1.0, 0.0, 0.0, 0.0]}
@@ -57,6 +61,11 @@ def bench_app():
     app.add_api_route("/bench/bare", bare, methods=["POST"])
     app.router.routes.insert(0, app.router.routes.pop())  # ahead of the pages' catch-all mount
     return app
+
+
+def bench_app_without_router():
+    """The same, without ``OpsRouter`` in front: what the operations router saves."""
+    return bench_app(ops_router=False)
 
 
 # ---------------------------------------------------------------- the client
@@ -137,16 +146,14 @@ def batch_body(n=10_000) -> dict:
 
 
 def in_process_batch_ms(body, repeats=5) -> float:
-    import pydantic_core
-
-    from server.api.batch import render, run_one
+    from server.api.batch import run
 
     best = float("inf")
     text = json.dumps(body).encode()
     for _ in range(repeats):
         t0 = time.perf_counter()
-        ops = pydantic_core.from_json(text)["ops"]  # as the endpoint parses it
-        render([run_one(o) for o in ops])
+        status, _ = run(text, 10_000)  # what the endpoint (or its worker process) runs
+        assert status == 200
         best = min(best, time.perf_counter() - t0)
     return best * 1e3
 
@@ -161,45 +168,45 @@ def main(argv=None) -> int:
     if args.quick:
         args.seconds, args.rounds = 1.0, 1
 
-    port = free_port()
-    server = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "bench.api:bench_app", "--factory", "--port", str(port),
-         "--workers", "1", "--log-level", "warning", "--no-access-log"],
-        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    try:
-        wait_listening(server, port)
-        print("machine:", machine())
-        print(f"one uvicorn worker; client: {args.connections} keep-alive connections on the same machine "
-              f"(it competes with the server for the cores: compare ratios, not absolute figures)")
-        endpoints = [("bare (constant)", "/bench/bare", MULTIPLY),
-                     ("/quat/multiply", "/api/v1/quat/multiply", MULTIPLY),
-                     ("/quat/slerp", "/api/v1/quat/slerp", SLERP)]
-        for _, path, body in endpoints:  # warm up
+    print("machine:", machine())
+    print(f"one uvicorn worker each; client: {args.connections} keep-alive connections on the same machine "
+          f"(it competes with the server for the cores: compare ratios, not absolute figures)")
+    with ServeProcess(app="bench.api:bench_app") as routed, \
+            ServeProcess(app="bench.api:bench_app_without_router") as plain:
+        endpoints = [("bare (constant)", routed.port, "/bench/bare", MULTIPLY),
+                     ("/quat/multiply", routed.port, "/api/v1/quat/multiply", MULTIPLY),
+                     ("/quat/slerp", routed.port, "/api/v1/quat/slerp", SLERP),
+                     ("bare, 2nd server", plain.port, "/bench/bare", MULTIPLY),
+                     ("multiply, no router", plain.port, "/api/v1/quat/multiply", MULTIPLY),
+                     ("slerp, no router", plain.port, "/api/v1/quat/slerp", SLERP)]
+        for _, port, path, body in endpoints:  # warm up
             asyncio.run(load(port, path, body, 0.3, args.connections))
-        runs = {name: [] for name, _, _ in endpoints}
+        runs = {name: [] for name, *_ in endpoints}
         for _ in range(args.rounds):
-            for name, path, body in endpoints:
+            for name, port, path, body in endpoints:
                 runs[name].append(asyncio.run(load(port, path, body, args.seconds, args.connections)))
 
         def med(name, key):
             return statistics.median(r[key] for r in runs[name])
 
-        bare = med("bare (constant)", "rps")
-        print(f"\n{'endpoint':<18}{'req/s':>10}{'p50 ms':>9}{'p99 ms':>9}{'vs bare':>9}")
-        for name, _, _ in endpoints:
+        def spread(name):
+            return f"{min(r['rps'] for r in runs[name]):.0f}-{max(r['rps'] for r in runs[name]):.0f}"
+
+        print(f"\n{'endpoint':<22}{'req/s':>8}{'spread':>14}{'p50 ms':>9}{'p99 ms':>9}{'vs bare':>9}")
+        for name, port, _, _ in endpoints:
+            bare = med("bare (constant)" if port == routed.port else "bare, 2nd server", "rps")
             rps = med(name, "rps")
-            print(f"{name:<18}{rps:>10.0f}{med(name, 'p50') * 1e3:>9.2f}{med(name, 'p99') * 1e3:>9.2f}"
-                  f"{rps / bare:>8.0%}")
+            print(f"{name:<22}{rps:>8.0f}{spread(name):>14}{med(name, 'p50') * 1e3:>9.2f}"
+                  f"{med(name, 'p99') * 1e3:>9.2f}{rps / bare:>8.0%}")
 
         body = batch_body()
-        times = asyncio.run(timed_post(port, "/api/v1/batch", body, 5))
+        times = asyncio.run(timed_post(routed.port, "/api/v1/batch", body, 5))
         size = len(json.dumps(body))
-        print(f"\nPOST /batch, 10,000 ops (half multiply, half slerp; {size / 1e6:.1f} MB), over HTTP: "
-              f"best {min(times) * 1e3:.1f} ms, median {statistics.median(times) * 1e3:.1f} ms (target < 100 ms)")
-        print(f"the same batch in-process (parse, run, render; no HTTP): best {in_process_batch_ms(body):.1f} ms")
-    finally:
-        server.terminate()
-        server.wait(timeout=10)
+        print(f"\nPOST /batch, 10,000 ops (half multiply, half slerp; {size / 1e6:.1f} MB), over HTTP (a worker "
+              f"process computes it): best {min(times) * 1e3:.1f} ms, median {statistics.median(times) * 1e3:.1f} ms "
+              f"(target < 100 ms)")
+        print(f"the same batch in-process (parse, run, encode; no HTTP): best {in_process_batch_ms(body):.1f} ms")
+        print("machine afterwards:", machine())
     return 0
 
 
