@@ -1,18 +1,23 @@
 """Error replies: one JSON shape for every failure, never an echoed NaN, never a 500.
 
-Every bad input answers ``422`` with FastAPI's standard body
-``{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}``:
+Every error reply under ``/api/v1`` -- 404, 405, 408, 413, 422, 429, 503, 500 -- has
+FastAPI's standard validation body ``{"detail": [{"loc": [...], "msg": "...", "type":
+"..."}]}``, a list even for one entry:
 
 * schema errors (pydantic): the stock entries, with ``input``/``ctx`` made safe
   to send (a NaN the client sent is echoed as the string ``"NaN"``; stock
   FastAPI crashes with a 500 trying to echo it, because JSON has no NaN);
 * domain errors from ``quat_core`` (``zero_norm``, ``not_unit``, ...): one
   entry whose ``type`` is the exception's ``.type`` and whose ``msg`` says
-  what to do. :func:`domain_detail` is the one place that maps them, used by
-  the exception handler here and by ``/batch`` for its per-op errors.
+  what to do (:func:`domain_detail`, the one place that maps them);
+* every other refusal is a :class:`Refused` (status, detail list, headers such
+  as ``Retry-After`` or ``Allow``), raised anywhere below a route and answered
+  here, or a Starlette ``HTTPException`` turned into the same shape.
 
-Anything unexpected is still answered in JSON (500, ``type: internal``)
-without leaking internals; the tests fuzz the API so that this never happens.
+A client's error is one log line (:func:`log_client_error`), never a traceback.
+Anything unexpected is still answered in this shape (500, ``type: internal``)
+without leaking internals, inside the security headers (:class:`CatchAll`); the
+tests fuzz the API so that this never happens.
 """
 
 from __future__ import annotations
@@ -22,7 +27,6 @@ import logging
 import math
 
 from fastapi import FastAPI, Request
-from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -123,10 +127,6 @@ def log_client_error(request_or_scope, status: int, detail) -> None:
 def error_reply(scope, refused: Refused) -> JSONResponse:
     log_client_error(scope, refused.status, refused.detail)
     return refused.response()
-
-
-def unprocessable(detail: list[dict]) -> JSONResponse:
-    return JSONResponse({"detail": detail}, status_code=422)
 
 
 async def _on_validation(request: Request, exc: RequestValidationError):

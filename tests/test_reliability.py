@@ -18,14 +18,9 @@ quick checks that every run of the suite makes:
 
 from __future__ import annotations
 
-import base64
 import json
-import os
 import signal
 import socket
-import struct
-import subprocess
-import sys
 import time
 from contextlib import ExitStack
 from pathlib import Path
@@ -43,7 +38,6 @@ from server.settings import Settings
 from .conftest import LiveServer, need
 
 VIEW = "/api/v1/view"
-ROOT = Path(__file__).resolve().parent.parent
 LIMIT = 4096  # ws_max_message_bytes of the fuzzed server: "huge" is cheap to make
 KNOWN_TYPES = ("viewport", "down", "drag", "up", "key", "reset", "state", "still")
 
@@ -207,12 +201,11 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
                 ws.send(1, _drag(i))
                 if i % 3:
                     time.sleep(0.005)
-                ws.sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
-                ws.close()  # RST: no close frame
+                ws.abort()  # RST: no close frame
             for _ in range(10):  # half a message, then gone
                 ws = RawWS(srv.port)
                 whole = ws_frame(1, b'{"type": "key", "key": "v"}' + b" " * 500)
-                ws.sock.sendall(whole[: len(whole) // 2])
+                ws.send_raw(whole[: len(whole) // 2])
                 ws.close()
             stuck = [RawWS(srv.port) for _ in range(3)]  # drag, never read
             for k in range(120):
