@@ -139,20 +139,42 @@ def hostile_clients(port: int, ws_url: str, stop_at: float, statuses: dict, view
     return loops
 
 
+def _hostile_process(port: int, ws_url: str, seconds: float, views: int, queue) -> None:
+    """The hostile mix in a process and a session of its own: hostile students are other
+    programs on other machines. (Linux's autogroup scheduler shares the CPU between sessions
+    first: in the bench's own session the mix's client-side work would come out of the
+    server's share.)"""
+    os.setsid()
+
+    async def main():
+        statuses: dict = {}
+        await asyncio.gather(*hostile_clients(port, ws_url, asyncio.get_running_loop().time() + seconds,
+                                              statuses, views))
+        return statuses
+
+    queue.put(asyncio.run(main()))
+
+
 async def bystander_phase(server, seconds: float, hostile: bool, views: int = 2) -> dict:
     """The bystander's frame rate and /version's latency for ``seconds``, with or without the mix."""
     loop = asyncio.get_running_loop()
+    hostile_statuses: dict = {}
+    if hostile:
+        ctx = multiprocessing.get_context("spawn")
+        queue = ctx.Queue()
+        mix = ctx.Process(target=_hostile_process, args=(server.port, server.ws_url, seconds + 1, views, queue))
+        mix.start()
+        await asyncio.sleep(1)  # the mix under way before the bystander is measured
     stop = loop.time() + seconds
     bystander = ViewClient(server.ws_url, size=(640, 480), name="bystander")
     version_ms: list[float] = []
     version_statuses: dict = {}
-    hostile_statuses: dict = {}
-    tasks = [bystander.run(stop),
-             request_loop(server.port, stop, "GET", "/api/v1/version", statuses=version_statuses,
-                          latencies=version_ms, every_s=0.02)]
+    await asyncio.gather(bystander.run(stop),
+                         request_loop(server.port, stop, "GET", "/api/v1/version", statuses=version_statuses,
+                                      latencies=version_ms, every_s=0.02))
     if hostile:
-        tasks += hostile_clients(server.port, server.ws_url, stop, hostile_statuses, views)
-    await asyncio.gather(*tasks)
+        hostile_statuses = await asyncio.to_thread(queue.get, True, 120)
+        mix.join(timeout=30)
     return {"fps": bystander.frames / seconds, "stills": bystander.stills,
             "drag_to_frame_ms_p50": percentile(bystander.latencies, 50),
             "version_ms_p50": percentile(version_ms, 50), "version_ms_p99": percentile(version_ms, 99),
