@@ -59,7 +59,7 @@ NICENESS = 10
 
 
 def _lower_priority() -> None:
-    """Runs first in each worker process: a lower priority, one thread per library."""
+    """Runs first in each worker process: a lower OS priority than the server's."""
     try:
         os.nice(NICENESS)
     except OSError:  # not allowed here: still correct, only less polite
@@ -104,7 +104,10 @@ class WorkPool:
                 raise _busy(503, f"the server is busy ({self.queue} heavy requests waiting)")
             self._count(address, +1)
             try:
-                await self._wait_turn(address)
+                await asyncio.wait_for(self._wait_turn(address), self.timeout_s)
+            except asyncio.TimeoutError:
+                self._count(address, -1)
+                raise _busy(503, f"no worker was free within {self.timeout_s:g} s") from None
             except BaseException:
                 self._count(address, -1)
                 raise
@@ -114,7 +117,13 @@ class WorkPool:
         # From here this job holds a worker slot; it is given back when the process is done.
         loop = asyncio.get_running_loop()
         try:
-            future = self._pool().submit(fn, *args)
+            executor = self._pool()
+            try:
+                future = executor.submit(fn, *args)
+            except BrokenProcessPool:  # a worker died since the last job: start afresh
+                self._reset(executor)
+                executor = self._pool()
+                future = executor.submit(fn, *args)
         except BaseException:
             self._release(address)
             raise
@@ -125,7 +134,7 @@ class WorkPool:
             raise _busy(503, f"the work took longer than {self.timeout_s:g} s") from None
         except BrokenProcessPool:
             log.error("a worker process died; starting new ones")
-            self._reset()
+            self._reset(executor)
             raise _busy(503, "a worker process failed; try again") from None
 
     async def _wait_turn(self, address) -> None:
@@ -186,10 +195,13 @@ class WorkPool:
                                                  initializer=_lower_priority)
         return self._executor
 
-    def _reset(self) -> None:
-        executor, self._executor = self._executor, None
-        if executor is not None:
-            executor.shutdown(wait=False, cancel_futures=True)
+    def _reset(self, broken: ProcessPoolExecutor | None = None) -> None:
+        """Shut the executor down (only if it is still ``broken``, when given: a newer one stays)."""
+        executor = self._executor
+        if executor is None or (broken is not None and executor is not broken):
+            return
+        self._executor = None
+        executor.shutdown(wait=False, cancel_futures=True)
 
     async def warm(self) -> None:
         """Start every worker process now (they import the server's modules: ~1 s each)."""

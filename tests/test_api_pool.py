@@ -96,11 +96,11 @@ def test_addresses_take_turns_a_busy_one_cannot_crowd_out_a_newcomer():
 
 def test_over_http_the_pool_answers_503_with_retry_after_and_the_one_error_shape():
     settings = Settings(work_processes=1, work_queue=1)
-    body = {"n": 300, "answers": []}  # ~0.4 s of grading each
+    body = {"n": 1000, "answers": []}  # ~1.2 s of grading each on an idle machine: they overlap
     with LiveServer(settings) as server:
         with ThreadPoolExecutor(6) as threads:
             replies = list(threads.map(
-                lambda _: httpx.post(server.url + "/api/v1/grade/motion", json=body, timeout=60), range(6)))
+                lambda _: httpx.post(server.url + "/api/v1/grade/motion", json=body, timeout=120), range(6)))
         statuses = sorted(r.status_code for r in replies)
         assert set(statuses) <= {200, 503} and 200 in statuses and 503 in statuses, statuses
         for r in replies:
@@ -109,7 +109,8 @@ def test_over_http_the_pool_answers_503_with_retry_after_and_the_one_error_shape
                 assert r.json()["detail"][0]["type"] == "busy"
                 assert r.headers["x-content-type-options"] == "nosniff"
         # Afterwards the server answers as before.
-        assert httpx.post(server.url + "/api/v1/grade/motion", json=body, timeout=60).status_code == 200
+        assert httpx.post(server.url + "/api/v1/grade/motion", json={"n": 20, "answers": []},
+                          timeout=60).status_code == 200
         assert httpx.get(server.url + "/api/v1/version").status_code == 200
 
 
@@ -125,3 +126,15 @@ def test_cheap_requests_never_start_a_worker_heavy_ones_do(client):
     quats = [[1, 0, 0, 0]] * 2000
     blend = client.post("/api/v1/quat/blend", json={"quats": quats, "weights": [1] * 2000})
     assert blend.json() == {"result": [1.0, 0.0, 0.0, 0.0]}
+
+
+def _die() -> None:
+    os._exit(1)  # a worker killed (out of memory, a signal)
+
+
+def test_a_worker_that_dies_fails_its_job_with_503_and_the_next_job_gets_a_new_one(pool):
+    with pytest.raises(Refused) as refused:
+        asyncio.run(pool.run("a", _die))
+    assert refused.value.status == 503 and refused.value.headers["Retry-After"]
+    assert asyncio.run(pool.run("a", _stamp, 0.0)) > 0
+    assert pool.running == 0 and pool.waiting == 0

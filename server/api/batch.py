@@ -1,8 +1,10 @@
 """POST /batch (many operations in one request) and GET /version.
 
 A batch runs each op exactly as its own endpoint would, without HTTP: through
-the same pipeline (``pipeline.reply``: the same model, handler and checks). Each entry of ``results`` is that endpoint's whole reply
-body, or ``{"error": {"type", "msg"}}``; one bad op does not fail the others.
+the same pipeline (``pipeline.reply``: the same model, handler and checks).
+Each entry of ``results`` is that endpoint's whole reply body, or
+``{"error": {"type", "msg"}}``; one bad op does not fail the others. A batch
+larger than a few kilobytes runs in a worker process (``server/pool.py``).
 """
 
 from __future__ import annotations

@@ -26,7 +26,6 @@ call :func:`serve`, so they answer byte for byte the same.
 from __future__ import annotations
 
 import json
-import logging
 
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
@@ -35,13 +34,12 @@ from pydantic import ValidationError
 from quat_core.errors import QuatError
 
 from .. import pool
-from ..errors import Refused, validation_detail
+from ..errors import Refused, log_client_error, validation_detail
 from ._ops import ROUTES, Op
-
-log = logging.getLogger("quatlab.api")
 
 #: Compact JSON, refusing NaN and Infinity (built once: json.dumps with options builds one per call).
 ENCODER = json.JSONEncoder(allow_nan=False, separators=(",", ":"))
+
 
 def overflow(what: str = "a number") -> Refused:
     return Refused(422, [{"loc": ["body"], "type": "out_of_range",
@@ -99,11 +97,10 @@ async def serve(op: Op, raw: bytes, scope) -> tuple[int, bytes, dict | None]:
     try:
         status, content = await pool.offload(cost_us(raw), execute, op.path, raw, scope=scope)
     except Refused as r:  # the pool is full
-        status, content = r.status, r.body()
-        log.info("%d POST %s: %s", status, op.path, r.detail[0]["msg"])
-        return status, content, r.headers
+        log_client_error(scope, r.status, r.detail)
+        return r.status, r.body(), r.headers
     if status != 200:
-        log.info("%d POST %s: %s", status, op.path, content[:200].decode("utf-8", "replace"))
+        log_client_error(scope, status, json.loads(content)["detail"])
     return status, content, None
 
 
