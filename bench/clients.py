@@ -121,10 +121,9 @@ class ViewClient:
         from websockets.asyncio.client import connect
         from websockets.exceptions import ConnectionClosed
 
-        loop = asyncio.get_running_loop()
         self.stop_at = stop_at
-        sent: dict[int, float] = {}
-        last_frame = None
+        self._sent: dict[int, float] = {}  # drag id -> when it was sent
+        self._last_frame = None
         try:
             async with connect(self.url, compression=None, max_size=None, proxy=None, open_timeout=30,
                                ping_interval=None) as ws:
@@ -134,66 +133,8 @@ class ViewClient:
                     return
                 w, h = self.size
                 await ws.send(json.dumps({"type": "viewport", "width": w, "height": h, "dpr": 1}))
-
-                async def reader():
-                    try:
-                        await read_frames()
-                    except ConnectionClosed as e:
-                        self.close = (e.rcvd.code, e.rcvd.reason) if e.rcvd else (1006, "no close frame")
-
-                async def read_frames():
-                    nonlocal last_frame
-                    pending = None
-                    async for message in ws:
-                        if isinstance(message, str):
-                            reply = json.loads(message)
-                            kind = reply.get("type")
-                            if kind == "error":
-                                self.errors.append(json.dumps(reply["error"])[:200])
-                            elif kind == "state":
-                                if reply.get("render_error"):
-                                    self.render_errors.append(reply["render_error"]["type"])
-                                pending = reply if reply.get("image") else None
-                            continue
-                        reply, pending = pending, None
-                        now = time.perf_counter()
-                        if last_frame is not None:
-                            self.gaps.append(now - last_frame)
-                        last_frame = now
-                        if reply is None:
-                            self.errors.append("an image without its state message")
-                            continue
-                        if reply["image"]["still"]:
-                            self.stills += 1
-                        else:
-                            self.frames += 1
-                        ident = reply.get("input")
-                        if ident in sent:
-                            self.latencies.append((now - sent.pop(ident)) * 1000)
-                        for old in [k for k in sent if k < (ident or 0)]:
-                            del sent[old]  # merged into this frame
-                        if max_frames is not None and self.frames >= max_frames:
-                            return
-
-                read = asyncio.create_task(reader())
-                cx, cy = w / 2, h / 2
-                x, y = cx + 100, cy
-                await ws.send(json.dumps({"type": "down", "button": "left", "at": [x, y]}))
-                phase, ident, step = random.random() * 6.28, 0, 1 / self.hz
-                next_at = loop.time()
-                while loop.time() < self.stop_at and not read.done() and self.close is None:
-                    ident += 1
-                    angle = phase + ident * 0.05
-                    nx, ny = cx + 100 * math.cos(angle), cy + 80 * math.sin(angle)
-                    sent[ident] = time.perf_counter()
-                    await ws.send(json.dumps({"type": "drag", "button": "left", "from": [x, y],
-                                              "to": [nx, ny], "id": ident}))
-                    x, y = nx, ny
-                    if len(sent) > 10_000:
-                        sent.clear()
-                    # Like a browser: a late tick is not made up for with a burst.
-                    next_at = max(next_at + step, loop.time())
-                    await asyncio.sleep(max(0.0, next_at - loop.time()))
+                read = asyncio.create_task(self._read(ws, max_frames))
+                await self._drag(ws, read)
                 if not read.done():
                     await ws.send(json.dumps({"type": "up"}))
                     await asyncio.sleep(0.1)
@@ -209,6 +150,76 @@ class ViewClient:
             self.errors.append(f"closed by the server: {self.close}")
         except OSError as e:
             self.errors.append(f"{type(e).__name__}: {e}")
+
+    async def _drag(self, ws, read: asyncio.Task) -> None:
+        """A drag in a circle, one message per tick of ``hz``, until stop_at or the reader ends."""
+        loop = asyncio.get_running_loop()
+        w, h = self.size
+        cx, cy = w / 2, h / 2
+        x, y = cx + 100, cy
+        await ws.send(json.dumps({"type": "down", "button": "left", "at": [x, y]}))
+        phase, ident, step = random.random() * 6.28, 0, 1 / self.hz
+        next_at = loop.time()
+        while loop.time() < self.stop_at and not read.done() and self.close is None:
+            ident += 1
+            angle = phase + ident * 0.05
+            nx, ny = cx + 100 * math.cos(angle), cy + 80 * math.sin(angle)
+            self._sent[ident] = time.perf_counter()
+            await ws.send(json.dumps({"type": "drag", "button": "left", "from": [x, y], "to": [nx, ny],
+                                      "id": ident}))
+            x, y = nx, ny
+            if len(self._sent) > 10_000:
+                self._sent.clear()
+            # Like a browser: a late tick is not made up for with a burst.
+            next_at = max(next_at + step, loop.time())
+            await asyncio.sleep(max(0.0, next_at - loop.time()))
+
+    async def _read(self, ws, max_frames: int | None) -> None:
+        """Every message until the server closes (recorded in ``close``) or ``max_frames``."""
+        from websockets.exceptions import ConnectionClosed
+
+        pending = None  # the state message that announces the next image
+        try:
+            async for message in ws:
+                if isinstance(message, str):
+                    pending = self._on_text(json.loads(message))
+                    continue
+                self._on_image(pending)
+                pending = None
+                if max_frames is not None and self.frames >= max_frames:
+                    return
+        except ConnectionClosed as e:
+            self.close = (e.rcvd.code, e.rcvd.reason) if e.rcvd else (1006, "no close frame")
+
+    def _on_text(self, reply: dict):
+        """Record an error or a render error; a state message with an image is returned (pending)."""
+        kind = reply.get("type")
+        if kind == "error":
+            self.errors.append(json.dumps(reply["error"])[:200])
+        elif kind == "state":
+            if reply.get("render_error"):
+                self.render_errors.append(reply["render_error"]["type"])
+            return reply if reply.get("image") else None
+        return None
+
+    def _on_image(self, state) -> None:
+        """Count a frame (moving or still), its gap since the last, and its drag-to-frame latency."""
+        now = time.perf_counter()
+        if self._last_frame is not None:
+            self.gaps.append(now - self._last_frame)
+        self._last_frame = now
+        if state is None:
+            self.errors.append("an image without its state message")
+            return
+        if state["image"]["still"]:
+            self.stills += 1
+        else:
+            self.frames += 1
+        ident = state.get("input")
+        if ident in self._sent:
+            self.latencies.append((now - self._sent.pop(ident)) * 1000)
+        for old in [k for k in self._sent if k < (ident or 0)]:
+            del self._sent[old]  # merged into this frame
 
 
 async def request_loop(port: int, stop_at: float, method: str, path: str, body=None, *,
