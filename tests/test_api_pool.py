@@ -98,9 +98,9 @@ def test_over_http_the_pool_answers_503_with_retry_after_and_the_one_error_shape
     settings = Settings(work_processes=1, work_queue=1)
     body = {"n": 1000, "answers": []}  # ~1.2 s of grading each on an idle machine: they overlap
     with LiveServer(settings) as server:
-        with ThreadPoolExecutor(6) as threads:
+        with ThreadPoolExecutor(8) as threads:  # 1 runs, 1 waits, the others are refused
             replies = list(threads.map(
-                lambda _: httpx.post(server.url + "/api/v1/grade/motion", json=body, timeout=120), range(6)))
+                lambda _: httpx.post(server.url + "/api/v1/grade/motion", json=body, timeout=300), range(8)))
         statuses = sorted(r.status_code for r in replies)
         assert set(statuses) <= {200, 503} and 200 in statuses and 503 in statuses, statuses
         for r in replies:

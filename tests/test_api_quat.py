@@ -151,6 +151,10 @@ def test_from_matrix_half_turn_sign_rule(api):
 @FUZZ
 @given(q=unit_quat, alpha=st.floats(-3, 3))
 def test_pow_matches_numpy_quaternion(api, q, alpha):
+    if q[0] < 0 and q[1:] == [0, 0, 0] and alpha != int(alpha):  # [-1, 0, 0, 0]: no axis (the contract)
+        r = api.post("/api/v1/quat/pow", json={"q": q, "alpha": alpha})
+        assert r.status_code == 422 and r.json()["detail"][0]["type"] == "undefined_axis"
+        return
     got = post(api, "/quat/pow", {"q": q, "alpha": alpha})
     assert np.allclose(got, as_list(npquat(q) ** alpha), atol=1e-9)
 

@@ -35,7 +35,10 @@ schema.config.generation.update(modes=[schemathesis.GenerationMode.POSITIVE, sch
 @schema.parametrize()
 @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
 def test_every_operation_conforms_and_never_fails(case):
-    case.call_and_validate(checks=[not_a_server_error, response_schema_conformance, content_type_conformance])
+    # A generous timeout: grading 1,000 cases runs in a worker process at a lower priority,
+    # which on a busy machine takes a while (it is the fuzzing's answers that matter here).
+    case.call_and_validate(checks=[not_a_server_error, response_schema_conformance, content_type_conformance],
+                           timeout=120)
 
 
 def test_every_operation_has_a_worked_example():

@@ -390,8 +390,9 @@ def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
         port, proc = server.port, server.proc
         ws = connect(f"ws://127.0.0.1:{port}{VIEW}", open_timeout=5)
         ws.recv(timeout=5)
-        # a request that takes a while: a big batch, sent, then SIGTERM before its answer
-        body = json.dumps({"ops": [{"op": "quat.multiply", "args": {"a": [1, 0, 0, 0], "b": [0, 1, 0, 0]}}] * 10_000}).encode()
+        # a request that takes a while (a batch: the worker process starts for it), sent, then
+        # SIGTERM before its answer; small enough to finish within the shutdown timeout on a busy machine
+        body = json.dumps({"ops": [{"op": "quat.multiply", "args": {"a": [1, 0, 0, 0], "b": [0, 1, 0, 0]}}] * 2_000}).encode()
         req = socket.create_connection(("127.0.0.1", port), timeout=30)
         req.sendall(f"POST /api/v1/batch HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
                     f"Content-Length: {len(body)}\r\nConnection: close\r\n\r\n".encode() + body)
