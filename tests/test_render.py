@@ -453,7 +453,8 @@ def test_full_queue_answers_503_with_retry_after(egl):
 ])
 def test_a_busy_client_does_not_starve_another(egl, busy, backlog, n):
     """A client with many frames queued, then one frame from another: the other's frame is
-    drawn second, not last (the GL thread starts by opening its context, so all are queued)."""
+    drawn second, not last (the GL thread starts by opening its context, so all are queued).
+    The frames are of one quantum each (640x480, no MSAA): smaller ones would share a turn."""
     from server.render.service import HTTP_BACKLOG
 
     svc = RenderService(Settings())
@@ -461,7 +462,7 @@ def test_a_busy_client_does_not_starve_another(egl, busy, backlog, n):
     done = []
 
     async def one(client, tag, state, limit=None):
-        await svc.render(state, 48, 48, fmt="rgb", client=client, backlog=limit)
+        await svc.render(state, 640, 480, fmt="jpeg", msaa=False, client=client, backlog=limit)
         done.append(tag)
 
     async def main():
@@ -492,6 +493,32 @@ def test_fair_queue_takes_clients_in_turn():
         q.put("host", i, backlog_limit=5)
     with pytest.raises(RenderBusy):
         q.put("host", 5, backlog_limit=5)
+
+
+class _Costly:
+    def __init__(self, tag, cost):
+        self.tag, self.cost = tag, cost
+
+
+def test_fair_queue_shares_by_cost_not_by_jobs():
+    """Deficit round robin: a client of huge stills and one of small frames, both always
+    waiting, get about the same pixels, not the same number of jobs."""
+    q = FairQueue(capacity=1000, per_client=500, quantum=100)
+    for i in range(20):
+        q.put("stills", _Costly("s", 1000))  # ten quanta each
+    for i in range(400):
+        q.put("dragger", _Costly("d", 50))
+    spent = {"s": 0, "d": 0}
+    for _ in range(200):
+        job = q.get(0.1)
+        spent[job.tag] += job.cost
+    assert 0.8 < spent["s"] / spent["d"] < 1.25, spent
+    # the small client is never kept waiting more than one big job's worth of turns
+    q = FairQueue(capacity=10, per_client=5, quantum=100)
+    q.put("stills", _Costly("s", 1000))
+    q.put("stills", _Costly("s", 1000))
+    q.put("dragger", _Costly("d", 50))
+    assert q.get(0.1).tag == "d"
 
 
 def test_fair_queue_is_bounded():

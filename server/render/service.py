@@ -9,12 +9,20 @@ loop through an asyncio future (``loop.call_soon_threadsafe``).
 
 Pipeline: the GL thread draws and reads back into a pooled buffer, then passes
 the buffer to a small encoder pool (Pillow releases the GIL while it encodes),
-so frame N+1 is drawn while frame N is encoded.
+so frame N+1 is drawn while frame N is encoded. ``submit`` hands back the job
+with two futures, ``drawn`` (the GL thread is done with it) and ``future`` (the
+bytes), so one client can also have its next frame drawn while its last one is
+encoded and sent (``server/view/stream.py`` does), and each job records where its
+time went (``timings``: queue, draw, encode), which the live view's frame budget
+learns from.
 
 Fairness: jobs queue per *client* key (a WebSocket connection, say), each
-client with a small backlog, and the GL thread takes them round-robin between
-clients, so one client dragging furiously cannot starve the others. The total
-is bounded by ``settings.render_queue``; a full queue or a full backlog raises
+client with a small backlog, and the GL thread shares its time between clients
+by *cost* with deficit round robin (:class:`FairQueue`): a job's cost is its
+pixels, times :data:`MSAA_COST` with multisampling, so a client asking for
+2048x2048 stills gets the same share of the GL thread as one dragging at
+640x480, not a hundred times more. The total is bounded by
+``settings.render_queue``; a full queue or a full backlog raises
 :class:`RenderBusy` (503 with ``Retry-After``).
 
 Failure: without EGL the service reports :attr:`RenderService.available` False
@@ -47,8 +55,6 @@ CLIENT_BACKLOG = 4
 #: Jobs one HTTP host may have waiting: its requests share one turn in the round-robin, so a
 #: script firing many at once is served in full but cannot crowd out the live views.
 HTTP_BACKLOG = 32
-#: Longest wait for one render (queueing included) before giving up with RenderUnavailable.
-RENDER_TIMEOUT_S = 30.0
 #: Longest wait for the GL context to be created.
 START_TIMEOUT_S = 30.0
 #: Seconds a client should wait after a RenderBusy.
@@ -56,6 +62,10 @@ RETRY_AFTER_S = 1
 #: Free read-back buffers kept for reuse: at most this many, and this many bytes.
 BUFFER_POOL = 8
 BUFFER_POOL_BYTES = 64 * 1024 * 1024
+#: A multisampled (4x MSAA) pixel costs llvmpipe about this many plain ones (bench/render.py).
+MSAA_COST = 3
+#: Deficit round robin's quantum: the cost a client may spend per turn (one 640x480 frame).
+QUANTUM = 640 * 480
 
 
 class RenderUnavailable(Exception):
@@ -87,21 +97,47 @@ class _Job:
     loop: asyncio.AbstractEventLoop
     future: asyncio.Future
     client: object = None
-    queued_at: float = field(default_factory=time.monotonic)
+    #: Resolved (with None) on the event loop when the GL thread is done with the job.
+    drawn: asyncio.Future | None = None
+    #: perf_counter() times: queued, taken by the GL thread, drawn and read back, encoded.
+    times: dict = field(default_factory=dict)
+
+    @property
+    def cost(self) -> int:
+        """What the job costs the GL thread, in plain pixels (the fair queue's currency)."""
+        return self.frame.width * self.frame.height * (MSAA_COST if self.msaa else 1)
+
+    def timings(self) -> dict:
+        """Milliseconds spent waiting for the GL thread, drawing (read-back included) and
+        encoding; the steps not reached yet are missing."""
+        t, out = self.times, {}
+        for name, a, b in (("queue_ms", "queued", "started"), ("draw_ms", "started", "drawn"),
+                           ("encode_ms", "drawn", "encoded")):
+            if a in t and b in t:
+                out[name] = round((t[b] - t[a]) * 1000, 3)
+        return out
 
 
 class FairQueue:
-    """Bounded queue of jobs, round-robin between client keys, each with its own backlog.
+    """Bounded queue of jobs, shared between client keys by cost (deficit round robin),
+    each client with its own backlog.
 
-    ``put`` never blocks (it raises :class:`RenderBusy`); ``get`` blocks up to a timeout.
-    Thread-safe.
+    Each client in turn may take jobs worth ``quantum`` more (a job's ``cost``; one
+    quantum for anything without one), credit left over kept for its next turn; a
+    job dearer than that waits for as many turns as it costs quanta, while the
+    others are served. A client with nothing waiting keeps no credit. With jobs of
+    one quantum each this is plain round robin. ``put`` never blocks (it raises
+    :class:`RenderBusy`); ``get`` blocks up to a timeout. Thread-safe.
     """
 
-    def __init__(self, capacity: int, per_client: int = CLIENT_BACKLOG):
+    def __init__(self, capacity: int, per_client: int = CLIENT_BACKLOG, quantum: int = QUANTUM):
         self.capacity = max(1, int(capacity))
         self.per_client = max(1, int(per_client))
+        self.quantum = max(1, int(quantum))
         self._by_client: dict = {}
+        self._deficit: dict = {}  # client -> cost it may still spend (deficit round robin)
         self._turns: deque = deque()  # clients with waiting jobs, in the order they get a turn
+        self._granted = False  # the first client of _turns has had its quantum for this turn
         self._size = 0
         self._closed = False
         self._cond = threading.Condition()
@@ -127,18 +163,29 @@ class FairQueue:
             self._cond.notify()
 
     def get(self, timeout: float):
-        """The next job in round-robin order, or None after ``timeout`` seconds without one."""
+        """The next job in deficit-round-robin order, or None after ``timeout`` seconds without one."""
         with self._cond:
             self._cond.wait_for(lambda: self._size > 0 or self._closed, timeout)
             if not self._size:
                 return None
-            client = self._turns.popleft()
-            backlog = self._by_client[client]
+            while True:  # ends: each pass gives a quantum to the client whose turn it is
+                client = self._turns[0]
+                backlog = self._by_client[client]
+                if not self._granted:  # its turn begins: a quantum more to spend
+                    self._deficit[client] = self._deficit.get(client, 0) + self.quantum
+                    self._granted = True
+                cost = getattr(backlog[0], "cost", self.quantum)
+                if self._deficit[client] >= cost:
+                    break
+                self._turns.rotate(-1)  # not enough left: the next client's turn
+                self._granted = False
             job = backlog.popleft()
-            if backlog:
-                self._turns.append(client)  # its next job waits for everyone else's turn
-            else:
+            self._deficit[client] -= cost
+            if not backlog:  # an idle client banks no credit
                 del self._by_client[client]
+                del self._deficit[client]
+                self._turns.popleft()
+                self._granted = False
             self._size -= 1
             return job
 
@@ -146,6 +193,8 @@ class FairQueue:
         with self._cond:
             jobs = [j for b in self._by_client.values() for j in b]
             self._by_client.clear()
+            self._deficit.clear()
+            self._granted = False
             self._turns.clear()
             self._size = 0
             return jobs
@@ -175,7 +224,19 @@ def _send(job: _Job, value=None, error: BaseException | None = None) -> None:
     """From any thread: hand a result or an error back to the job's event loop."""
     try:
         job.loop.call_soon_threadsafe(_resolve, job.future, value, error)
+        if job.drawn is not None:  # a failed job is done with the GL thread too
+            job.loop.call_soon_threadsafe(_resolve, job.drawn)
     except RuntimeError:  # the loop is closed: nobody is waiting any more
+        pass
+
+
+def _send_drawn(job: _Job) -> None:
+    """From the GL thread: the job is drawn (its encoding may still be running)."""
+    if job.drawn is None:
+        return
+    try:
+        job.loop.call_soon_threadsafe(_resolve, job.drawn)
+    except RuntimeError:
         pass
 
 
@@ -184,8 +245,8 @@ class RenderService:
 
     def __init__(self, settings):
         self.settings = settings
-        self.max_side = int(getattr(settings, "max_image_side", 2048))
-        self.queue = FairQueue(getattr(settings, "render_queue", 64), CLIENT_BACKLOG)
+        self.max_side = settings.max_image_side
+        self.queue = FairQueue(settings.render_queue, CLIENT_BACKLOG)
         self.reason: str | None = None  # why rendering is unavailable (None: it is not, or not known yet)
         self.renderer_name: str | None = None  # GL_RENDERER once the context exists
         self._lock = threading.Lock()
@@ -198,7 +259,7 @@ class RenderService:
         self._anonymous = itertools.count()
         self.frames_rendered = 0
         #: Longest wait for one frame, queueing included (then RenderUnavailable).
-        self.timeout_s = float(getattr(settings, "render_timeout_s", RENDER_TIMEOUT_S))
+        self.timeout_s = settings.render_timeout_s
 
     # ------------------------------------------------------------ lifecycle
 
@@ -284,7 +345,10 @@ class RenderService:
                 self._ready.set()
             while not self._closing:
                 job = self.queue.get(timeout=0.5)
-                if job is None or job.future.done():  # idle, or the caller already gave up
+                if job is None:
+                    continue
+                if job.future.done():  # the caller already gave up
+                    _send_drawn(job)
                     continue
                 if renderer is None:
                     try:
@@ -293,6 +357,7 @@ class RenderService:
                         _send(job, error=RenderUnavailable(f"cannot recreate the GL context: {exc}"))
                         continue
                 try:
+                    job.times["started"] = time.perf_counter()
                     buffer = self._take_buffer(job.frame.width, job.frame.height)
                     renderer.render(job.frame, buffer, job.msaa)
                 except Exception as exc:  # noqa: BLE001 - a GL error: assume the context is lost
@@ -302,6 +367,8 @@ class RenderService:
                     renderer = None
                     continue
                 self.frames_rendered += 1
+                job.times["drawn"] = time.perf_counter()
+                _send_drawn(job)
                 self._encoder.submit(self._encode, job, buffer)
                 job = None
         except BaseException as exc:  # noqa: BLE001 - the thread is dying: fail what is waiting
@@ -316,6 +383,7 @@ class RenderService:
         try:
             f = job.frame
             data = encode.encode(buffer, f.width, f.height, job.fmt, job.quality, job.labels)
+            job.times["encoded"] = time.perf_counter()
         except Exception as exc:  # noqa: BLE001
             _send(job, error=RenderUnavailable(f"encoding the image failed: {exc}"))
         else:
@@ -350,14 +418,17 @@ class RenderService:
     # ------------------------------------------------------------ asyncio API
 
     def check_size(self, width, height) -> None:
-        """Raise ValueError unless 16 <= width, height <= max_image_side (routes check first)."""
+        """Raise ValueError unless MIN_SIDE <= width, height <= max_image_side (routes check first)."""
         for name, v in (("width", width), ("height", height)):
-            if not isinstance(v, int) or isinstance(v, bool) or not 16 <= v <= self.max_side:
-                raise ValueError(f"{name} must be a whole number from 16 to {self.max_side}, got {v!r}")
+            if not isinstance(v, int) or isinstance(v, bool) or not drawlist.MIN_SIDE <= v <= self.max_side:
+                raise ValueError(f"{name} must be a whole number from {drawlist.MIN_SIDE} to {self.max_side}, got {v!r}")
 
-    async def render_frame(self, frame: drawlist.Frame, *, fmt="png", quality=85, msaa=True,
-                           client=None, labels=(), backlog=None) -> bytes:
-        """Render a prepared draw list (``drawlist.Frame``); the other render methods end here.
+    def submit(self, frame: drawlist.Frame, *, fmt="png", quality=85, msaa=True, client=None,
+               labels=(), backlog=None) -> _Job:
+        """Queue a prepared draw list (``drawlist.Frame``) and return its job at once: await
+        ``job.drawn`` (the GL thread is done with it: the next frame may be submitted) and
+        ``job.future`` (the image bytes), then read ``job.timings()``. Raises RenderBusy,
+        RenderUnavailable or ValueError before queueing anything. Call on the event loop.
 
         ``backlog``: how many of this client's jobs may wait (default :data:`CLIENT_BACKLOG`);
         the HTTP routes queue each remote host as one client with a larger one."""
@@ -370,16 +441,32 @@ class RenderService:
             raise RenderUnavailable(self.reason, EGL_PACKAGES)
         self._ensure_thread()
         loop = asyncio.get_running_loop()
-        job = _Job(frame, bool(msaa), fmt, int(quality), tuple(labels), loop, loop.create_future(), client)
+        job = _Job(frame, bool(msaa), fmt, int(quality), tuple(labels), loop, loop.create_future(), client,
+                   drawn=loop.create_future())
+        job.times["queued"] = time.perf_counter()
         key = ("anonymous", next(self._anonymous)) if client is None else client
         self.queue.put(key, job, backlog)
         if self.reason is not None:  # EGL failed while this job was being queued: fail it now
             for waiting in self.queue.drain():
                 _send(waiting, error=RenderUnavailable(self.reason, EGL_PACKAGES))
+        return job
+
+    async def result(self, job: _Job) -> bytes:
+        """The bytes of a submitted job, or RenderUnavailable after ``settings.render_timeout_s``
+        (counted from its submission)."""
+        left = self.timeout_s - (time.perf_counter() - job.times["queued"])
         try:
-            return await asyncio.wait_for(job.future, self.timeout_s)
+            return await asyncio.wait_for(job.future, max(0.0, left))  # cancelled: the GL thread skips it
         except asyncio.TimeoutError:
             raise RenderUnavailable(f"the renderer did not answer within {self.timeout_s:g} s") from None
+
+    async def render_frame(self, frame: drawlist.Frame, *, fmt="png", quality=85, msaa=True,
+                           client=None, labels=(), backlog=None) -> bytes:
+        """Render a prepared draw list (``drawlist.Frame``); the other render methods end here
+        (``submit`` and ``result`` in one)."""
+        job = self.submit(frame, fmt=fmt, quality=quality, msaa=msaa, client=client, labels=labels,
+                          backlog=backlog)
+        return await self.result(job)
 
     async def render(self, state, width, height, *, fmt="png", quality=85, msaa=True, client=None,
                      arcball_scale=None, backlog=None) -> bytes:
