@@ -47,6 +47,12 @@ class Settings:
     #: as long, or takes no frame for twice as long, is dropped (a laptop that
     #: closed its lid, a page that stopped reading).
     ws_ping_interval_s: float = field(default=20.0, metadata={"help": "seconds between WebSocket pings; no pong within as long (or no frame taken for twice as long) drops the client"})
+    #: Draw + encode time a moving live-view frame may take; the view picks each frame's
+    #: size and anti-aliasing to fit it (server/view/budget.py).
+    view_frame_budget_ms: float = field(default=4.0, metadata={"help": "draw + encode milliseconds a moving live-view frame may take (its size follows)"})
+    #: Messages per second all live views of a process are read at, together; a client
+    #: above its fair share is read more slowly (server/view/budget.py).
+    view_max_messages_per_s: int = field(default=10_000, metadata={"help": "WebSocket messages per second for all live views of a process together"})
     #: Concurrent live-view connections per process.
     max_view_clients: int = field(default=256, metadata={"help": "concurrent live-view connections per process (close 1013 beyond)"})
     #: Open connections (HTTP and WebSocket) per process before new requests get 503.

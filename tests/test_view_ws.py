@@ -26,7 +26,7 @@ from quat_core import scene
 from server.settings import Settings
 from server.view import protocol
 
-from .conftest import need
+from .conftest import LiveServer, need
 
 PNG = b"\x89PNG\r\n\x1a\n"
 JPEG = b"\xff\xd8"
@@ -348,6 +348,49 @@ def test_a_malformed_message_gets_an_error_and_the_connection_survives(view, tex
     assert reply["state"]["eye"] == "cube1"  # the state was not touched by the bad message
 
 
+HUGE = [10**400, -(10**400), 1e308, -1e308, 1.7976931348623157e308, 1e200, 5e-324]
+
+
+@pytest.mark.parametrize("t", HUGE, ids=[str(i) for i in range(len(HUGE))])
+def test_any_state_the_rest_api_takes_is_shown_or_refused_never_a_1011(view, t):
+    """A 400-digit integer or a huge float in a state (the REST API accepts such states):
+    the view shows it or answers an error, then keeps working through drags and keys."""
+    state = {**DEFAULT_STATE, "cube1": {"t": [t, 0, 0], "r": [1, 0, 0, 0]}}
+    ident = view.send(type="state", state=state)
+    reply, _ = view.until(lambda r, i: (r.get("input") or 0) >= ident)
+    if reply["type"] == "error":
+        assert reply["error"]["type"] == "out_of_range" and "too large" in reply["error"]["msg"]
+    for k in "aovoa":
+        view.send(type="key", key=k)
+        for button in ("left", "right", "middle"):
+            view.send(type="drag", button=button, **{"from": [160, 120], "to": [170, 135]})
+    ident = view.send(type="up")
+    reply, _ = view.until(lambda r, i: r["type"] == "state" and (r["input"] or 0) >= ident)
+    assert all(math.isfinite(x) for obj in ("sky", "cube1", "cube2") for x in reply["state"][obj]["t"])
+
+
+def test_websocket_fuzz_never_closes_with_1011(view):
+    """Random messages of every type with extreme numbers: errors, never a close."""
+    import random
+
+    rng = random.Random(12)
+    numbers = [0, 1, -1, 0.5, 1e6, -1e6, 1e300, 10**400, float("nan"), "1", None, True, [], {}]
+    def value():
+        return rng.choice(numbers + [[rng.choice(numbers), rng.choice(numbers)], DEFAULT_STATE])
+    fields = ["button", "from", "to", "at", "key", "width", "height", "dpr", "state"]
+    for _ in range(300):
+        message = {"type": rng.choice(sorted(protocol.FIELDS) + ["x"])}
+        for name in rng.sample(fields, rng.randint(0, 3)):
+            message[name] = rng.choice(["left", "v", value(), value()])
+        if rng.random() < 0.3 and message["type"] == "state":
+            message["state"] = {**DEFAULT_STATE, rng.choice(["sky", "cube1", "cube2"]):
+                                {"t": [value(), 0, 0], "r": [1, 0, 0, 0]}}
+        view.ws.send(json.dumps(message))  # NaN goes out as the JSON extension NaN: refused
+    ident = view.send(type="key", key="v")
+    reply, _ = view.until(lambda r, i: r["type"] == "state" and (r["input"] or 0) >= ident, timeout=30)
+    assert reply["state"]["eye"] in ("sky", "cube1", "cube2")
+
+
 def test_an_oversized_message_closes_with_1009_and_others_keep_being_served(view, live_server):
     with Client(live_server.ws_url) as big:
         big.ws.send(json.dumps({"type": "key", "key": "v", "pad": "x" * 70000}))
@@ -386,11 +429,11 @@ def test_a_server_bug_closes_with_1011_and_says_so(live_server, monkeypatch):
 def test_without_a_renderer_the_numbers_still_come_with_the_reason(live_server, monkeypatch):
     from server.render.service import RenderUnavailable
 
-    async def unavailable(*args, **kwargs):
+    def unavailable(*args, **kwargs):
         raise RenderUnavailable("no EGL here", install="libegl1 libgl1-mesa-dri")
 
     renderer = live_server.server.config.app.state.renderer
-    monkeypatch.setattr(renderer, "render", unavailable)
+    monkeypatch.setattr(renderer, "submit", unavailable)
     with Client(live_server.ws_url) as c:
         c.send(type="viewport", width=W, height=H, dpr=1)
         ident = c.send(type="drag", button="left", **{"from": [100, 100], "to": [130, 90]})
@@ -405,16 +448,16 @@ def test_a_busy_renderer_gets_the_still_retried(live_server, monkeypatch):
     from server.render.service import RenderBusy
 
     renderer = live_server.server.config.app.state.renderer
-    real = renderer.render
+    real = renderer.submit
     calls = []
 
-    async def busy_once(*args, **kwargs):
+    def busy_once(*args, **kwargs):
         calls.append(kwargs.get("fmt"))
         if len(calls) == 1:
             raise RenderBusy(retry_after=0.05)
-        return await real(*args, **kwargs)
+        return real(*args, **kwargs)
 
-    monkeypatch.setattr(renderer, "render", busy_once)
+    monkeypatch.setattr(renderer, "submit", busy_once)
     with Client(live_server.ws_url) as c:
         ident = c.send(type="viewport", width=W, height=H, dpr=1)
         refused, _ = c.state_for(ident)
@@ -471,3 +514,81 @@ def test_any_state_object_is_applied_or_refused_with_a_quat_core_error(changes):
         assert step.errors[0].type and session.state == scene.default_state()
     else:
         assert scene.state_to_dict(session.state) == scene.state_to_dict(scene.state_from_dict({**DEFAULT_STATE, **changes}))
+
+
+# ---------------------------------------------------------------- budgets
+
+def test_the_frame_budget_picks_the_best_level_that_fits_and_learns_the_machine():
+    from server.view.budget import LEVELS, MIN_SCALE, FrameBudget
+
+    budget = FrameBudget(4.0)
+    for _ in range(20):  # a fast machine: 2 ms per Mpx plain, 5 with MSAA, 2 to encode
+        budget.learn(640, 480, False, 2 * 0.3072, 2 * 0.3072)
+        budget.learn(640, 480, True, 5 * 0.3072)
+    fast = budget.choose(640, 480)
+    assert (fast.width, fast.height, fast.msaa) == (640, 480, True)
+    for _ in range(20):  # then the machine gets busy: 20 ms per Mpx
+        budget.learn(640, 480, False, 20 * 0.3072, 2 * 0.3072)
+        budget.learn(640, 480, True, 50 * 0.3072)
+    slow = budget.choose(640, 480)
+    assert not slow.msaa and slow.scale < 1 and slow.width == round(640 * slow.scale)
+    assert budget.predict_ms(slow.width * slow.height / 1e6, False) <= 4.0
+    floor = budget.choose(2048, 2048)  # nothing fits: the readable floor
+    assert floor.scale == MIN_SCALE == LEVELS[-1][0] and floor.width == 1024
+
+
+def test_a_connection_within_its_share_of_the_message_budget_never_waits():
+    import asyncio
+
+    from server.view.budget import MessageBudget
+
+    async def main():
+        budget = MessageBudget(200)
+        flood, calm = budget.join(), budget.join()
+        t0 = time.monotonic()
+        for _ in range(400):  # twice the whole budget's second: the flood waits
+            await flood.admit()
+        flooded = time.monotonic() - t0
+        t0 = time.monotonic()
+        for _ in range(50):  # within its share (100 a second): read at once, the bucket empty or not
+            await calm.admit()
+        return flooded, time.monotonic() - t0
+
+    flooded, calm = asyncio.run(main())
+    assert flooded > 0.5 and calm < 0.1, (flooded, calm)
+
+
+def test_the_stills_of_one_connection_share_a_pixel_rate():
+    from server.view.budget import PixelBucket
+
+    bucket = PixelBucket(rate=1e6, burst=2e6)
+    assert bucket.wait_s(1e6) == 0 and bucket.wait_s(1e6) == 0  # the burst
+    assert 0.5 < bucket.wait_s(1e6) <= 1.0  # then a megapixel a second
+
+
+def _frames_with_budget(ms):
+    with LiveServer(Settings(view_frame_budget_ms=ms)) as srv, Client(srv.ws_url) as c:
+        c.send(type="viewport", width=W, height=H, dpr=1)
+        c.until(lambda r, i: r["type"] == "state" and r["image"])
+        moving = []
+        for i in range(6):
+            ident = c.send(type="drag", button="left", **{"from": [100 + i, 100], "to": [101 + i, 100]})
+            reply, image = c.state_for(ident)
+            if reply["image"] and not reply["image"]["still"]:
+                moving.append((reply["image"], Image.open(io.BytesIO(image)).size))
+        up = c.send(type="up")
+        still, image = c.until(lambda r, i: r["type"] == "state" and r["image"] and r["image"]["still"]
+                               and r["input"] >= up)
+        return moving, still["image"], Image.open(io.BytesIO(image)).size
+
+
+def test_moving_frames_shrink_to_fit_the_frame_budget_and_the_still_is_full_size():
+    from server.view.budget import MIN_SCALE
+
+    moving, still, size = _frames_with_budget(1e-6)  # nothing fits: the floor
+    assert moving and all(m["scale"] == MIN_SCALE and not m["msaa"] for m, _ in moving)
+    assert all(s == (round(W * MIN_SCALE), round(H * MIN_SCALE)) == (m["width"], m["height"]) for m, s in moving)
+    assert all(m["draw_ms"] >= 0 and m["encode_ms"] >= 0 and m["queue_ms"] >= 0 for m, _ in moving)
+    assert still["scale"] == 1 and still["msaa"] and size == (W, H)
+    moving, still, size = _frames_with_budget(1e6)  # everything fits: full size, anti-aliased
+    assert moving and all(m["scale"] == 1 and m["msaa"] and s == (W, H) for m, s in moving)

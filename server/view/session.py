@@ -17,6 +17,7 @@ a to b and on to c is not the arcball drag from a to c.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from quat_core import rbt
@@ -29,6 +30,15 @@ from .protocol import Message, ProtocolError
 
 #: The viewport a connection starts with, until the page sends its own.
 DEFAULT_VIEWPORT = (640, 480, 1.0)
+
+
+def _finite(value) -> bool:
+    """Every number in a JSON-like value is finite (what json.dumps(allow_nan=False) needs)."""
+    if isinstance(value, dict):
+        return all(_finite(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return all(_finite(v) for v in value)
+    return not isinstance(value, float) or math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -99,10 +109,22 @@ class ViewSession:
                 continue
             if item.id is not None:
                 step.input = self.last_input = item.id
+            before = self.state
             try:
                 moved = self._apply_one(item, step)
+                if self.state is not before and not _finite(self.frames()):
+                    raise OverflowError("the result")
             except QuatError as e:  # a bad state object: quat_core says what is wrong
+                self.state = before
                 step.errors.append(ProtocolError(e.type, str(e)))
+                continue
+            except (ArithmeticError, ValueError):  # OverflowError: beyond a double, e.g. 10**400
+                # Any state the REST API accepts is welcome here, but numbers whose motion or
+                # matrices overflow a double cannot be drawn or sent (JSON has no infinity).
+                self.state = before
+                step.errors.append(ProtocolError(
+                    "out_of_range", f"a {item.type} message gave numbers too large to compute with "
+                    "(beyond a double's range); the scene is unchanged"))
                 continue
             if moved is not None:
                 step.moving = moved

@@ -1,21 +1,26 @@
-"""The live view's connection loop: input in, frames out, one frame in flight.
+"""The live view's connection loop: input in, frames out, frames pipelined.
 
 Two tasks per connection share one ``ViewSession``:
 
 - the *receiver* reads client messages, checks their size, parses
   them (``protocol.parse``) and appends them to ``pending``; it never waits
-  for a frame, so input is never held up behind rendering;
+  for a frame, so input is never held up behind rendering (it waits only
+  when the process's message budget says this client is above its share);
 - the *worker* takes everything pending as one batch, applies it to the
-  session, renders one frame of the result and sends it; input that arrives
-  meanwhile is the next batch. So at most one frame per client is ever being
-  made or sent, and a frame always shows the newest state: a mouse moving
-  faster than frames can be made merges its events instead of queueing them.
+  session and submits one frame of the result to the renderer. As soon as the
+  GL thread has drawn it, the worker goes on to the next batch while a small
+  task encodes and sends that frame: frame N+1 is drawn while frame N is
+  encoded and sent. At most two frames per client are ever in the making
+  (one drawing, one encoding or sending), each shows the newest state when it
+  was submitted, and the sends keep their order: a mouse moving faster than
+  frames can be made merges its events instead of queueing them.
 
 While the pointer moves (the last change of a batch was a drag) the frame is
-a quick JPEG without MSAA; once it stops -- an ``up`` message, a key, or no
-input for ``STILL_DELAY_S`` -- a lossless, anti-aliased PNG of the same state
-follows. Only the worker sends, so a frame's two messages (its state text and
-its image bytes) are never split by another message.
+a JPEG whose size and anti-aliasing the frame budget picks (``budget.py``);
+once it stops -- an ``up`` message, a key, or no input for ``STILL_DELAY_S``
+-- a full-size, lossless, anti-aliased PNG of the same state follows. Each
+frame's two messages (its state text and its image bytes) are sent together
+by one task, after the previous frame's, so they are never split.
 """
 
 from __future__ import annotations
@@ -27,8 +32,10 @@ import time
 
 from quat_core import scene
 
+from ..render import drawlist
 from ..render.service import RenderBusy, RenderUnavailable
 from . import protocol
+from .budget import FrameBudget, PixelBucket
 from .protocol import ProtocolError
 from .session import Step, ViewSession
 
@@ -40,8 +47,15 @@ STILL_DELAY_S = 0.035
 #: size, or of the default scene a moment before the client's own state, would
 #: only flash by); after this long without one, the default 640x480 is drawn.
 FIRST_STILL_DELAY_S = 0.1
-#: JPEG quality of the frames drawn while the pointer moves.
-JPEG_QUALITY = 85
+#: JPEG quality of the frames drawn while the pointer moves: measured on this scene
+#: (docs/rendering.md), 60 gives a third fewer bytes than 85 for ~0.3 dB of PSNR
+#: against the still; 4:2:0 chroma (encode.JPEG_SUBSAMPLING) is the smallest and
+#: fastest for the same PSNR.
+JPEG_QUALITY = 60
+#: Pixels of stills a connection may have drawn per second, and saved up: a
+#: 1312x986 projector view gets about six stills a second, a 2048x2048 one two.
+STILL_PIXELS_PER_S = 8e6
+STILL_PIXELS_BURST = 8e6
 #: Most messages waiting for the worker before the client is cut off (a stuck or
 #: flooding client; the rate limit keeps a well-behaved one far below it).
 MAX_PENDING = 4096
@@ -56,16 +70,20 @@ class Disconnected(Exception):
 class ViewStream:
     """One WebSocket connection of the live view (``run()`` until it ends)."""
 
-    def __init__(self, websocket, settings, renderer, client_key):
+    def __init__(self, websocket, settings, renderer, client_key, messages):
         self.ws = websocket
         self.settings = settings
         self.renderer = renderer
         self.client_key = client_key  # the renderer shares its time fairly between these
+        self.messages = messages  # this connection's share of the process's MessageBudget
         self.session = ViewSession(settings.max_image_side)
+        self.budget = FrameBudget(settings.view_frame_budget_ms)
+        self.stills = PixelBucket(STILL_PIXELS_PER_S, STILL_PIXELS_BURST)
         self.pending: list = []
         self.wake = asyncio.Event()
         self.still_due: float | None = None
-        self.shown = None  # the snapshot of the last still sent
+        self.shown = None  # the snapshot of the last still sent (or being sent)
+        self.sending: asyncio.Task | None = None  # the last frame's encode-and-send task
 
     # ------------------------------------------------------------- main
 
@@ -95,10 +113,14 @@ class ViewStream:
         finally:
             worker.remove_done_callback(worker_done)
             worker.cancel()
-            try:
-                await worker
-            except BaseException:  # cancelled, or already logged
-                pass
+            for task in (worker, self.sending):
+                if task is None:
+                    continue
+                task.cancel()
+                try:
+                    await task
+                except BaseException:  # cancelled, or already logged
+                    pass
         if close is not None:
             code, reason = close
             try:
@@ -125,7 +147,11 @@ class ViewStream:
         while True:
             msg = await self.ws.receive()
             if msg["type"] == "websocket.disconnect":
+                if msg.get("code") == 1011:  # uvicorn's keepalive: no pong within the ping timeout
+                    log.warning("live view %s: dropped, the client answered no ping (%s)",
+                                self.client_key, msg.get("reason") or "ping timeout")
                 return None
+            await self.messages.admit()
             text, data = msg.get("text"), msg.get("bytes")
             # len(text) <= its UTF-8 size <= 4 len(text): encode only when it matters.
             size = len(data or b"") if text is None else len(text) if len(text) * 4 <= limit else len(text.encode())
@@ -167,66 +193,121 @@ class ViewStream:
                 if not self.session.viewport_known and loop.time() < first_frame_at:
                     continue  # the viewport is surely on its way
                 if step.moving:
-                    await self._send_state(step, "jpeg")
+                    await self._frame(step, still=False)
                     self.still_due = loop.time() + STILL_DELAY_S
                 elif self.session.snapshot() != self.shown:
                     if batch or loop.time() >= (self.still_due or 0):
-                        await self._send_state(step, "png")
+                        await self._still(step)
                 elif step.message is not None:
-                    await self._send_state(step, None)  # e.g. a refused move: words, no new picture
+                    await self._frame(step, None)  # e.g. a refused move: words, no new picture
         except (Disconnected, asyncio.CancelledError):
             raise
         except Exception:
             log.exception("live view: unexpected error; closing the connection with 1011")
             raise
 
-    async def _send_state(self, step: Step, fmt: str | None) -> None:
-        """Send the state message, then (if ``fmt``) the frame's image bytes."""
-        session, loop = self.session, asyncio.get_running_loop()
-        state, snapshot = session.state, session.snapshot()
-        width, height = session.render_size()
-        reply = {
+    async def _still(self, step: Step) -> None:
+        """The still of the current state, unless this connection's still rate says later."""
+        width, height = self.session.render_size()
+        wait = self.stills.wait_s(width * height)
+        if wait > 0:
+            self.still_due = asyncio.get_running_loop().time() + wait
+            return
+        await self._frame(step, still=True)
+
+    def _reply(self, step: Step) -> dict:
+        session = self.session
+        return {
             "type": "state",
             "input": step.input,
-            "state": scene.state_to_dict(state),
-            "mode": scene.describe(state),
+            "state": scene.state_to_dict(session.state),
+            "mode": scene.describe(session.state),
             "message": step.message,
             "frames": session.frames(),
             "image": None,
         }
+
+    async def _frame(self, step: Step, still: bool | None) -> None:
+        """Submit a frame of the current state (a still, a moving frame, or none for ``None``)
+        and return once the GL thread has drawn it; a task encodes and sends it, in order."""
+        reply = self._reply(step)
+        job = None
+        if still is not None:
+            job = self._submit(reply, still)
+        previous, self.sending = self.sending, None
+        if previous is not None and job is None:
+            await previous  # nothing to overlap: keep the order
+            previous = None
+        elif previous is not None:
+            await asyncio.wait([previous, job.drawn], return_when=asyncio.ALL_COMPLETED)
+            previous.result()  # its send failed: Disconnected
+            previous = None
+        elif job is not None:
+            await job.drawn
+        self.sending = asyncio.create_task(self._finish(reply, job, still))
+
+    def _submit(self, reply: dict, still: bool):
+        """Queue the frame's render (``reply["render_error"]`` set if it cannot be queued)."""
+        session, loop = self.session, asyncio.get_running_loop()
+        width, height = session.render_size()
+        if still:
+            level = None
+            msaa, fmt = True, "png"
+        else:
+            level = self.budget.choose(width, height)
+            width, height, msaa, fmt = level.width, level.height, level.msaa, "jpeg"
+        try:
+            frame = drawlist.scene_frame(session.state, width, height)
+            job = self.renderer.submit(frame, fmt=fmt, quality=JPEG_QUALITY, msaa=msaa, client=self.client_key)
+        except RenderUnavailable as e:
+            install = f" (install: {e.install})" if e.install else ""
+            reply["render_error"] = {"type": "render_unavailable", "msg": f"{e.reason}{install}"}
+            if still:
+                self.shown, self.still_due = session.snapshot(), None  # no point retrying
+            return None
+        except RenderBusy as e:
+            retry = min(MAX_RETRY_S, float(e.retry_after or MAX_RETRY_S))
+            reply["render_error"] = {"type": "render_busy", "msg": "the renderer is busy; retrying",
+                                     "retry_after": retry}
+            self.still_due = loop.time() + retry
+            return None
+        reply["image"] = {"format": fmt, "width": width, "height": height, "still": still,
+                          "scale": 1.0 if level is None else level.scale, "msaa": msaa}
+        if still:
+            self.shown, self.still_due = session.snapshot(), None
+        return job
+
+    async def _finish(self, reply: dict, job, still: bool | None) -> None:
+        """Wait for the job's bytes, then send the reply and the image."""
         data = None
-        if fmt is not None:
-            still = fmt == "png"
-            started = time.perf_counter()
+        if job is not None:
             try:
-                data = await self.renderer.render(state, width, height, fmt=fmt, quality=JPEG_QUALITY,
-                                                  msaa=still, client=self.client_key)
+                data = await self.renderer.result(job)
             except RenderUnavailable as e:
-                install = f" (install: {e.install})" if e.install else ""
-                reply["render_error"] = {"type": "render_unavailable", "msg": f"{e.reason}{install}"}
-                if still:
-                    self.shown, self.still_due = snapshot, None  # no point retrying
-            except RenderBusy as e:
-                retry = min(MAX_RETRY_S, float(e.retry_after or MAX_RETRY_S))
-                reply["render_error"] = {"type": "render_busy", "msg": "the renderer is busy; retrying",
-                                         "retry_after": retry}
-                self.still_due = loop.time() + retry
+                reply["image"] = None
+                reply["render_error"] = {"type": "render_unavailable", "msg": e.reason}
             else:
-                reply["image"] = {"format": fmt, "width": width, "height": height, "still": still,
-                                  "bytes": len(data),
-                                  "render_ms": round((time.perf_counter() - started) * 1000, 3)}
-                if still:
-                    self.shown, self.still_due = snapshot, None
+                t = job.timings()
+                image = reply["image"]
+                image.update(bytes=len(data), render_ms=round(sum(t.values()), 3), **t)
+                self.budget.learn(image["width"], image["height"], image["msaa"], t.get("draw_ms"),
+                                  None if still else t.get("encode_ms"))
         await self._send_json(reply)
         if data is not None:
             try:
                 await self.ws.send_bytes(data)
             except Exception as e:
-                raise Disconnected() from e
+                raise self._dropped(e) from e
+
+    def _dropped(self, error: Exception) -> "Disconnected":
+        """A send failed: the client left, or (an OSError from the guard) it stopped reading."""
+        if isinstance(error, OSError):
+            log.warning("live view %s: dropped: %s", self.client_key, error)
+        return Disconnected()
 
     async def _send_json(self, obj) -> None:
         text = json.dumps(obj, separators=(",", ":"), allow_nan=False)  # a failure here is a bug
         try:
             await self.ws.send_text(text)
         except Exception as e:
-            raise Disconnected() from e
+            raise self._dropped(e) from e
