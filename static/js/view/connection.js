@@ -4,25 +4,46 @@
 // JSON messages, and hands each reply to onMessage(reply, imageBlob). A state
 // reply whose "image" is not null is followed by one binary message, the
 // image; the two are delivered together. If the connection drops, it
-// reconnects with a growing delay and calls onOpen again, so the owner can
-// resend its viewport and state (the server keeps nothing between
-// connections: the state lives in the page and in the URL). Messages sent
-// while there is no connection wait, and go out after onOpen's (a key pressed
-// during a reconnection is not lost).
+// reconnects and calls onOpen again, so the owner can resend its viewport and
+// state (the server keeps nothing between connections: the state lives in the
+// page and in the URL). Messages sent while there is no connection wait, and
+// go out after onOpen's (a key pressed during a reconnection is not lost).
+//
+// Reconnecting backs off exponentially (0.5 s, 1 s, 2 s ... up to 30 s, each
+// +-25% at random so that a lecture hall does not reconnect in step after a
+// restart), and the status says when the next try is. The count of failures
+// is forgotten only once a connection has stayed up for HEALTHY_MS: a server
+// that accepts and then closes at once (a state it refuses, a full server) is
+// not hammered every 250 ms.
 
 const OUTBOX_LIMIT = 256;
+export const FIRST_RETRY_MS = 500;
+export const MAX_RETRY_MS = 30000;
+const HEALTHY_MS = 10000;
+// Close codes by which the server says no (docs/view-protocol.md): trying again
+// soon would only be refused again, so the first retry waits longer.
+const REFUSED = [1008, 1009, 1013];
+const REFUSED_RETRY_MS = 3000;
+
+/** The delay before reconnection attempt number `failures` (1, 2, ...), before jitter. */
+export function retryDelay(failures, code) {
+  const delay = Math.min(MAX_RETRY_MS, FIRST_RETRY_MS * 2 ** (failures - 1));
+  return REFUSED.includes(code) ? Math.max(delay, REFUSED_RETRY_MS) : delay;
+}
 
 export class ViewSocket {
   /**
    * @param {string} url        ws:// or wss:// URL of /api/v1/view
-   * @param {object} handlers   {onOpen(hello), onMessage(reply, blob|null), onClose(event), onStatus(text)}
+   * @param {object} handlers   {onOpen(hello), onMessage(reply, blob|null), onClose(event),
+   *                            onStatus(text, kind): kind "ok" or "error"}
    */
   constructor(url, handlers) {
     this.url = url;
     this.handlers = handlers;
     this.ws = null;
     this.closed = false; // closed by the owner: no reconnection
-    this.retryMs = 250;
+    this.failures = 0; // connections in a row that did not stay up for HEALTHY_MS
+    this.openedAt = null;
     this.waitingImage = null; // the state reply whose image comes next
     this.outbox = []; // messages sent while not connected
     this.open();
@@ -40,12 +61,12 @@ export class ViewSocket {
       this.ws = null;
       this.handlers.onClose?.(event);
       if (this.closed) return;
-      // 1008 / 1009 / 1013 are the server saying no (docs/view-protocol.md);
-      // trying again at once would only be refused again, so wait longer.
-      const refused = [1008, 1009, 1013].includes(event.code);
-      const delay = refused ? Math.max(this.retryMs, 3000) : this.retryMs;
-      this.handlers.onStatus?.(`disconnected (${event.code}${event.reason ? ": " + event.reason : ""}); reconnecting`);
-      this.retryMs = Math.min(this.retryMs * 2, 8000);
+      if (this.openedAt !== null && performance.now() - this.openedAt >= HEALTHY_MS) this.failures = 0;
+      this.openedAt = null;
+      this.failures++;
+      const delay = retryDelay(this.failures, event.code) * (0.75 + 0.5 * Math.random());
+      const why = `${event.code}${event.reason ? ": " + event.reason : ""}`;
+      this.handlers.onStatus?.(`disconnected (${why}); reconnecting in ${(delay / 1000).toFixed(1)} s`, "error");
       this.timer = setTimeout(() => this.open(), delay);
     };
   }
@@ -60,8 +81,8 @@ export class ViewSocket {
     const reply = JSON.parse(data);
     if (reply.type === "hello") {
       this.waitingHello = false;
-      this.retryMs = 250;
-      this.handlers.onStatus?.("connected");
+      this.openedAt = performance.now();
+      this.handlers.onStatus?.("connected", "ok");
       this.handlers.onOpen?.(reply);
       const waiting = this.outbox;
       this.outbox = [];

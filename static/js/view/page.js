@@ -67,8 +67,9 @@ const view = mountView($("#view"), {
   onError(error) {
     say(`The server refused that: ${error.msg}`, "error");
   },
-  onStatus(text) {
+  onStatus(text, kind) {
     statusLine.textContent = text;
+    statusLine.dataset.kind = kind; // a lost connection shows as an error, with its next retry
   },
 });
 window.__view = view; // for tests and bench/view.py

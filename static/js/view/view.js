@@ -16,7 +16,8 @@
 //   url         the WebSocket URL (default: /api/v1/view on this page's server)
 //   onState     (reply) => void, for each state reply (see the protocol doc)
 //   onError     (error) => void, for each {type, msg} the server refused
-//   onStatus    (text) => void, connection status: "connected", "disconnected ..."
+//   onStatus    (text, kind) => void, connection status: "connected" (kind "ok"),
+//               "disconnected (code: reason); reconnecting in 2.0 s" (kind "error")
 //   keys        true (default): v, o, m, a and r work while the view has focus
 //               (the lecture page binds them to the whole document instead);
 //               on the focused view, arrows rotate, shift+arrows translate x/y
@@ -24,9 +25,12 @@
 //   testid      the canvas's data-testid (default "view")
 //   label       the canvas's accessible name
 //
-// The element gets a <canvas> filling it, kept at device pixels (CSS size x
-// devicePixelRatio, at most the server's max side, 2048). The element needs a
-// size of its own (CSS); the class "view" of /css/app.css gives it one.
+// The element gets a <canvas> filling it. Stills are drawn at device pixels (CSS
+// size x devicePixelRatio, at most the server's max side, 2048); moving frames
+// may be smaller (the server's frame budget picks their size) and are scaled up
+// to fill the view. Frames are decoded and drawn off the main thread where the
+// browser can (drawer.js), so pointer input never waits for pixels. The element
+// needs a size of its own (CSS); the class "view" of /css/app.css gives it one.
 //
 // The returned controller:
 //   key(k)            press a key: "v" eye, "o" object, "m" sky frame, "a" arcball
@@ -37,12 +41,14 @@
 //                     arrow on the focused view); true if it was
 //   state             the last state the server sent (null before the first)
 //   reply             the last state reply
-//   size              {width, height} of the last frame in device pixels
+//   size              {width, height} of the last still in device pixels (the view's
+//                     full size; moving frames may be smaller)
 //   stats             timing figures (see ViewStats below), for bench/view.py
 //   canvas            the <canvas>
 //   destroy()         close the connection and remove the canvas
 
 import { ViewSocket, defaultViewUrl } from "./connection.js";
+import { frameDrawer } from "./drawer.js";
 import { attachPointerInput } from "./input.js";
 
 // Client-side flow control (docs/view-protocol.md): at most this many messages
@@ -64,9 +70,13 @@ export const VIEW_KEYS = {
  *   events        drag messages sent (pointer events, after merging)
  *   frames        moving (JPEG) frames drawn
  *   stills        still (PNG) frames drawn
+ *   dropped       frames replaced by a newer one before they could be drawn
+ *   bytes         image bytes received (all frames)
+ *   movingBytes   image bytes of the moving frames received
  *   latencies     ms from each drag's pointer event timeStamp to the frame that showed it
  *   stillDelays   ms from each pointer release (its timeStamp) to the still drawn after it
  *   drawMs        ms from each frame's bytes arriving to it being drawn (decode + draw)
+ *   offThread     true when a worker decodes and draws the frames
  */
 class ViewStats {
   constructor() { this.clear(); }
@@ -74,6 +84,9 @@ class ViewStats {
     this.events = 0;
     this.frames = 0;
     this.stills = 0;
+    this.dropped = 0;
+    this.bytes = 0;
+    this.movingBytes = 0;
     this.latencies = [];
     this.stillDelays = [];
     this.drawMs = [];
@@ -95,7 +108,6 @@ export function mountView(element, options = {}) {
   canvas.width = 16;
   canvas.height = 16;
   element.appendChild(canvas);
-  const ctx = canvas.getContext("2d", { alpha: false });
 
   const stats = new ViewStats();
   let nextId = 1;
@@ -107,8 +119,8 @@ export function mountView(element, options = {}) {
   let acked = 0; // the newest "input" of a reply: every message up to it is applied
   let held = null; // a drag waiting for the window: {button, from, to, stamps}
   let release = null; // {id, lastDrag, timeStamp} of the last pointer release awaiting its still
-  let drawnSeq = 0; // frames are decoded asynchronously: never draw an older one over a newer
   let frameSeq = 0;
+  const showing = new Map(); // seq -> {reply, arrived} of the frames handed to the drawer
   let size = { width: 0, height: 0 };
   let lastDragId = 0;
   let stillInput = -1; // the input of the last still drawn
@@ -135,7 +147,7 @@ export function mountView(element, options = {}) {
       if (blob) draw(reply, blob);
       opts.onState?.(reply);
     },
-    onStatus: (text) => opts.onStatus?.(text),
+    onStatus: (text, kind) => opts.onStatus?.(text, kind),
   });
 
   function send(message) {
@@ -158,21 +170,27 @@ export function mountView(element, options = {}) {
     if (sent.size > 1000) sent.delete(sent.keys().next().value);
   }
 
-  async function draw(reply, blob) {
-    const arrived = performance.now();
+  function draw(reply, blob) {
     const seq = ++frameSeq;
-    const bitmap = await createImageBitmap(blob);
-    if (seq < drawnSeq) { bitmap.close(); return; }
-    drawnSeq = seq;
-    if (canvas.width !== bitmap.width || canvas.height !== bitmap.height) {
-      canvas.width = bitmap.width;
-      canvas.height = bitmap.height;
-    }
-    ctx.drawImage(bitmap, 0, 0);
-    bitmap.close();
-    size = { width: canvas.width, height: canvas.height };
-    const now = performance.now();
-    stats.keep(stats.drawMs, now - arrived);
+    showing.set(seq, { reply, arrived: performance.now() });
+    stats.bytes += blob.size;
+    if (!reply.image.still) stats.movingBytes += blob.size;
+    drawer.show(seq, blob);
+  }
+
+  function dropped(seq) {
+    showing.delete(seq);
+    stats.dropped++;
+  }
+
+  // A frame is on the canvas: account for the input it shows.
+  function drawn(seq, now) {
+    const frame = showing.get(seq);
+    if (!frame) return;
+    showing.delete(seq);
+    const reply = frame.reply;
+    if (reply.image.still) size = { width: reply.image.width, height: reply.image.height };
+    stats.keep(stats.drawMs, now - frame.arrived);
     const shown = reply.input ?? -1;
     for (const [id, stamps] of sent) {
       if (id > shown) break; // Map keeps insertion (= id) order
@@ -190,6 +208,9 @@ export function mountView(element, options = {}) {
       stats.frames++;
     }
   }
+
+  const drawer = frameDrawer(canvas, drawn, dropped);
+  stats.offThread = drawer.offThread;
 
   function sendViewport(force = false) {
     const width = Math.max(1, Math.round(element.clientWidth));
@@ -271,6 +292,7 @@ export function mountView(element, options = {}) {
     canvas,
     destroy() {
       socket.close();
+      drawer.destroy();
       resize.disconnect();
       window.removeEventListener("resize", dprWatch);
       detachInput();
