@@ -1,43 +1,61 @@
-"""Benchmark of the live view: latency in the page, and capacity with many clients.
+"""Benchmark of the live view: the page at lecture sizes, the frames, and capacity.
 
-    .venv/bin/python bench/view.py                 # both parts
-    .venv/bin/python bench/view.py --part page     # (1) only
+    .venv/bin/python bench/view.py                  # all parts
+    .venv/bin/python bench/view.py --part page      # (1) only
+    .venv/bin/python bench/view.py --part frames    # (2) only
     .venv/bin/python bench/view.py --part capacity --clients 1 4 16 --seconds 5
 
 It starts its own server (``quatlab serve``'s uvicorn settings, in a separate
 process, so the clients do not compete with it for the GIL) on a free port.
 
-(1) In the page: headless Chromium (Debian's, as the tests use) opens ``/``
-with the view at 640x480 CSS pixels (devicePixelRatio 1) and drags with the
-left button, one mouse move every 1/60 s for 5 s, then releases; then five
-short drags, each released. The page measures with its own clock
-(``window.__viewStats``, see static/js/view/view.js): the time from each
-pointer event's ``timeStamp`` to the moment the frame that includes it is
-drawn on the canvas; frames drawn per input event; and the time from each
-release to its still (PNG) being drawn.
-Targets: median event-to-frame < 8 ms, >= 0.9 frames per input event, the
-still within 50 ms of the release.
+(1) In the page: headless Chromium (Debian's, as the tests use) opens the
+view in each of :data:`PAGES` -- a 640x480 view, a 1280x800 window at ``/``,
+a 1920x1080 window at ``/?mode=projector`` -- and drags with the left button,
+one mouse move every 1/60 s for 5 s, then releases; then five short drags,
+each released. The page measures with its own clock (``window.__viewStats``,
+see static/js/view/view.js): the time from each pointer event's ``timeStamp``
+to the moment the frame that includes it is drawn on the canvas; moving
+frames drawn per second and per input event; input events per second (a busy
+main thread gets fewer than 60); moving-frame bytes per second; and the time
+from each release to its still (PNG) being drawn. In the same run, the same
+drag on a zero-work echo page (a WebSocket that echoes each pointer event's
+stamp, from its own process) gives the floor: what the browser, the harness
+and this machine's load cost before QuatLab does anything.
+Targets (issue 12): 1280x800 median < 8 ms, >= 55 fps, >= 0.95 frames per
+input, still <= 50 ms; 1920x1080 projector < 12 ms, >= 55 fps, >= 0.9,
+still <= 80 ms.
 
-(2) Capacity: N Python WebSocket clients speaking docs/view-protocol.md, each
+(2) Frames: a Python client drags at 60 Hz at 640x480 as the page does and
+keeps every moving frame; for a sample of them, the still of the same state
+(``POST /api/v1/render``, PNG, MSAA) is the reference, and the moving frame,
+scaled to it as the browser does (bilinear), is compared by PSNR. Also what
+per-message deflate would cost and save on these frames (zlib, raw deflate at
+the level ``websockets`` uses) -- why the server turns it off.
+Target: <= 1.2 MB/s at PSNR >= 27 dB.
+
+(3) Capacity: N Python WebSocket clients speaking docs/view-protocol.md, each
 dragging at 60 Hz at 640x480 for S seconds, in one asyncio process. Per
 client: frames per second received, and the latency from sending a drag to
 receiving the frame that includes it. Targets: 4 clients >= 55 fps each;
 16 clients fair (each within 20% of the mean) with >= 200 fps in total.
 
 Timings depend on the machine and on what else runs on it; the figures are
-printed with the machine's description.
+printed with the machine's description (load average included), and the echo
+floor of the same run says how much of a figure is the machine's.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import io
 import json
 import math
 import statistics
 import subprocess
 import sys
 import time
+import zlib
 from pathlib import Path
 
 try:
@@ -55,14 +73,22 @@ CHROMIUM_ARGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
 ]
+#: The page configurations of part (1): name, window size, path, view size forced (or None).
+PAGES = (
+    ("640x480 view", (WIDTH + 480, HEIGHT + 200), "/", (WIDTH, HEIGHT)),
+    ("1280x800 window, /", (1280, 800), "/", None),
+    ("1920x1080 window, /?mode=projector", (1920, 1080), "/?mode=projector", None),
+)
+#: Also with --all-pages: the full-HD window without the projector mode (a larger view).
+MORE_PAGES = (("1920x1080 window, /", (1920, 1080), "/", None),)
 
 
-# ---------------------------------------------------------------- the server
+# ---------------------------------------------------------------- the servers
 
 class Server:
     """``quatlab serve`` on a free loopback port, in its own process."""
 
-    def __init__(self, deflate: bool = True):
+    def __init__(self, deflate: bool = False):
         self.deflate = deflate
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
@@ -71,9 +97,11 @@ class Server:
     def __enter__(self):
         code = ("import sys; from server.cli import main; "
                 f"sys.exit(main(['serve', '--host', '127.0.0.1', '--port', '{self.port}']))")
-        if not self.deflate:  # the same app, with uvicorn told not to compress WebSocket messages
-            code = ("import uvicorn; uvicorn.run('server.app:create_app', factory=True, host='127.0.0.1', "
-                    f"port={self.port}, log_level='warning', ws_per_message_deflate=False)")
+        if self.deflate:  # the same app, with uvicorn told to offer per-message deflate
+            code = ("import uvicorn; from server.settings import Settings, uvicorn_options; "
+                    "o = {**uvicorn_options(Settings.from_env()), 'ws_per_message_deflate': True}; "
+                    "uvicorn.run('server.app:create_app', factory=True, host='127.0.0.1', "
+                    f"port={self.port}, log_level='warning', **o)")
         self.proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         wait_listening(self.proc, self.port)
@@ -100,9 +128,160 @@ class Server:
             self.proc.kill()
 
 
+ECHO_SERVER = """
+import asyncio, sys
+from websockets.asyncio.server import serve
+async def echo(ws):
+    async for message in ws:
+        await ws.send(message)
+async def main():
+    async with serve(echo, "127.0.0.1", int(sys.argv[1]), compression=None):
+        await asyncio.Future()
+asyncio.run(main())
+"""
+
+#: The zero-work page: each pointer event's stamp goes out on a WebSocket and comes back.
+ECHO_PAGE = """<!doctype html><html><body style="margin:0">
+<div id="pad" style="position:fixed;inset:0;background:#8cf"></div>
+<script>
+const stats = {events: 0, frames: 0, latencies: [], clear() { this.events = 0; this.frames = 0; this.latencies = []; }};
+window.__viewStats = stats;
+const ws = new WebSocket("ws://127.0.0.1:PORT/");
+ws.onmessage = (e) => { stats.frames++; stats.latencies.push(performance.now() - Number(e.data)); };
+const raw = "onpointerrawupdate" in window;
+document.getElementById("pad").addEventListener(raw ? "pointerrawupdate" : "pointermove", (e) => {
+  if (!e.buttons || ws.readyState !== 1) return;
+  stats.events++;
+  ws.send(String(e.timeStamp));
+});
+</script></body></html>"""
+
+
+class EchoServer:
+    """A WebSocket echo server in its own process (as QuatLab's server is)."""
+
+    def __enter__(self):
+        self.port = free_port()
+        self.proc = subprocess.Popen([sys.executable, "-c", ECHO_SERVER, str(self.port)], cwd=ROOT,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        wait_listening(self.proc, self.port)
+        return self
+
+    def __exit__(self, *exc):
+        self.proc.terminate()
+        self.proc.wait(timeout=10)
+
+
 # ---------------------------------------------------------------- (1) the page
 
-def bench_page(server: Server, seconds: float, rate: float) -> dict:
+def _drag(page, box, seconds, rate):
+    """The long drag: a slow circle around the view's centre, one move every 1/rate s."""
+    cx, cy = box[0] + box[2] / 2, box[1] + box[3] / 2
+    rx, ry = 0.19 * box[2], 0.19 * box[3]
+
+    def at(t):
+        return cx + rx * math.cos(t * 2.0), cy + ry * math.sin(t * 2.0)
+
+    page.mouse.move(*at(0))
+    page.mouse.down()
+    page.evaluate("window.__viewStats.clear()")
+    start = time.perf_counter()
+    n = int(seconds * rate)
+    for i in range(1, n + 1):
+        delay = start + i / rate - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+        page.mouse.move(*at(i / rate))
+    elapsed = time.perf_counter() - start
+    page.mouse.up()
+    return n, elapsed
+
+
+def _figures(stats: dict, moves: int, elapsed: float) -> dict:
+    lat = stats["latencies"]
+    return {
+        "mouse_moves": moves, "events": stats["events"], "frames": stats["frames"],
+        "events_per_s": stats["events"] / elapsed, "fps": stats["frames"] / elapsed,
+        "frames_per_event": stats["frames"] / max(1, stats["events"]),
+        "latency_ms": {"median": percentile(lat, 50), "p90": percentile(lat, 90), "p99": percentile(lat, 99),
+                       "max": max(lat, default=float("nan"))},
+    }
+
+
+def bench_page(browser, server: Server, name, window, path, view, seconds, rate) -> dict:
+    page = browser.new_page(viewport={"width": window[0], "height": window[1]}, device_scale_factor=1)
+    problems = []
+    page.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning") else None)
+    page.goto(server.url + path)
+    if view is not None:  # the view at exactly this CSS size (CSSOM styles are allowed by the page's CSP)
+        page.evaluate(f"""() => {{
+            const v = document.querySelector('#view');
+            v.style.flex = 'none'; v.style.width = '{view[0]}px'; v.style.height = '{view[1]}px';
+        }}""")
+        page.wait_for_function(f"() => window.__view.size.width === {view[0]} && window.__view.size.height === {view[1]}")
+    else:
+        page.wait_for_function("() => window.__view && window.__view.size.width > 0")
+    box = page.evaluate("() => { const r = document.querySelector('[data-testid=view]').getBoundingClientRect();"
+                        " return [r.left, r.top, r.width, r.height]; }")
+    raw = page.evaluate("'onpointerrawupdate' in window")
+    moves, elapsed = _drag(page, box, seconds, rate)
+    page.wait_for_timeout(300)
+    stats = page.evaluate("() => ({...window.__viewStats})")
+    stills = list(stats["stillDelays"])
+    cx, cy = box[0] + box[2] / 2, box[1] + box[3] / 2
+    for k in range(5):  # short drags, each released: the still's delay
+        page.mouse.move(cx, cy)
+        page.mouse.down()
+        for i in range(1, 11):
+            page.mouse.move(cx + 4 * i, cy - 2 * i * (1 if k % 2 else -1))
+            time.sleep(1 / rate)
+        page.evaluate("window.__viewStats.stillDelays.length = 0")
+        page.mouse.up()
+        page.wait_for_function("() => window.__viewStats.stillDelays.length > 0", timeout=5000)
+        stills += page.evaluate("window.__viewStats.stillDelays")
+    size = page.evaluate("window.__view.size")
+    page.close()
+    return {
+        "name": name, "window": window, "view": [size["width"], size["height"]],
+        "source": "pointerrawupdate" if raw else "pointermove", "off_thread": stats.get("offThread"),
+        **_figures(stats, moves, elapsed),
+        "moving_bytes_per_s": stats["movingBytes"] / elapsed, "dropped": stats["dropped"],
+        "still_ms": stills, "draw_ms_median": percentile(stats["drawMs"], 50),
+        "console_problems": problems,
+    }
+
+
+def bench_echo(browser, echo: EchoServer, seconds, rate) -> dict:
+    page = browser.new_page(viewport={"width": 1280, "height": 800}, device_scale_factor=1)
+    page.set_content(ECHO_PAGE.replace("PORT", str(echo.port)))
+    page.wait_for_function("() => window.__viewStats !== undefined")
+    page.wait_for_timeout(200)  # the WebSocket opens
+    moves, elapsed = _drag(page, [0, 0, 1280, 800], seconds, rate)
+    page.wait_for_timeout(200)
+    stats = page.evaluate("() => ({...window.__viewStats})")
+    page.close()
+    return {"name": "zero-work echo page (floor)", **_figures(stats, moves, elapsed)}
+
+
+def print_page(r: dict) -> None:
+    lat = r["latency_ms"]
+    print(f"  {r['name']}" + (f" (view {r['view'][0]}x{r['view'][1]}, frames drawn"
+                               f" {'in a worker' if r['off_thread'] else 'on the main thread'})" if "view" in r else ""))
+    print(f"    event-to-frame: median {lat['median']:.1f} ms, p90 {lat['p90']:.1f}, p99 {lat['p99']:.1f},"
+          f" max {lat['max']:.1f}")
+    print(f"    fps {r['fps']:.1f} for {r['events_per_s']:.1f} input events/s; frames per input"
+          f" {r['frames_per_event']:.2f} ({r['frames']} frames, {r['events']} events, {r['mouse_moves']} mouse moves)")
+    if "still_ms" in r:
+        st = r["still_ms"]
+        print(f"    moving frames {r['moving_bytes_per_s'] / 1e6:.2f} MB/s; decode+draw median {r['draw_ms_median']:.1f} ms;"
+              f" {r['dropped']} frames dropped (newest wins)")
+        print("    still after release: " + ", ".join(f"{s:.0f}" for s in st) + " ms"
+              f" (median {percentile(st, 50):.0f}, max {max(st, default=float('nan')):.0f})")
+        if r["console_problems"]:
+            print("    console problems:", r["console_problems"])
+
+
+def run_pages(server: Server, pages, seconds, rate) -> list[dict]:
     from playwright.sync_api import sync_playwright
 
     from tests.conftest import chromium_path
@@ -110,66 +289,110 @@ def bench_page(server: Server, seconds: float, rate: float) -> dict:
     path = chromium_path()
     if path is None:
         raise SystemExit("Chromium is not installed (apt-get install chromium)")
-    with sync_playwright() as p:
+    results = []
+    with sync_playwright() as p, EchoServer() as echo:
         browser = p.chromium.launch(executable_path=path, args=CHROMIUM_ARGS)
-        page = browser.new_page(viewport={"width": WIDTH + 480, "height": HEIGHT + 200}, device_scale_factor=1)
-        problems = []
-        page.on("console", lambda m: problems.append(m.text) if m.type in ("error", "warning") else None)
-        page.goto(server.url + "/")
-        # The view at exactly 640x480 CSS pixels (CSSOM styles are allowed by the page's CSP).
-        page.evaluate(f"""() => {{
-            const v = document.querySelector('#view');
-            v.style.flex = 'none'; v.style.width = '{WIDTH}px'; v.style.height = '{HEIGHT}px';
-        }}""")
-        page.wait_for_function(f"() => window.__view.size.width === {WIDTH} && window.__view.size.height === {HEIGHT}")
-        raw = page.evaluate("'onpointerrawupdate' in window")
-        box = page.evaluate("() => { const r = document.querySelector('[data-testid=view]').getBoundingClientRect();"
-                            " return [r.left, r.top]; }")
-        cx, cy = box[0] + WIDTH / 2, box[1] + HEIGHT / 2
+        results.append(bench_echo(browser, echo, seconds, rate))
+        print_page(results[-1])
+        for name, window, url, view in pages:
+            results.append(bench_page(browser, server, name, window, url, view, seconds, rate))
+            print_page(results[-1])
+        browser.close()
+    return results
 
-        def at(t):  # a slow circle around the centre: the arcball turns the cube
-            return cx + 120 * math.cos(t * 2.0), cy + 90 * math.sin(t * 2.0)
 
-        # The long drag.
-        page.mouse.move(*at(0))
-        page.mouse.down()
-        page.evaluate("window.__viewStats.clear()")
-        start = time.perf_counter()
+# ---------------------------------------------------------------- (2) the frames
+
+def psnr(a, b) -> float:
+    import numpy as np
+
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    mse = float((d * d).mean())
+    return float("inf") if mse == 0 else 10 * math.log10(255 ** 2 / mse)
+
+
+async def _collect_frames(url: str, seconds: float, rate: float) -> tuple[list, float]:
+    """Drag at ``rate`` Hz at 640x480 (one message each, waiting for nothing) and keep every
+    moving frame as (its state reply, its bytes)."""
+    frames = []
+    async with connect(url + "/api/v1/view", compression=None, max_size=None, proxy=None) as ws:
+        json.loads(await ws.recv())
+        await ws.send(json.dumps({"type": "viewport", "width": WIDTH, "height": HEIGHT, "dpr": 1, "id": 0}))
+
+        async def reader():
+            pending = None
+            async for message in ws:
+                if isinstance(message, str):
+                    reply = json.loads(message)
+                    pending = reply if reply["type"] == "state" and reply["image"] else None
+                elif pending is not None and not pending["image"]["still"]:
+                    frames.append((pending, message))
+
+        task = asyncio.create_task(reader())
+        await asyncio.sleep(0.3)
+        x, y = WIDTH / 2 + 150, HEIGHT / 2
+        await ws.send(json.dumps({"type": "down", "button": "left", "at": [x, y], "id": 1}))
+        begin = time.perf_counter()
         n = int(seconds * rate)
         for i in range(1, n + 1):
-            target = start + i / rate
-            delay = target - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
-            page.mouse.move(*at(i / rate))
-        page.mouse.up()
-        page.wait_for_timeout(300)
-        long = page.evaluate("() => ({events: __viewStats.events, frames: __viewStats.frames,"
-                             " latencies: __viewStats.latencies, stillDelays: __viewStats.stillDelays,"
-                             " drawMs: __viewStats.drawMs})")
-        # Short drags, each released: the still's delay.
-        stills = list(long["stillDelays"])
-        for k in range(5):
-            page.mouse.move(cx, cy)
-            page.mouse.down()
-            for i in range(1, 11):
-                page.mouse.move(cx + 4 * i, cy - 2 * i * (1 if k % 2 else -1))
-                time.sleep(1 / rate)
-            page.evaluate("window.__viewStats.stillDelays.length = 0")
-            page.mouse.up()
-            page.wait_for_function("() => window.__viewStats.stillDelays.length > 0", timeout=5000)
-            stills += page.evaluate("window.__viewStats.stillDelays")
-        browser.close()
-    lat = long["latencies"]
+            await asyncio.sleep(max(0.0, begin + i / rate - time.perf_counter()))
+            to = (WIDTH / 2 + 150 * math.cos(i / rate * 2.0), HEIGHT / 2 + 110 * math.sin(i / rate * 2.0))
+            await ws.send(json.dumps({"type": "drag", "button": "left", "from": [x, y], "to": list(to), "id": i + 1}))
+            x, y = to
+        await asyncio.sleep(0.05)
+        elapsed = time.perf_counter() - begin
+        task.cancel()
+    return frames, elapsed
+
+
+def bench_frames(server: Server, seconds: float, rate: float, samples: int = 12) -> dict:
+    import httpx
+    from PIL import Image
+
+    frames, elapsed = asyncio.run(_collect_frames(server.ws_url, seconds, rate))
+    if not frames:
+        raise SystemExit("no moving frames came")
+    step = max(1, len(frames) // samples)
+    scores, levels = [], {}
+    with httpx.Client(base_url=server.url, timeout=60) as c:
+        for reply, data in frames[::step]:
+            r = c.post("/api/v1/render", json={"state": reply["state"], "width": WIDTH, "height": HEIGHT,
+                                                "format": "png"})
+            still = Image.open(io.BytesIO(r.content)).convert("RGB")
+            moving = Image.open(io.BytesIO(data)).convert("RGB")
+            if moving.size != still.size:
+                moving = moving.resize(still.size, Image.BILINEAR)
+            scores.append(psnr(moving, still))
+    for reply, _ in frames:
+        key = f"{reply['image']['width']}x{reply['image']['height']}{' msaa' if reply['image']['msaa'] else ''}"
+        levels[key] = levels.get(key, 0) + 1
+    sizes = [len(d) for _, d in frames]
+    deflate_ms, deflated = [], []
+    for _, data in frames[:60]:
+        z = zlib.compressobj(6, zlib.DEFLATED, -15)  # what permessage-deflate does (websockets' default level)
+        t0 = time.perf_counter()
+        out = z.compress(data) + z.flush(zlib.Z_SYNC_FLUSH)
+        deflate_ms.append((time.perf_counter() - t0) * 1000)
+        deflated.append(len(out) / len(data))
     return {
-        "source": "pointerrawupdate" if raw else "pointermove",
-        "mouse_moves": n, "events": long["events"], "frames": long["frames"],
-        "frames_per_event": long["frames"] / max(1, long["events"]),
-        "latency_ms": {"median": percentile(lat, 50), "p90": percentile(lat, 90), "p99": percentile(lat, 99), "max": max(lat, default=float("nan"))},
-        "still_ms": stills,
-        "draw_ms_median": percentile(long["drawMs"], 50),
-        "console_problems": problems,
+        "frames": len(frames), "fps": len(frames) / elapsed, "bytes_per_s": sum(sizes) / elapsed,
+        "bytes_median": percentile(sizes, 50), "psnr_db": scores, "levels": levels,
+        "draw_ms_median": percentile([r["image"]["draw_ms"] for r, _ in frames], 50),
+        "encode_ms_median": percentile([r["image"]["encode_ms"] for r, _ in frames], 50),
+        "deflate_ms_median": percentile(deflate_ms, 50), "deflate_ratio_median": percentile(deflated, 50),
     }
+
+
+def print_frames(r: dict) -> None:
+    print(f"  {r['frames']} moving frames, {r['fps']:.1f} fps, {r['bytes_per_s'] / 1e6:.2f} MB/s"
+          f" (median {r['bytes_median'] / 1e3:.1f} kB a frame)   (target: <= 1.2 MB/s)")
+    print("  sizes chosen by the frame budget: " + ", ".join(f"{k}: {v}" for k, v in sorted(r["levels"].items())))
+    print(f"  server: draw median {r['draw_ms_median']:.2f} ms, JPEG {r['encode_ms_median']:.2f} ms")
+    ps = r["psnr_db"]
+    print(f"  PSNR against the still of the same state: median {percentile(ps, 50):.1f} dB,"
+          f" min {min(ps):.1f}, max {max(ps):.1f} ({len(ps)} frames)   (target: >= 27 dB)")
+    print(f"  per-message deflate on these frames: {r['deflate_ms_median']:.2f} ms a frame to save"
+          f" {(1 - r['deflate_ratio_median']) * 100:.1f}% (median): off for the view")
 
 
 # ---------------------------------------------------------------- (2) capacity
@@ -276,40 +499,32 @@ async def bench_capacity(server: Server, clients: int, seconds: float, rate: flo
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--part", choices=["page", "capacity", "both"], default="both")
+    ap.add_argument("--part", choices=["page", "frames", "capacity", "all"], default="all")
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--rate", type=float, default=60.0, help="input events per second per client")
     ap.add_argument("--clients", type=int, nargs="+", default=[1, 4, 16])
+    ap.add_argument("--all-pages", action="store_true", help="also the 1920x1080 window at / (a larger view)")
     ap.add_argument("--json", help="also write the figures to this file")
-    ap.add_argument("--no-deflate", action="store_true",
-                    help="serve without permessage-deflate (browsers ask for it; frames are JPEG/PNG already)")
+    ap.add_argument("--deflate", action="store_true",
+                    help="serve with per-message deflate on (the default server has it off: frames are JPEG/PNG)")
     args = ap.parse_args(argv)
 
     print(f"machine: {machine()}")
-    print("caveat: timings depend on everything else running on this machine; rerun on a quiet one.")
+    print("caveat: timings depend on everything else running on this machine; compare with the echo floor.")
     figures: dict = {"machine": machine()}
-    if args.no_deflate:
-        print("server: uvicorn with ws_per_message_deflate=False")
-    with Server(deflate=not args.no_deflate) as server:
-        if args.part in ("page", "both"):
-            r = bench_page(server, args.seconds, args.rate)
-            figures["page"] = r
-            lat = r["latency_ms"]
-            print(f"\n(1) in the page, {WIDTH}x{HEIGHT}, {args.rate:g} mouse moves/s for {args.seconds:g} s,"
-                  f" input from {r['source']}")
-            print(f"  event-to-frame: median {lat['median']:.1f} ms, p90 {lat['p90']:.1f} ms, p99 {lat['p99']:.1f} ms,"
-                  f" max {lat['max']:.1f} ms   (target: median < 8 ms)")
-            print(f"    of which decoding and drawing the frame in the page: median {r['draw_ms_median']:.1f} ms")
-            print(f"  frames per input event: {r['frames_per_event']:.2f} ({r['frames']} frames, {r['events']} events"
-                  f" from {r['mouse_moves']} mouse moves)   (target: >= 0.9)")
-            st = r["still_ms"]
-            print("  still after release: " + ", ".join(f"{s:.0f}" for s in st) + " ms"
-                  f" (median {percentile(st, 50):.0f}, max {max(st, default=float('nan')):.0f})   (target: <= 50 ms)")
-            if r["console_problems"]:
-                print("  console problems:", r["console_problems"])
-        if args.part in ("capacity", "both"):
+    if args.deflate:
+        print("server: uvicorn with ws_per_message_deflate=True")
+    with Server(deflate=args.deflate) as server:
+        if args.part in ("page", "all"):
+            print(f"\n(1) in the page, {args.rate:g} mouse moves/s for {args.seconds:g} s, then 5 released drags")
+            figures["page"] = run_pages(server, PAGES + (MORE_PAGES if args.all_pages else ()), args.seconds, args.rate)
+        if args.part in ("frames", "all"):
+            print(f"\n(2) moving frames of a {WIDTH}x{HEIGHT} drag at {args.rate:g} Hz for {args.seconds:g} s")
+            figures["frames"] = bench_frames(server, args.seconds, args.rate)
+            print_frames(figures["frames"])
+        if args.part in ("capacity", "all"):
             figures["capacity"] = {}
-            print(f"\n(2) capacity: Python clients dragging at {args.rate:g} Hz, {WIDTH}x{HEIGHT}, {args.seconds:g} s")
+            print(f"\n(3) capacity: Python clients dragging at {args.rate:g} Hz, {WIDTH}x{HEIGHT}, {args.seconds:g} s")
             print(f"  {'clients':>7} {'fps/client min/mean/max':>24} {'total fps':>9} {'spread':>7}"
                   f" {'latency median (p90) ms, per client'}")
             for n in args.clients:
@@ -322,6 +537,7 @@ def main(argv=None) -> int:
                 lat += f"   [server: render incl. queue, median {statistics.median(c['render_median_ms'] for c in results):.1f} ms]"
                 print(f"  {n:>7} {min(fps):>8.1f} {mean:>6.1f} {max(fps):>6.1f}   {sum(fps):>9.1f} {spread:>6.0f}%  {lat}")
             print("  targets: 4 clients >= 55 fps each; 16 clients each within 20% of the mean, >= 200 fps total")
+    print(f"\nmachine after the run: {machine()}")
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2))
     return 0

@@ -51,17 +51,31 @@ function followState(state) {
   else urlTimer = setTimeout(writeUrl, wait);
 }
 
+// The mode line and the numbers change with every frame of a drag: they are
+// written once per animation frame, with the newest reply, so the main thread
+// does one layout per displayed frame however many replies arrive.
+let numbersReply = null;
+function showNumbers(reply) {
+  if (!numbersReply) requestAnimationFrame(writeNumbers);
+  numbersReply = reply;
+}
+function writeNumbers() {
+  const reply = numbersReply;
+  numbersReply = null;
+  if (modeLine.textContent !== reply.mode) modeLine.textContent = reply.mode;
+  panel.update(reply.frames);
+}
+
 const view = mountView($("#view"), {
   state: initial,
   keys: false, // bound to the whole page below
   onState(reply) {
-    if (modeLine.textContent !== reply.mode) modeLine.textContent = reply.mode;
     // A drag's message is the mode line again: show only what the mode line does not say.
     if (reply.message) say(reply.message === reply.mode ? "" : reply.message);
     if (reply.render_error && reply.render_error.type === "render_unavailable") {
       say(`No picture: ${reply.render_error.msg}`, "error");
     }
-    panel.update(reply.frames);
+    showNumbers(reply);
     followState(reply.state);
   },
   onError(error) {
