@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import base64
 import json
+import time
 
 import pytest
 
@@ -462,3 +463,49 @@ def test_without_pointerrawupdate_the_view_falls_back_to_pointermove(page, live_
     box, a, b = mouse_drag(page, "left", (300, 250), (330, 270))
     wait_for_still_of_new_state(page, before, DEFAULT)
     assert close(page_state(page), expected_after([("left", a, b)], width=box["w"], height=box["h"]), 1e-9)
+
+
+def test_after_server_side_closes_the_page_backs_off_and_says_when_it_retries(page, live_server, monkeypatch):
+    from server.view.session import ViewSession
+
+    open_view(page, live_server)
+    calls = []
+
+    def always_broken(self):
+        calls.append(time.monotonic())
+        raise RuntimeError("a deliberate bug: every connection is closed with 1011")
+
+    monkeypatch.setattr(ViewSession, "frames", always_broken)
+    page.keyboard.press("o")  # this connection and every new one is closed by the server
+    seen = []
+    deadline = time.monotonic() + 6
+    while time.monotonic() < deadline:
+        text = page.get_by_test_id("status").text_content()
+        if not seen or seen[-1] != text:
+            seen.append(text)
+        time.sleep(0.05)
+    monkeypatch.undo()
+    delays = [float(t.split("reconnecting in ")[1].split(" s")[0]) for t in seen if "reconnecting in" in t]
+    assert len(delays) >= 2 and delays == sorted(delays) and delays[-1] >= 1.5 * delays[0], seen
+    assert len(calls) <= 6, f"{len(calls)} connections in 6 s: the page did not back off"
+    assert page.get_by_test_id("status").get_attribute("data-kind") in ("error", "ok")
+    page.wait_for_function("() => document.querySelector('[data-testid=status]').textContent === 'connected'",
+                           timeout=40000)
+
+
+def test_frames_are_drawn_off_the_main_thread_and_moving_frames_fill_the_view(page, live_server):
+    open_view(page, live_server)
+    assert page.evaluate("window.__viewStats.offThread") is True
+    box = view_box(page)
+    canvas = page.evaluate("() => { const r = document.querySelector('[data-testid=view]').getBoundingClientRect();"
+                           " return [r.width, r.height]; }")
+    assert abs(canvas[0] - box["w"]) < 1 and abs(canvas[1] - box["h"]) < 1  # it fills the view, whatever its bitmap
+    before = page.evaluate("window.__viewStats.frames")
+    page.mouse.move(box["x"] + 100, box["y"] + 100)
+    page.mouse.down()
+    for i in range(20):
+        page.mouse.move(box["x"] + 100 + 5 * i, box["y"] + 100 + 2 * i)
+        page.wait_for_timeout(16)
+    page.mouse.up()
+    page.wait_for_function(f"() => window.__viewStats.frames > {before} && window.__viewStats.stillDelays.length > 0")
+    assert page.evaluate("window.__view.size") == {"width": round(box["w"]), "height": round(box["h"])}

@@ -44,9 +44,10 @@ MAX_PIXEL = 1e6
 DPR_RANGE = (0.25, 8.0)
 
 # Close codes of this endpoint (RFC 6455 section 7.4.1); see docs/view-protocol.md.
-# The guard in server/security.py adds 1008 (too many messages per second),
-# 1013 (too many live views on this process) and HTTP 403 (wrong Origin).
-CLOSE_POLICY = 1008  # more messages waiting than MAX_PENDING: the client floods a stuck server
+# The guard in server/security.py adds its own: 1008 for too many messages per
+# second (security.CLOSE_POLICY), 1013 (too many live views on this process) and
+# HTTP 403 (wrong Origin). One name per meaning, whatever the code.
+CLOSE_BACKLOG = 1008  # more messages waiting than stream.MAX_PENDING: the client floods a stuck server
 CLOSE_TOO_BIG = 1009  # a message larger than settings.ws_max_message_bytes
 CLOSE_INTERNAL = 1011  # a bug: the server logged it
 

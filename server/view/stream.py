@@ -137,6 +137,7 @@ class ViewStream:
                        "max_messages_per_s": s.ws_max_messages_per_s,
                        "max_side": s.max_image_side},
             "still_delay_ms": STILL_DELAY_S * 1000,
+            "frame_budget_ms": s.view_frame_budget_ms,
         }
 
     # ------------------------------------------------------------- receiver
@@ -158,7 +159,7 @@ class ViewStream:
             if size > limit:
                 return (protocol.CLOSE_TOO_BIG, f"message of {size} bytes; the limit is {limit}")
             if len(self.pending) >= MAX_PENDING:
-                return (protocol.CLOSE_POLICY, "too many messages waiting; slow down")
+                return (protocol.CLOSE_BACKLOG, "too many messages waiting; slow down")
             if text is None:
                 item = ProtocolError("bad_message", "send JSON text messages; binary messages are not accepted")
             else:
