@@ -17,6 +17,15 @@ cached) and prints the median and 90th percentile of
 * throughput: frames per second through ``RenderService`` with 4 requests in
   flight (drawing frame N+1 overlaps encoding frame N).
 
+    .venv/bin/python bench/render.py --jpeg
+
+prints instead how the live view's moving-frame settings were chosen: for a
+view of 640x480, 896x734 (a 1280x800 window) and 1312x986 (a full-HD
+projector window), each render scale of the frame budget with and without
+MSAA, and JPEG quality 50..85 at chroma 4:2:0, 4:2:2 and 4:4:4: the draw and
+encode times, the bytes, and the PSNR of the frame (scaled back up, bilinear,
+as the browser does) against the still of the same state (full size, MSAA, PNG).
+
 The first lines name the machine (CPU model, cores, GL renderer). Timings on a
 shared machine are noisy: compare figures from the same run only.
 """
@@ -25,6 +34,8 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import io
+import math
 import os
 import sys
 import time
@@ -141,16 +152,65 @@ async def bench_loop_lateness(width: int, height: int, msaa: bool, frames: int):
     return late
 
 
+def psnr(a, b) -> float:
+    import numpy as np
+
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    return 10 * math.log10(255 ** 2 / max(float((d * d).mean()), 1e-12))
+
+
+def bench_jpeg(renderer: GLRenderer, frames: int) -> None:
+    """The table behind the live view's JPEG_QUALITY, JPEG_SUBSAMPLING and budget LEVELS."""
+    from PIL import Image
+
+    from server.view.budget import LEVELS
+
+    state = S.drag(S.default_state(), 640, 480, "left", (320, 240), (380, 200)).state  # a turned cube
+    print("| view | scale | msaa | chroma | quality | draw ms | encode ms | bytes | PSNR dB |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for width, height in ((640, 480), (896, 734), (1312, 986)):
+        still_buf = bytearray(width * height * encode.BYTES_PER_PIXEL)
+        renderer.render(drawlist.scene_frame(state, width, height), still_buf, True)
+        still = encode.image_from_gl(still_buf, width, height).convert("RGB")
+        for scale, msaa in LEVELS:
+            w, h = round(width * scale), round(height * scale)
+            frame, buf = drawlist.scene_frame(state, w, h), bytearray(w * h * encode.BYTES_PER_PIXEL)
+            draw = []
+            for _ in range(max(3, frames // 20)):
+                t0 = time.perf_counter()
+                renderer.render(frame, buf, msaa)
+                draw.append(time.perf_counter() - t0)
+            im = encode.image_from_gl(buf, w, h)
+            for chroma, sub in (("4:2:0", 2), ("4:2:2", 1), ("4:4:4", 0)):
+                for quality in (50, 60, 70, 85):
+                    enc = []
+                    for _ in range(5):
+                        out = io.BytesIO()
+                        t0 = time.perf_counter()
+                        im.save(out, "JPEG", quality=quality, subsampling=sub)
+                        enc.append(time.perf_counter() - t0)
+                    data = out.getvalue()
+                    moving = Image.open(io.BytesIO(data)).convert("RGB").resize((width, height), Image.BILINEAR)
+                    print(f"| {width}x{height} | {scale:g} | {'4x' if msaa else 'off'} | {chroma} | {quality} |"
+                          f" {percentile(draw, 50) * 1e3:.2f} | {percentile(enc, 50) * 1e3:.2f} | {len(data)} |"
+                          f" {psnr(moving, still):.2f} |", flush=True)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=200, help="frames per configuration (default 200)")
     ap.add_argument("--quick", action="store_true", help="30 frames, for a smoke run")
+    ap.add_argument("--jpeg", action="store_true", help="the moving frames' size/MSAA/JPEG table instead")
     args = ap.parse_args()
     frames = 30 if args.quick else args.frames
 
     renderer = GLRenderer()
     print("machine:", machine(f"GL: {renderer.renderer_name} ({renderer.ctx.info.get('GL_VERSION', '?')})",
                               f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}"))
+    if args.jpeg:
+        bench_jpeg(renderer, frames)
+        renderer.release()
+        return 0
     print(f"{frames} frames per row; times in ms as 'median / p90 (min)'. Noisy on a shared machine.")
     print()
     head = ("size", "msaa", "build", "draw", "read-back", "PNG", "JPEG q85", "frame (JPEG)", "service", "fps")

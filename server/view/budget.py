@@ -34,8 +34,11 @@ from ..render.drawlist import MIN_SIDE
 
 #: The rungs of a moving frame, best first: (linear scale of the view, 4x MSAA).
 #: MSAA costs llvmpipe 2-3x a frame; without it the edges alias, which is what
-#: separates a moving frame from its still (docs/rendering.md has the figures).
-LEVELS = ((1.0, True), (1.0, False), (0.85, False), (0.75, False), (0.65, False), (0.5, False))
+#: separates a moving frame from its still. Full size without MSAA is no rung:
+#: 0.85 of it, scaled up by the browser, is cheaper, smaller and (the bilinear
+#: scaling softens the aliased edges) as close to the still (`bench/render.py
+#: --jpeg`; docs/rendering.md has the figures).
+LEVELS = ((1.0, True), (0.85, False), (0.75, False), (0.65, False), (0.5, False))
 #: The readable floor: a moving frame keeps at least half the view's resolution.
 MIN_SCALE = LEVELS[-1][0]
 #: Weight of the newest measurement in the running estimates (about the last 8 frames).
