@@ -97,6 +97,7 @@ class ViewSession:
         self.viewport_known = False  # no frame is drawn before the client says its size (see stream.py)
         self.gesture: _Gesture | None = None
         self.last_input: int | None = None  # the id of the last message applied
+        self._frames = None  # (state, frames()) of the last state whose frames were computed
 
     # ------------------------------------------------------------- input
 
@@ -188,14 +189,18 @@ class ViewSession:
         matrix ``E^-1 O`` (4x4, row-major), what the shader receives.
         """
         s = self.state
+        if self._frames is not None and self._frames[0] is s:
+            return self._frames[1]  # apply() computed them to check the new state
         obj, eye = scene.frame(s, s.object), scene.frame(s, s.eye)
         mode = scene.drag_mode(s)
         aux = MODES[mode].aux(obj, eye) if mode is not None else None
         modelview = rbt.to_matrix(rbt.multiply(rbt.inverse(eye), obj))
-        return {
+        frames = {
             "object": {"name": s.object, "rbt": scene.rbt_to_dict(obj)},
             "eye": {"name": s.eye, "rbt": scene.rbt_to_dict(eye)},
             "a": None if aux is None else scene.rbt_to_dict(aux),
             "drag_mode": mode,
             "modelview": [[float(c) for c in row] for row in modelview],
         }
+        self._frames = (s, frames)
+        return frames
