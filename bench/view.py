@@ -367,19 +367,25 @@ def bench_frames(server: Server, seconds: float, rate: float, samples: int = 12)
         key = f"{reply['image']['width']}x{reply['image']['height']}{' msaa' if reply['image']['msaa'] else ''}"
         levels[key] = levels.get(key, 0) + 1
     sizes = [len(d) for _, d in frames]
-    deflate_ms, deflated = [], []
-    for _, data in frames[:60]:
-        z = zlib.compressobj(6, zlib.DEFLATED, -15)  # what permessage-deflate does (websockets' default level)
+    # What permessage-deflate would do (websockets' default: level 6, the context kept
+    # between messages): to the frames, and to the JSON state replies beside them.
+    deflate_ms, deflated, text_ratio = [], [], []
+    z = zlib.compressobj(6, zlib.DEFLATED, -15)
+    for reply, data in frames[:60]:
         t0 = time.perf_counter()
         out = z.compress(data) + z.flush(zlib.Z_SYNC_FLUSH)
         deflate_ms.append((time.perf_counter() - t0) * 1000)
         deflated.append(len(out) / len(data))
+        text = json.dumps(reply, separators=(",", ":")).encode()
+        text_ratio.append(len(z.compress(text) + z.flush(zlib.Z_SYNC_FLUSH)) / len(text))
     return {
         "frames": len(frames), "fps": len(frames) / elapsed, "bytes_per_s": sum(sizes) / elapsed,
         "bytes_median": percentile(sizes, 50), "psnr_db": scores, "levels": levels,
         "draw_ms_median": percentile([r["image"]["draw_ms"] for r, _ in frames], 50),
         "encode_ms_median": percentile([r["image"]["encode_ms"] for r, _ in frames], 50),
         "deflate_ms_median": percentile(deflate_ms, 50), "deflate_ratio_median": percentile(deflated, 50),
+        "deflate_text_ratio_median": percentile(text_ratio, 50),
+        "text_bytes_median": percentile([len(json.dumps(r, separators=(",", ":"))) for r, _ in frames], 50),
     }
 
 
@@ -391,8 +397,9 @@ def print_frames(r: dict) -> None:
     ps = r["psnr_db"]
     print(f"  PSNR against the still of the same state: median {percentile(ps, 50):.1f} dB,"
           f" min {min(ps):.1f}, max {max(ps):.1f} ({len(ps)} frames)   (target: >= 27 dB)")
-    print(f"  per-message deflate on these frames: {r['deflate_ms_median']:.2f} ms a frame to save"
-          f" {(1 - r['deflate_ratio_median']) * 100:.1f}% (median): off for the view")
+    print(f"  per-message deflate (level 6, context kept): {r['deflate_ms_median']:.2f} ms a frame to save"
+          f" {(1 - r['deflate_ratio_median']) * 100:.1f}% of its bytes (median); the {r['text_bytes_median'] / 1e3:.1f} kB"
+          f" state reply beside it would shrink by {(1 - r['deflate_text_ratio_median']) * 100:.0f}%")
 
 
 # ---------------------------------------------------------------- (2) capacity
