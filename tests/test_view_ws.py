@@ -592,3 +592,33 @@ def test_moving_frames_shrink_to_fit_the_frame_budget_and_the_still_is_full_size
     assert still["scale"] == 1 and still["msaa"] and size == (W, H)
     moving, still, size = _frames_with_budget(1e6)  # everything fits: full size, anti-aliased
     assert moving and all(m["scale"] == 1 and m["msaa"] and s == (W, H) for m, s in moving)
+
+
+def test_a_client_that_stops_reading_is_dropped_and_the_log_says_so(caplog):
+    """It drags at a large size and never reads nor answers pings (see also
+    tests/test_reliability.py): uvicorn's ping timeout cuts it, and the view logs why."""
+    import logging
+    import socket
+
+    from .test_reliability import RawWS
+
+    caplog.set_level(logging.WARNING, logger="quatlab.view")
+    with LiveServer(Settings(ws_ping_interval_s=0.3)) as srv:
+        stuck = RawWS(srv.port)
+        stuck.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        stuck.send(1, json.dumps({"type": "viewport", "width": 1024, "height": 768}).encode())
+        deadline = time.monotonic() + 8
+        try:
+            for k in range(800):
+                stuck.send(1, json.dumps({"type": "drag", "button": "left", "from": [100 + k % 40, 100],
+                                          "to": [101 + k % 40, 101]}).encode())
+                time.sleep(0.005)
+                if "dropped" in caplog.text or time.monotonic() > deadline:
+                    break
+        except OSError:  # the server let us go while we were sending
+            pass
+        while "dropped" not in caplog.text and time.monotonic() < deadline:
+            time.sleep(0.05)
+        dropped_while_open = "dropped" in caplog.text  # before this client closed anything
+        stuck.sock.close()
+    assert dropped_while_open and "live view view-" in caplog.text and "ping timeout" in caplog.text, caplog.text

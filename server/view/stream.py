@@ -63,6 +63,12 @@ MAX_PENDING = 4096
 MAX_RETRY_S = 1.0
 
 
+#: What a connection lost without a close frame means (uvicorn reports 1005 or 1006):
+#: the client answered no ping within the ping timeout (a page that stopped reading,
+#: a laptop that closed its lid), or its network went away.
+LOST = "the connection was lost without a close (no pong within the ping timeout, or the network went away)"
+
+
 class Disconnected(Exception):
     """The client went away while we were sending."""
 
@@ -148,9 +154,8 @@ class ViewStream:
         while True:
             msg = await self.ws.receive()
             if msg["type"] == "websocket.disconnect":
-                if msg.get("code") == 1011:  # uvicorn's keepalive: no pong within the ping timeout
-                    log.warning("live view %s: dropped, the client answered no ping (%s)",
-                                self.client_key, msg.get("reason") or "ping timeout")
+                if msg.get("code") in (1005, 1006):  # no close frame: see LOST
+                    log.warning("live view %s: dropped: %s", self.client_key, LOST)
                 return None
             await self.messages.admit()
             text, data = msg.get("text"), msg.get("bytes")
