@@ -70,13 +70,16 @@ class Step:
     (draw a quick JPEG, a still later); ``input``: the id of the last message
     applied so far (this batch's or an earlier one's): the state includes every
     message up to it; ``message``: the scene's last word for the
-    student (a key's effect, a refused move); ``errors``: messages refused.
+    student (a key's effect, a refused move); ``errors``: messages refused;
+    ``asked``: a message wants a reply even if nothing changed (``still``:
+    the client learns that the still it has is the current one).
     """
 
     moving: bool = False
     input: int | None = None
     message: str | None = None
     errors: list[ProtocolError] = field(default_factory=list)
+    asked: bool = False
 
 
 @dataclass
@@ -166,6 +169,8 @@ class ViewSession:
             step.message = "Reset to the initial scene"
         elif kind == "state":
             self.state = scene.state_from_dict(m["state"])
+        elif kind == "still":
+            step.asked = True
         # key, reset, state, viewport, still: the next drag event starts afresh
         if self.gesture is not None:
             self.gesture.translation_scale = None

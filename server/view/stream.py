@@ -204,7 +204,7 @@ class ViewStream:
                 elif self.session.snapshot() != self.shown:
                     if batch or loop.time() >= (self.still_due or 0):
                         await self._still(step)
-                elif step.message is not None:
+                elif step.message is not None or step.asked:
                     await self._frame(step, None)  # e.g. a refused move: words, no new picture
         except (Disconnected, asyncio.CancelledError):
             raise
@@ -240,16 +240,14 @@ class ViewStream:
         job = None
         if still is not None:
             job = self._submit(reply, still)
+        if job is not None:  # the previous frame is encoded and sent meanwhile
+            try:
+                await asyncio.wait_for(asyncio.shield(job.drawn), self.renderer.timeout_s)
+            except asyncio.TimeoutError:
+                pass  # a stuck GL thread: the job's result() says so, in _finish
         previous, self.sending = self.sending, None
-        if previous is not None and job is None:
-            await previous  # nothing to overlap: keep the order
-            previous = None
-        elif previous is not None:
-            await asyncio.wait([previous, job.drawn], return_when=asyncio.ALL_COMPLETED)
-            previous.result()  # its send failed: Disconnected
-            previous = None
-        elif job is not None:
-            await job.drawn
+        if previous is not None:
+            await previous  # keeps the order; raises Disconnected if its send failed
         self.sending = asyncio.create_task(self._finish(reply, job, still))
 
     def _submit(self, reply: dict, still: bool):
