@@ -519,7 +519,7 @@ def test_any_state_object_is_applied_or_refused_with_a_quat_core_error(changes):
 # ---------------------------------------------------------------- budgets
 
 def test_the_frame_budget_picks_the_best_level_that_fits_and_learns_the_machine():
-    from server.view.budget import LEVELS, MIN_SCALE, FrameBudget
+    from server.view.budget import LEVELS, MIN_SCALE, FrameBudget, floor_scale
 
     budget = FrameBudget(4.0)
     for _ in range(20):  # a fast machine: 2 ms per Mpx plain, 5 with MSAA, 2 to encode
@@ -527,14 +527,17 @@ def test_the_frame_budget_picks_the_best_level_that_fits_and_learns_the_machine(
         budget.learn(640, 480, True, 5 * 0.3072)
     fast = budget.choose(640, 480)
     assert (fast.width, fast.height, fast.msaa) == (640, 480, True)
-    for _ in range(20):  # then the machine gets busy: 20 ms per Mpx
-        budget.learn(640, 480, False, 20 * 0.3072, 2 * 0.3072)
-        budget.learn(640, 480, True, 50 * 0.3072)
-    slow = budget.choose(640, 480)
-    assert not slow.msaa and slow.scale < 1 and slow.width == round(640 * slow.scale)
+    for _ in range(20):  # then the machine gets busy: 8 ms per Mpx
+        budget.learn(640, 480, False, 8 * 0.3072, 2 * 0.3072)
+        budget.learn(640, 480, True, 20 * 0.3072)
+    slow = budget.choose(1280, 960)
+    assert not slow.msaa and slow.scale < 1 and slow.width == round(1280 * slow.scale)
     assert budget.predict_ms(slow.width * slow.height / 1e6, False) <= 4.0
     floor = budget.choose(2048, 2048)  # nothing fits: the readable floor
     assert floor.scale == MIN_SCALE == LEVELS[-1][0] and floor.width == 1024
+    small = budget.choose(640, 480)  # a small view never goes below ~0.2 Mpx
+    assert small.scale >= floor_scale(640, 480) > 0.8 and small.width * small.height >= 0.2e6
+    assert budget.choose(200, 150).scale == 1
 
 
 def test_a_connection_within_its_share_of_the_message_budget_never_waits():
@@ -566,9 +569,12 @@ def test_the_stills_of_one_connection_share_a_pixel_rate():
     assert 0.5 < bucket.wait_s(1e6) <= 1.0  # then a megapixel a second
 
 
+BW, BH = 1280, 960  # a view large enough for the floor to be half its side
+
+
 def _frames_with_budget(ms):
     with LiveServer(Settings(view_frame_budget_ms=ms)) as srv, Client(srv.ws_url) as c:
-        c.send(type="viewport", width=W, height=H, dpr=1)
+        c.send(type="viewport", width=BW, height=BH, dpr=1)
         c.until(lambda r, i: r["type"] == "state" and r["image"])
         moving = []
         for i in range(6):
@@ -587,11 +593,11 @@ def test_moving_frames_shrink_to_fit_the_frame_budget_and_the_still_is_full_size
 
     moving, still, size = _frames_with_budget(1e-6)  # nothing fits: the floor
     assert moving and all(m["scale"] == MIN_SCALE and not m["msaa"] for m, _ in moving)
-    assert all(s == (round(W * MIN_SCALE), round(H * MIN_SCALE)) == (m["width"], m["height"]) for m, s in moving)
+    assert all(s == (round(BW * MIN_SCALE), round(BH * MIN_SCALE)) == (m["width"], m["height"]) for m, s in moving)
     assert all(m["draw_ms"] >= 0 and m["encode_ms"] >= 0 and m["queue_ms"] >= 0 for m, _ in moving)
-    assert still["scale"] == 1 and still["msaa"] and size == (W, H)
+    assert still["scale"] == 1 and still["msaa"] and size == (BW, BH)
     moving, still, size = _frames_with_budget(1e6)  # everything fits: full size, anti-aliased
-    assert moving and all(m["scale"] == 1 and m["msaa"] and s == (W, H) for m, s in moving)
+    assert moving and all(m["scale"] == 1 and m["msaa"] and s == (BW, BH) for m, s in moving)
 
 
 def test_a_client_that_stops_reading_is_dropped_and_the_log_says_so(caplog):

@@ -7,8 +7,9 @@ learns what a megapixel costs on this machine from every frame it sees
 (draw time on the GL thread, JPEG time in the encoder; stills teach it the
 price of MSAA) and picks, for the next moving frame, the best rung of
 :data:`LEVELS` that fits: full size with MSAA when the machine is fast,
-then full size without, then smaller frames, never below
-:data:`MIN_SCALE` (the floor at which the scene stays readable). The page
+then smaller frames without, never below the readable floor
+(:func:`floor_scale`: half the view's side, and no fewer than about 544x408
+pixels). The page
 scales the frame up to fill the view; the still after the pointer stops is
 always full size, lossless and anti-aliased. Nothing is fixed at start-up:
 the estimates follow the load (other viewers, other programs) frame by frame.
@@ -39,8 +40,12 @@ from ..render.drawlist import MIN_SIDE
 #: scaling softens the aliased edges) as close to the still (`bench/render.py
 #: --jpeg`; docs/rendering.md has the figures).
 LEVELS = ((1.0, True), (0.85, False), (0.75, False), (0.65, False), (0.5, False))
-#: The readable floor: a moving frame keeps at least half the view's resolution.
+#: The readable floor: a moving frame keeps at least half the view's resolution,
 MIN_SCALE = LEVELS[-1][0]
+#: and at least about this many pixels (544x408): a small view is cheap already, and
+#: shrinking it further would cost more sharpness than it saves time (a 640x480 view
+#: goes no lower than 0.85, where it stays as close to its still as at full size).
+MIN_MOVING_PIXELS = 0.2e6
 #: Weight of the newest measurement in the running estimates (about the last 8 frames).
 LEARN = 0.25
 #: First guesses, in ms per megapixel on llvmpipe (2-core machine); replaced within frames.
@@ -72,9 +77,11 @@ class FrameBudget:
 
     def choose(self, width: int, height: int) -> Level:
         """The best level for a view of ``width x height`` device pixels that fits the budget
-        (the floor if none does)."""
+        (the floor, :func:`floor_scale`, if none does)."""
         mpx = width * height / 1e6
-        for scale, msaa in LEVELS:
+        floor = floor_scale(width, height)
+        rungs = [rung for rung in LEVELS if rung[0] >= floor] or [LEVELS[0]]
+        for scale, msaa in rungs:
             if self.predict_ms(mpx * scale * scale, msaa) <= self.budget_ms:
                 break
         return Level(max(MIN_SIDE, round(width * scale)), max(MIN_SIDE, round(height * scale)), scale, msaa)
@@ -88,6 +95,12 @@ class FrameBudget:
             d[msaa] += LEARN * (draw_ms / mpx - d[msaa])
         if jpeg_ms is not None:
             self.jpeg_ms_per_mpx += LEARN * (jpeg_ms / mpx - self.jpeg_ms_per_mpx)
+
+
+def floor_scale(width: int, height: int) -> float:
+    """The smallest scale a moving frame of this view may have: :data:`MIN_SCALE`, or more
+    for a view of fewer than ``MIN_MOVING_PIXELS / MIN_SCALE**2`` pixels."""
+    return max(MIN_SCALE, min(1.0, (MIN_MOVING_PIXELS / max(1, width * height)) ** 0.5))
 
 
 class PixelBucket:
