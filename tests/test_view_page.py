@@ -13,6 +13,7 @@ import json
 import time
 
 import pytest
+from playwright.sync_api import expect
 
 from quat_core import scene
 from server import static
@@ -89,7 +90,7 @@ def test_the_page_loads_with_the_mode_line_and_a_still(page, live_server):
     requests = []
     page.on("request", lambda r: requests.append(r.url))
     open_view(page, live_server)
-    assert page.get_by_test_id("mode").text_content() == scene.describe(scene.default_state())
+    expect(page.get_by_test_id("mode")).to_have_text(scene.describe(scene.default_state()))
     assert page_state(page) == DEFAULT
     reply = page.evaluate("() => window.__view.reply")
     assert reply["image"]["still"] and reply["image"]["format"] == "png"
@@ -142,7 +143,7 @@ def test_keys_and_buttons_cycle_eye_object_and_frame(page, live_server):
         else:
             page.locator(f'button[data-key="{k}"]').click()
         wait_state(page, scene.state_to_dict(state))
-        assert page.get_by_test_id("mode").text_content() == scene.describe(state)
+        expect(page.get_by_test_id("mode")).to_have_text(scene.describe(state))  # written with the numbers
         assert page.get_by_test_id("message").text_content() == message
     page.keyboard.press("r")
     wait_state(page, DEFAULT)
@@ -191,7 +192,7 @@ def test_a_shared_link_opens_the_same_view_in_a_new_page(page, live_server):
     data = base64.urlsafe_b64encode(json.dumps(scene.state_to_dict(state)).encode()).decode().rstrip("=")
     page.goto(f"{live_server.url}/#s={data}")
     wait_state(page, scene.state_to_dict(state))
-    assert page.get_by_test_id("mode").text_content() == scene.describe(state)
+    expect(page.get_by_test_id("mode")).to_have_text(scene.describe(state))
 
 
 def test_a_broken_link_shows_the_initial_scene_and_says_why(page, live_server):
@@ -228,9 +229,11 @@ def test_the_numbers_beside_the_view_follow_the_state(page, live_server):
     mouse_drag(page, "left", (250, 250), (300, 230))
     wait_for_still_of_new_state(page, before, DEFAULT)
     frames = page.evaluate("() => window.__view.reply.frames")
-    shown = page.get_by_test_id("frame-object").text_content()
     w = frames["object"]["rbt"]["r"][0]
-    assert f"{w:.3f}" in shown and shown.startswith("cube 1")
+    # The numbers are written a few times a second, the last reply always: wait for it.
+    expect(page.get_by_test_id("frame-object")).to_contain_text(f"{w:.3f}")
+    shown = page.get_by_test_id("frame-object").text_content()
+    assert shown.startswith("cube 1")
     cells = page.locator('[data-testid="modelview"] td').all_text_contents()
     assert len(cells) == 16
     assert [float(c.replace("\u2212", "-")) for c in cells] == pytest.approx(

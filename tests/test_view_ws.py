@@ -557,7 +557,9 @@ def test_a_connection_within_its_share_of_the_message_budget_never_waits():
             await calm.admit()
         return flooded, time.monotonic() - t0
 
-    flooded, calm = asyncio.run(main())
+    from .test_render import run_async  # Playwright may keep a loop running on this thread
+
+    flooded, calm = run_async(main())
     assert flooded > 0.5 and calm < 0.1, (flooded, calm)
 
 

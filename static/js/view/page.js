@@ -52,16 +52,25 @@ function followState(state) {
 }
 
 // The mode line and the numbers change with every frame of a drag: they are
-// written once per animation frame, with the newest reply, so the main thread
-// does one layout per displayed frame however many replies arrive.
+// written at most every NUMBERS_GAP_MS, in an animation frame, with the newest
+// reply (numbers changing 60 times a second cannot be read anyway), so their
+// layout and paint take the main thread a few times a second, not per frame;
+// the last reply is always shown.
+const NUMBERS_GAP_MS = 100;
 let numbersReply = null;
+let numbersWritten = -Infinity;
 function showNumbers(reply) {
-  if (!numbersReply) requestAnimationFrame(writeNumbers);
+  if (!numbersReply) {
+    const wait = NUMBERS_GAP_MS - (performance.now() - numbersWritten);
+    if (wait <= 0) requestAnimationFrame(writeNumbers);
+    else setTimeout(() => requestAnimationFrame(writeNumbers), wait);
+  }
   numbersReply = reply;
 }
 function writeNumbers() {
   const reply = numbersReply;
   numbersReply = null;
+  numbersWritten = performance.now();
   if (modeLine.textContent !== reply.mode) modeLine.textContent = reply.mode;
   panel.update(reply.frames);
 }
