@@ -51,6 +51,7 @@ import asyncio
 import io
 import json
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -88,8 +89,9 @@ MORE_PAGES = (("1920x1080 window, /", (1920, 1080), "/", None),)
 class Server:
     """``quatlab serve`` on a free loopback port, in its own process."""
 
-    def __init__(self, deflate: bool = False):
+    def __init__(self, deflate: bool = False, root: Path = ROOT):
         self.deflate = deflate
+        self.root = root  # another checkout's server and pages, for an A/B run (--server-root)
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.ws_url = f"ws://127.0.0.1:{self.port}"
@@ -102,7 +104,8 @@ class Server:
                     "o = {**uvicorn_options(Settings.from_env()), 'ws_per_message_deflate': True}; "
                     "uvicorn.run('server.app:create_app', factory=True, host='127.0.0.1', "
                     f"port={self.port}, log_level='warning', **o)")
-        self.proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT,
+        env = {**os.environ, "PYTHONPATH": str(self.root)}
+        self.proc = subprocess.Popen([sys.executable, "-c", code], cwd=self.root, env=env,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         wait_listening(self.proc, self.port)
         self._warm()
@@ -245,7 +248,7 @@ def bench_page(browser, server: Server, name, window, path, view, seconds, rate)
         "name": name, "window": window, "view": [size["width"], size["height"]],
         "source": "pointerrawupdate" if raw else "pointermove", "off_thread": stats.get("offThread"),
         **_figures(stats, moves, elapsed),
-        "moving_bytes_per_s": stats["movingBytes"] / elapsed, "dropped": stats["dropped"],
+        "moving_bytes_per_s": stats.get("movingBytes", 0) / elapsed, "dropped": stats.get("dropped", 0),
         "still_ms": stills, "draw_ms_median": percentile(stats["drawMs"], 50),
         "console_problems": problems,
     }
@@ -512,6 +515,8 @@ def main(argv=None) -> int:
     ap.add_argument("--clients", type=int, nargs="+", default=[1, 4, 16])
     ap.add_argument("--all-pages", action="store_true", help="also the 1920x1080 window at / (a larger view)")
     ap.add_argument("--json", help="also write the figures to this file")
+    ap.add_argument("--server-root", type=Path, default=ROOT,
+                    help="serve another checkout (e.g. `git worktree`/`git archive` of main) for an A/B run")
     ap.add_argument("--deflate", action="store_true",
                     help="serve with per-message deflate on (the default server has it off: frames are JPEG/PNG)")
     args = ap.parse_args(argv)
@@ -521,7 +526,9 @@ def main(argv=None) -> int:
     figures: dict = {"machine": machine()}
     if args.deflate:
         print("server: uvicorn with ws_per_message_deflate=True")
-    with Server(deflate=args.deflate) as server:
+    if args.server_root != ROOT:
+        print(f"server and pages: {args.server_root}")
+    with Server(deflate=args.deflate, root=args.server_root) as server:
         if args.part in ("page", "all"):
             print(f"\n(1) in the page, {args.rate:g} mouse moves/s for {args.seconds:g} s, then 5 released drags")
             figures["page"] = run_pages(server, PAGES + (MORE_PAGES if args.all_pages else ()), args.seconds, args.rate)
