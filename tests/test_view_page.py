@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import base64
 import json
+import time
 
 import pytest
+from playwright.sync_api import expect
 
 from quat_core import scene
 from server import static
@@ -88,7 +90,7 @@ def test_the_page_loads_with_the_mode_line_and_a_still(page, live_server):
     requests = []
     page.on("request", lambda r: requests.append(r.url))
     open_view(page, live_server)
-    assert page.get_by_test_id("mode").text_content() == scene.describe(scene.default_state())
+    expect(page.get_by_test_id("mode")).to_have_text(scene.describe(scene.default_state()))
     assert page_state(page) == DEFAULT
     reply = page.evaluate("() => window.__view.reply")
     assert reply["image"]["still"] and reply["image"]["format"] == "png"
@@ -141,7 +143,7 @@ def test_keys_and_buttons_cycle_eye_object_and_frame(page, live_server):
         else:
             page.locator(f'button[data-key="{k}"]').click()
         wait_state(page, scene.state_to_dict(state))
-        assert page.get_by_test_id("mode").text_content() == scene.describe(state)
+        expect(page.get_by_test_id("mode")).to_have_text(scene.describe(state))  # written with the numbers
         assert page.get_by_test_id("message").text_content() == message
     page.keyboard.press("r")
     wait_state(page, DEFAULT)
@@ -190,7 +192,7 @@ def test_a_shared_link_opens_the_same_view_in_a_new_page(page, live_server):
     data = base64.urlsafe_b64encode(json.dumps(scene.state_to_dict(state)).encode()).decode().rstrip("=")
     page.goto(f"{live_server.url}/#s={data}")
     wait_state(page, scene.state_to_dict(state))
-    assert page.get_by_test_id("mode").text_content() == scene.describe(state)
+    expect(page.get_by_test_id("mode")).to_have_text(scene.describe(state))
 
 
 def test_a_broken_link_shows_the_initial_scene_and_says_why(page, live_server):
@@ -227,9 +229,11 @@ def test_the_numbers_beside_the_view_follow_the_state(page, live_server):
     mouse_drag(page, "left", (250, 250), (300, 230))
     wait_for_still_of_new_state(page, before, DEFAULT)
     frames = page.evaluate("() => window.__view.reply.frames")
-    shown = page.get_by_test_id("frame-object").text_content()
     w = frames["object"]["rbt"]["r"][0]
-    assert f"{w:.3f}" in shown and shown.startswith("cube 1")
+    # The numbers are written a few times a second, the last reply always: wait for it.
+    expect(page.get_by_test_id("frame-object")).to_contain_text(f"{w:.3f}")
+    shown = page.get_by_test_id("frame-object").text_content()
+    assert shown.startswith("cube 1")
     cells = page.locator('[data-testid="modelview"] td').all_text_contents()
     assert len(cells) == 16
     assert [float(c.replace("\u2212", "-")) for c in cells] == pytest.approx(
@@ -462,3 +466,49 @@ def test_without_pointerrawupdate_the_view_falls_back_to_pointermove(page, live_
     box, a, b = mouse_drag(page, "left", (300, 250), (330, 270))
     wait_for_still_of_new_state(page, before, DEFAULT)
     assert close(page_state(page), expected_after([("left", a, b)], width=box["w"], height=box["h"]), 1e-9)
+
+
+def test_after_server_side_closes_the_page_backs_off_and_says_when_it_retries(page, live_server, monkeypatch):
+    from server.view.session import ViewSession
+
+    open_view(page, live_server)
+    calls = []
+
+    def always_broken(self):
+        calls.append(time.monotonic())
+        raise RuntimeError("a deliberate bug: every connection is closed with 1011")
+
+    monkeypatch.setattr(ViewSession, "frames", always_broken)
+    page.keyboard.press("o")  # this connection and every new one is closed by the server
+    seen = []
+    deadline = time.monotonic() + 6
+    while time.monotonic() < deadline:
+        text = page.get_by_test_id("status").text_content()
+        if not seen or seen[-1] != text:
+            seen.append(text)
+        time.sleep(0.05)
+    monkeypatch.undo()
+    delays = [float(t.split("reconnecting in ")[1].split(" s")[0]) for t in seen if "reconnecting in" in t]
+    assert len(delays) >= 2 and delays == sorted(delays) and delays[-1] >= 1.5 * delays[0], seen
+    assert len(calls) <= 6, f"{len(calls)} connections in 6 s: the page did not back off"
+    assert page.get_by_test_id("status").get_attribute("data-kind") in ("error", "ok")
+    page.wait_for_function("() => document.querySelector('[data-testid=status]').textContent === 'connected'",
+                           timeout=40000)
+
+
+def test_frames_are_drawn_off_the_main_thread_and_moving_frames_fill_the_view(page, live_server):
+    open_view(page, live_server)
+    assert page.evaluate("window.__viewStats.offThread") is True
+    box = view_box(page)
+    canvas = page.evaluate("() => { const r = document.querySelector('[data-testid=view]').getBoundingClientRect();"
+                           " return [r.width, r.height]; }")
+    assert abs(canvas[0] - box["w"]) < 1 and abs(canvas[1] - box["h"]) < 1  # it fills the view, whatever its bitmap
+    before = page.evaluate("window.__viewStats.frames")
+    page.mouse.move(box["x"] + 100, box["y"] + 100)
+    page.mouse.down()
+    for i in range(20):
+        page.mouse.move(box["x"] + 100 + 5 * i, box["y"] + 100 + 2 * i)
+        page.wait_for_timeout(16)
+    page.mouse.up()
+    page.wait_for_function(f"() => window.__viewStats.frames > {before} && window.__viewStats.stillDelays.length > 0")
+    assert page.evaluate("window.__view.size") == {"width": round(box["w"]), "height": round(box["h"])}

@@ -17,6 +17,7 @@ a to b and on to c is not the arcball drag from a to c.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from quat_core import rbt
@@ -29,6 +30,15 @@ from .protocol import Message, ProtocolError
 
 #: The viewport a connection starts with, until the page sends its own.
 DEFAULT_VIEWPORT = (640, 480, 1.0)
+
+
+def _finite(value) -> bool:
+    """Every number in a JSON-like value is finite (what json.dumps(allow_nan=False) needs)."""
+    if isinstance(value, dict):
+        return all(_finite(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return all(_finite(v) for v in value)
+    return not isinstance(value, float) or math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -60,13 +70,16 @@ class Step:
     (draw a quick JPEG, a still later); ``input``: the id of the last message
     applied so far (this batch's or an earlier one's): the state includes every
     message up to it; ``message``: the scene's last word for the
-    student (a key's effect, a refused move); ``errors``: messages refused.
+    student (a key's effect, a refused move); ``errors``: messages refused;
+    ``asked``: a message wants a reply even if nothing changed (``still``:
+    the client learns that the still it has is the current one).
     """
 
     moving: bool = False
     input: int | None = None
     message: str | None = None
     errors: list[ProtocolError] = field(default_factory=list)
+    asked: bool = False
 
 
 @dataclass
@@ -87,6 +100,7 @@ class ViewSession:
         self.viewport_known = False  # no frame is drawn before the client says its size (see stream.py)
         self.gesture: _Gesture | None = None
         self.last_input: int | None = None  # the id of the last message applied
+        self._frames = None  # (state, frames()) of the last state whose frames were computed
 
     # ------------------------------------------------------------- input
 
@@ -99,10 +113,22 @@ class ViewSession:
                 continue
             if item.id is not None:
                 step.input = self.last_input = item.id
+            before = self.state
             try:
                 moved = self._apply_one(item, step)
+                if self.state is not before and not _finite(self.frames()):
+                    raise OverflowError("the result")
             except QuatError as e:  # a bad state object: quat_core says what is wrong
+                self.state = before
                 step.errors.append(ProtocolError(e.type, str(e)))
+                continue
+            except (ArithmeticError, ValueError):  # OverflowError: beyond a double, e.g. 10**400
+                # Any state the REST API accepts is welcome here, but numbers whose motion or
+                # matrices overflow a double cannot be drawn or sent (JSON has no infinity).
+                self.state = before
+                step.errors.append(ProtocolError(
+                    "out_of_range", f"a {item.type} message gave numbers too large to compute with "
+                    "(beyond a double's range); the scene is unchanged"))
                 continue
             if moved is not None:
                 step.moving = moved
@@ -143,6 +169,8 @@ class ViewSession:
             step.message = "Reset to the initial scene"
         elif kind == "state":
             self.state = scene.state_from_dict(m["state"])
+        elif kind == "still":
+            step.asked = True
         # key, reset, state, viewport, still: the next drag event starts afresh
         if self.gesture is not None:
             self.gesture.translation_scale = None
@@ -166,14 +194,18 @@ class ViewSession:
         matrix ``E^-1 O`` (4x4, row-major), what the shader receives.
         """
         s = self.state
+        if self._frames is not None and self._frames[0] is s:
+            return self._frames[1]  # apply() computed them to check the new state
         obj, eye = scene.frame(s, s.object), scene.frame(s, s.eye)
         mode = scene.drag_mode(s)
         aux = MODES[mode].aux(obj, eye) if mode is not None else None
         modelview = rbt.to_matrix(rbt.multiply(rbt.inverse(eye), obj))
-        return {
+        frames = {
             "object": {"name": s.object, "rbt": scene.rbt_to_dict(obj)},
             "eye": {"name": s.eye, "rbt": scene.rbt_to_dict(eye)},
             "a": None if aux is None else scene.rbt_to_dict(aux),
             "drag_mode": mode,
             "modelview": [[float(c) for c in row] for row in modelview],
         }
+        self._frames = (s, frames)
+        return frames

@@ -51,24 +51,48 @@ function followState(state) {
   else urlTimer = setTimeout(writeUrl, wait);
 }
 
+// The mode line and the numbers change with every frame of a drag: they are
+// written at most every NUMBERS_GAP_MS, in an animation frame, with the newest
+// reply (numbers changing 60 times a second cannot be read anyway), so their
+// layout and paint take the main thread a few times a second, not per frame;
+// the last reply is always shown.
+const NUMBERS_GAP_MS = 100;
+let numbersReply = null;
+let numbersWritten = -Infinity;
+function showNumbers(reply) {
+  if (!numbersReply) {
+    const wait = NUMBERS_GAP_MS - (performance.now() - numbersWritten);
+    if (wait <= 0) requestAnimationFrame(writeNumbers);
+    else setTimeout(() => requestAnimationFrame(writeNumbers), wait);
+  }
+  numbersReply = reply;
+}
+function writeNumbers() {
+  const reply = numbersReply;
+  numbersReply = null;
+  numbersWritten = performance.now();
+  if (modeLine.textContent !== reply.mode) modeLine.textContent = reply.mode;
+  panel.update(reply.frames);
+}
+
 const view = mountView($("#view"), {
   state: initial,
   keys: false, // bound to the whole page below
   onState(reply) {
-    if (modeLine.textContent !== reply.mode) modeLine.textContent = reply.mode;
     // A drag's message is the mode line again: show only what the mode line does not say.
     if (reply.message) say(reply.message === reply.mode ? "" : reply.message);
     if (reply.render_error && reply.render_error.type === "render_unavailable") {
       say(`No picture: ${reply.render_error.msg}`, "error");
     }
-    panel.update(reply.frames);
+    showNumbers(reply);
     followState(reply.state);
   },
   onError(error) {
     say(`The server refused that: ${error.msg}`, "error");
   },
-  onStatus(text) {
+  onStatus(text, kind) {
     statusLine.textContent = text;
+    statusLine.dataset.kind = kind; // a lost connection shows as an error, with its next retry
   },
 });
 window.__view = view; // for tests and bench/view.py
