@@ -11,6 +11,8 @@ from .api import router as api_router
 from .render.routes import router as render_router
 from .render.service import RenderService
 from .settings import Settings
+from .view.broker import make_broker
+from .view.rooms import Rooms
 from .view.routes import router as view_router
 
 
@@ -19,10 +21,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # The GL context starts lazily on the first render, on its own thread, so
     # an app used only for math (or without EGL) never touches GL.
     renderer = RenderService(settings)
+    rooms = Rooms(make_broker(settings.broadcast))  # presenting and following (docs/presenting.md)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        await rooms.start()
         yield
+        await rooms.close()
         await renderer.close()
 
     app = FastAPI(
@@ -38,6 +43,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.state.renderer = renderer
+    app.state.rooms = rooms
 
     errors.install(app)
     middleware.install(app, settings)

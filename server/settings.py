@@ -57,6 +57,8 @@ class Settings:
     cors_origins: str = field(default="", metadata={"help": "comma-separated CORS origins for the API ('*' for any; empty: off)"})
     #: Who may show the pages in a frame (CSP frame-ancestors), e.g. "'self' https://lms.example.edu".
     frame_ancestors: str = field(default="'self'", metadata={"help": "CSP frame-ancestors: who may embed the pages in a frame"})
+    #: Where rooms of presenting and following live: "" this process, or a Redis URL shared by all.
+    broadcast: str = field(default="", metadata={"help": "rooms shared by every process through this Redis server, e.g. redis://127.0.0.1:6379/0 (empty: this process only; see docs/presenting.md)"})
     #: Seconds in-flight requests get to finish on shutdown (Ctrl-C, SIGTERM).
     shutdown_timeout_s: float = field(default=10.0, metadata={"help": "seconds in-flight requests get to finish on shutdown"})
 
@@ -68,6 +70,8 @@ class Settings:
             if isinstance(f.default, (int, float)) and not isinstance(value, bool):
                 if not isinstance(value, (int, float)) or not value > 0:
                     raise ValueError(f"setting {f.name} must be a positive number, got {value!r}")
+        from .view.broker import check_url  # a typo in the broker's URL, said at startup
+        check_url(self.broadcast)
 
     @classmethod
     def from_env(cls, env=None, **overrides) -> "Settings":

@@ -34,6 +34,9 @@ FIELDS = {
     "reset": set(),
     "state": {"state"},
     "still": set(),
+    # Presenting and following (docs/presenting.md): server/view/rooms.py, follow.py.
+    "present": {"room", "key"},
+    "detach": set(),
 }
 
 #: A viewport side in CSS pixels must lie in [1, MAX_CSS_SIDE].
@@ -148,4 +151,9 @@ def parse(text: str) -> Message:
         if not isinstance(data.get("state"), dict):
             raise ProtocolError("bad_message", "a state message needs state: the scene state object (see GET /api/v1/scene/default)")
         f["state"] = data["state"]
+    elif kind == "present" and ("room" in data or "key" in data):
+        for name in ("room", "key"):  # rooms.py checks their exact form
+            if not isinstance(data.get(name), str) or not 0 < len(data[name]) <= 64:
+                raise ProtocolError("bad_message", "to resume a room, send both room and key as the presenting message gave them")
+            f[name] = data[name]
     return Message(kind, ident, f)

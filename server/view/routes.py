@@ -17,6 +17,7 @@ import itertools
 
 from fastapi import APIRouter, WebSocket
 
+from .follow import FollowStream
 from .stream import ViewStream
 
 router = APIRouter()
@@ -26,9 +27,17 @@ _client_ids = itertools.count(1)
 
 @router.websocket("/view")
 async def view(websocket: WebSocket) -> None:
-    """The live view: drags, keys and resizes in; states and frames out."""
+    """The live view: drags, keys and resizes in; states and frames out (``?follow=ROOM``: a room's)."""
     app = websocket.scope["app"]
     await websocket.accept()
+    follow = websocket.query_params.get("follow")
+    if follow is not None:  # docs/presenting.md: follow until the client detaches
+        state = await FollowStream(websocket, app.state.settings, app.state.rooms, follow).run()
+        if state is None:
+            return
     # The key under which the renderer shares its time fairly between viewers.
     client_key = f"view-{next(_client_ids)}"
-    await ViewStream(websocket, app.state.settings, app.state.renderer, client_key).run()
+    stream = ViewStream(websocket, app.state.settings, app.state.renderer, client_key, app.state.rooms)
+    if follow is not None:
+        stream.session.state = state  # a copy of the room's view, the viewer's own from now on
+    await stream.run()

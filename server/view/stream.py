@@ -30,6 +30,7 @@ from quat_core import scene
 from ..render.service import RenderBusy, RenderUnavailable
 from . import protocol
 from .protocol import ProtocolError
+from .rooms import Presenting
 from .session import Step, ViewSession
 
 log = logging.getLogger("quatlab.view")
@@ -56,7 +57,7 @@ class Disconnected(Exception):
 class ViewStream:
     """One WebSocket connection of the live view (``run()`` until it ends)."""
 
-    def __init__(self, websocket, settings, renderer, client_key):
+    def __init__(self, websocket, settings, renderer, client_key, rooms=None):
         self.ws = websocket
         self.settings = settings
         self.renderer = renderer
@@ -66,6 +67,7 @@ class ViewStream:
         self.wake = asyncio.Event()
         self.still_due: float | None = None
         self.shown = None  # the snapshot of the last still sent
+        self.presenting = Presenting(rooms, self)  # present: this view's frames go to a room too
 
     # ------------------------------------------------------------- main
 
@@ -99,6 +101,7 @@ class ViewStream:
                 await worker
             except BaseException:  # cancelled, or already logged
                 pass
+            await self.presenting.close()
         if close is not None:
             code, reason = close
             try:
@@ -161,6 +164,7 @@ class ViewStream:
                         pass
                 self.wake.clear()
                 batch, self.pending = self.pending, []
+                batch = await self.presenting.take(batch)
                 step = self.session.apply(batch)
                 for error in step.errors:
                     await self._send_json({"type": "error", "error": error.to_json(), "input": step.input})
@@ -217,6 +221,7 @@ class ViewStream:
                                   "render_ms": round((time.perf_counter() - started) * 1000, 3)}
                 if still:
                     self.shown, self.still_due = snapshot, None
+        self.presenting.publish(reply, data)
         await self._send_json(reply)
         if data is not None:
             try:

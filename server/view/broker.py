@@ -1,0 +1,357 @@
+"""Where the rooms of presenting and following live: this process, or a Redis server.
+
+A *broker* keeps what every process must agree on about a room -- its key's
+digest, whether its presenter is connected, how many follow it, the posts a
+new follower sees first -- and carries each post of a room to every process
+that has followers of it. ``server/view/rooms.py`` does everything else
+(the local fan-out, newest wins per follower) and talks only to this
+interface, so the two implementations are interchangeable:
+
+- ``MemoryBroker``: one process, nothing to install (the default). A post is
+  handed to the local hub directly.
+- ``RedisBroker``: ``quatlab serve --broadcast redis://HOST:PORT/DB``. Room
+  records are Redis keys with a time to live; posts travel by pub/sub on one
+  channel per room, and each process subscribes only to the rooms its
+  followers watch. A post is delivered to this process's own hub directly
+  (no round trip) and published for the others, which skip their own.
+
+Why one subscription per process, not per follower: a frame crosses the
+network once per process, however many of its followers watch; the fan-out
+to followers is in memory.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import secrets
+import struct
+import time
+from urllib.parse import urlsplit
+
+log = logging.getLogger("quatlab.view.rooms")
+
+#: Seconds a room stays resumable after its presenter left (then it is gone).
+ROOM_IDLE_S = 3600.0
+#: Seconds a room's record lives in Redis without being refreshed by its presenter.
+ROOM_LIVE_S = 12 * 3600.0
+#: Room records a MemoryBroker keeps at most (the oldest whose presenter left go first).
+MAX_RECORDS = 1024
+#: The kinds of post, in the one byte that starts a post on the wire.
+KINDS = ("frame", "note", "left", "count")
+
+
+def check_url(url: str) -> str:
+    """``url`` if it names a broker this server can use ("" for in-memory), else ValueError."""
+    if url and urlsplit(url).scheme not in ("redis", "rediss", "unix"):
+        raise ValueError(f"broadcast must be empty (rooms in this process) or a Redis URL "
+                         f"such as redis://127.0.0.1:6379/0, got {url!r}")
+    return url
+
+
+def make_broker(url: str):
+    """The broker for ``settings.broadcast``: in memory when empty, else Redis."""
+    check_url(url)
+    return RedisBroker(url) if url else MemoryBroker()
+
+
+class Post:
+    """One message of a room to its followers: ``kind``, JSON ``text``, and image bytes for a frame.
+
+    ``frame``: a state message and its image; ``note``: a state message without
+    one (a key's message, a refused move); ``left``: the presenter left;
+    ``count``: the number of followers (for the presenter).
+    """
+
+    __slots__ = ("kind", "text", "image", "still")
+
+    def __init__(self, kind: str, text: str, image: bytes | None = None, still: bool = False):
+        self.kind, self.text, self.image = kind, text, image
+        self.still = still  # a frame that is the still (kept in Redis for followers joining later)
+
+    def encode(self, origin: bytes) -> bytes:
+        """``origin`` (16 bytes), kind (1), len(text) (4), text, image: one Redis message."""
+        text = self.text.encode()
+        return origin + bytes([KINDS.index(self.kind)]) + struct.pack("!I", len(text)) + text + (self.image or b"")
+
+    @classmethod
+    def decode(cls, data: bytes) -> tuple[bytes, "Post"]:
+        origin, kind, (n,) = data[:16], KINDS[data[16]], struct.unpack("!I", data[17:21])
+        image = data[21 + n:]
+        return origin, cls(kind, data[21:21 + n].decode(), image if kind == "frame" else None)
+
+
+class Mailbox:
+    """Posts waiting for one reader (a follower, or the broker for a room): newest wins.
+
+    A frame replaces every older frame and note (its state message is newer
+    than theirs); a note replaces an older note; ``left`` (the presenter
+    left) waits until a frame or note says it is back; ``error`` keeps the
+    newest refusal. Insertion order is send order.
+    """
+
+    def __init__(self):
+        self.posts: dict[str, Post] = {}
+        self.ready = asyncio.Event()
+        self.closed = False
+        self.latest: Post | None = None  # the newest frame or note offered: the room's current state
+
+    def offer(self, post: Post) -> None:
+        kind = post.kind
+        if kind in ("frame", "note"):
+            self.latest = post
+            self.posts.pop("left", None)
+            self.posts.pop("note", None)
+            if kind == "frame":
+                self.posts.pop("frame", None)
+        else:
+            self.posts.pop(kind, None)
+        self.posts[kind] = post
+        self.ready.set()
+
+    async def next(self) -> list[Post] | None:
+        """Everything waiting, oldest first, once there is something; None once closed."""
+        while not self.posts and not self.closed:
+            self.ready.clear()
+            await self.ready.wait()
+        if self.closed:
+            return None
+        posts = list(self.posts.values())
+        self.posts.clear()
+        return posts
+
+    def close(self) -> None:
+        self.closed = True
+        self.ready.set()
+
+
+def remember(last: dict, post: Post) -> None:
+    """Keep in ``last`` what a new follower needs first: the newest frame, a newer note,
+    the presenter's absence (the follower counts are not kept)."""
+    if post.kind == "frame":
+        last.clear()
+        last["frame"] = post
+    elif post.kind == "note":
+        last["note"] = post
+        last.pop("left", None)
+    elif post.kind == "left":
+        last["left"] = post
+
+
+class MemoryBroker:
+    """Rooms of this process only (``--workers 1``, the default)."""
+
+    def __init__(self):
+        self.rooms: dict[str, dict] = {}  # room -> {digest, present, followers, last: {kind: Post}, left_at}
+
+    async def start(self, deliver) -> None:
+        pass  # no other process sends posts
+
+    async def close(self) -> None:
+        pass
+
+    def _expire(self) -> None:
+        now = time.monotonic()
+        for room in [r for r, rec in self.rooms.items()
+                     if not rec["present"] and now - rec["left_at"] > ROOM_IDLE_S]:
+            del self.rooms[room]
+
+    async def create(self, room: str, digest: str) -> None:
+        self._expire()
+        gone = sorted((rec["left_at"], r) for r, rec in self.rooms.items() if not rec["present"])
+        for _, old in gone[:max(0, len(self.rooms) + 1 - MAX_RECORDS)]:
+            del self.rooms[old]
+        self.rooms[room] = {"digest": digest, "present": True, "followers": 0, "last": {}, "left_at": 0.0}
+
+    async def digest(self, room: str) -> str | None:
+        self._expire()
+        rec = self.rooms.get(room)
+        return rec and rec["digest"]
+
+    async def set_present(self, room: str, present: bool) -> None:
+        rec = self.rooms.get(room)
+        if rec:
+            rec["present"], rec["left_at"] = present, time.monotonic()
+            if present:
+                rec["last"].pop("left", None)
+
+    async def add_followers(self, room: str, delta: int) -> int:
+        rec = self.rooms.get(room)
+        if not rec:
+            return 0
+        rec["followers"] = max(0, rec["followers"] + delta)
+        return rec["followers"]
+
+    async def first_posts(self, room: str) -> list[Post]:
+        rec = self.rooms.get(room)
+        return [] if rec is None else list(rec["last"].values())
+
+    async def subscribe(self, room: str) -> None:
+        pass
+
+    def unsubscribe(self, room: str) -> None:
+        pass
+
+    def offer(self, room: str, post: Post) -> None:
+        rec = self.rooms.get(room)
+        if rec is not None:
+            remember(rec["last"], post)
+
+
+class RedisBroker:
+    """Rooms shared by every process that names the same Redis server (``--broadcast``)."""
+
+    PREFIX = "quatlab:room:"
+    #: Longest wait for Redis to confirm a subscription.
+    SUBSCRIBE_TIMEOUT_S = 5.0
+
+    def __init__(self, url: str):
+        import redis.asyncio as aioredis  # only with --broadcast: nothing to install otherwise
+
+        self.url = url
+        self.redis = aioredis.from_url(url)
+        self.pubsub = self.redis.pubsub()
+        self.origin = secrets.token_bytes(16)  # this process, to skip its own posts
+        self.control = self.PREFIX + "control"  # always subscribed: a pub/sub reader needs a channel
+        self.deliver = None
+        self.confirmed: dict[str, asyncio.Event] = {}  # channel -> set when Redis confirms the subscription
+        self.outboxes: dict[str, object] = {}  # room -> Mailbox of posts not yet published
+        self.tasks: set[asyncio.Task] = set()
+        self.reader: asyncio.Task | None = None
+
+    async def start(self, deliver) -> None:
+        """Connect; ``deliver(room, post)`` gets every post of a subscribed room from another process."""
+        self.deliver = deliver
+        try:
+            await self.redis.ping()
+        except Exception as e:  # say which server, not a traceback from deep inside
+            raise RuntimeError(f"cannot reach the broadcast server {self.url}: {e}") from None
+        await self.pubsub.subscribe(self.control)
+        self.reader = asyncio.create_task(self._read())
+
+    async def close(self) -> None:
+        for task in [self.reader, *self.tasks]:
+            if task is not None:
+                task.cancel()
+        for task in [self.reader, *self.tasks]:
+            try:
+                await task
+            except BaseException:
+                pass
+        await self.pubsub.aclose()
+        await self.redis.aclose()
+
+    def _key(self, room: str, what: str) -> str:
+        return f"{self.PREFIX}{room}:{what}"
+
+    async def create(self, room: str, digest: str) -> None:
+        async with self.redis.pipeline(transaction=True) as p:
+            p.set(self._key(room, "digest"), digest, ex=int(ROOM_LIVE_S))
+            p.set(self._key(room, "followers"), 0, ex=int(ROOM_LIVE_S))
+            await p.execute()
+
+    async def digest(self, room: str) -> str | None:
+        value = await self.redis.get(self._key(room, "digest"))
+        return None if value is None else value.decode()
+
+    async def set_present(self, room: str, present: bool) -> None:
+        # A room whose presenter left lives ROOM_IDLE_S more, unless it comes back.
+        ttl = int(ROOM_LIVE_S if present else ROOM_IDLE_S)
+        async with self.redis.pipeline(transaction=False) as p:
+            for what in ("digest", "followers", "frame", "note", "left"):
+                p.expire(self._key(room, what), ttl)
+            if present:
+                p.delete(self._key(room, "left"))
+            await p.execute()
+
+    async def add_followers(self, room: str, delta: int) -> int:
+        n = await self.redis.incrby(self._key(room, "followers"), delta)
+        return max(0, int(n))
+
+    async def first_posts(self, room: str) -> list[Post]:
+        values = await self.redis.mget([self._key(room, w) for w in ("frame", "note", "left")])
+        return [Post.decode(v)[1] for v in values if v is not None]
+
+    async def subscribe(self, room: str) -> None:
+        """Subscribe to ``room``'s channel and wait until Redis says so: a post published
+        after this returns reaches this process, one before it is in ``first_posts``."""
+        channel = self.PREFIX + room
+        event = self.confirmed[channel] = asyncio.Event()
+        await self.pubsub.subscribe(channel)
+        try:
+            await asyncio.wait_for(event.wait(), self.SUBSCRIBE_TIMEOUT_S)
+        except asyncio.TimeoutError:
+            log.warning("rooms: Redis did not confirm the subscription to %s", channel)
+
+    def unsubscribe(self, room: str) -> None:
+        channel = self.PREFIX + room
+        self.confirmed.pop(channel, None)
+        self._spawn(self.pubsub.unsubscribe(channel))
+
+    def offer(self, room: str, post: Post) -> None:
+        """Publish ``post`` soon, newest wins: a slow Redis never makes the presenter wait."""
+        outbox = self.outboxes.get(room)
+        if outbox is None:
+            outbox = self.outboxes[room] = Mailbox()
+            self._spawn(self._drain(room, outbox))
+        outbox.offer(post)
+
+    def _spawn(self, coro) -> None:
+        task = asyncio.ensure_future(coro)
+        self.tasks.add(task)
+        task.add_done_callback(self.tasks.discard)
+
+    async def _drain(self, room: str, outbox) -> None:
+        while outbox.posts:
+            for post in await outbox.next():
+                try:
+                    await self._publish(room, post)
+                except Exception:  # a broker hiccup loses posts, never the presenter
+                    log.exception("rooms: could not publish to room %s", room)
+        del self.outboxes[room]  # nothing waiting: the next offer starts a new drain
+
+    async def _publish(self, room: str, post: Post) -> None:
+        data = post.encode(self.origin)
+        # One transaction: a follower that subscribed before it gets the message,
+        # one that subscribed after it finds it in first_posts, never neither.
+        async with self.redis.pipeline(transaction=True) as p:
+            p.publish(self.PREFIX + room, data)
+            if post.kind == "frame" and post.still:  # what a follower joining later sees first
+                p.set(self._key(room, "frame"), data, ex=int(ROOM_LIVE_S))
+                p.delete(self._key(room, "note"), self._key(room, "left"))
+            elif post.kind == "note":
+                p.set(self._key(room, "note"), data, ex=int(ROOM_LIVE_S))
+                p.delete(self._key(room, "left"))
+            elif post.kind == "left":
+                p.set(self._key(room, "left"), data, ex=int(ROOM_IDLE_S))
+            await p.execute()
+
+    async def _read(self) -> None:
+        """Hand each post from another process to ``deliver``; note confirmed subscriptions."""
+        n = len(self.PREFIX)
+        while True:
+            try:
+                message = await self.pubsub.get_message(timeout=None)
+            except asyncio.CancelledError:
+                raise
+            except Exception:  # Redis went away: redis-py reconnects and resubscribes
+                log.exception("rooms: reading from %s failed; retrying", self.url)
+                await asyncio.sleep(1.0)
+                continue
+            if message is None:
+                continue
+            channel = message["channel"].decode()
+            if message["type"] == "subscribe":
+                event = self.confirmed.get(channel)
+                if event is not None:
+                    event.set()
+                continue
+            if message["type"] != "message":
+                continue
+            try:
+                origin, post = Post.decode(message["data"])
+            except (IndexError, ValueError, struct.error):
+                log.warning("rooms: a message on %s that is not a post", channel)
+                continue
+            if origin != self.origin:
+                self.deliver(channel[n:], post)

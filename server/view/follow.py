@@ -1,0 +1,145 @@
+"""A follower's connection: ``/api/v1/view?follow=ROOM`` (docs/presenting.md).
+
+The follower sees what the room's presenter sees: after the hello, the
+room's newest posts (its last frame, a newer note, ``presenter_left`` if the
+presenter is away), then every post as it comes. Two tasks share the
+connection, as in ``stream.py``:
+
+- the *sender* takes whatever is newest in the follower's ``Mailbox`` and
+  sends it; while it waits on a slow link, newer posts replace older ones,
+  so the follower gets fewer frames, never a backlog, and the presenter and
+  the other followers never wait for it;
+- the *receiver* reads the follower's messages: input is refused (an
+  ``error`` of type ``following``, through the mailbox so it never lands
+  between a frame's state message and its image), and ``detach`` ends the
+  following: ``FollowStream.run`` returns the room's current state and the
+  route carries on with an ordinary ``ViewStream`` from it (a new hello).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+
+from quat_core import scene
+from quat_core.errors import QuatError
+
+from . import protocol
+from .broker import Mailbox, Post
+from .protocol import ProtocolError
+from .rooms import post_text as _text
+from .stream import ViewStream
+
+log = logging.getLogger("quatlab.view.follow")
+
+#: Close code after an unknown room's error message (the 4000s are the application's).
+CLOSE_UNKNOWN_ROOM = 4404
+#: Close code when the room has as many followers as it may.
+CLOSE_FULL = 1013
+
+
+class FollowStream:
+    """One follower's connection, until it leaves (``run()`` -> None) or detaches (-> the state)."""
+
+    def __init__(self, websocket, settings, rooms, room: str):
+        self.ws = websocket
+        self.settings = settings
+        self.rooms = rooms
+        self.room = room
+        self.mailbox = Mailbox()
+
+    async def run(self):
+        hello = ViewStream._hello(self)  # the same hello as any view, plus the room
+        hello["following"] = self.room
+        if not await self._send(Post("hello", _text(hello))):
+            return None
+        try:
+            await self.rooms.join(self.room, self.mailbox)
+        except ProtocolError as e:
+            await self._send(Post("error", _text({"type": "error", "error": e.to_json(), "input": None})))
+            code = CLOSE_UNKNOWN_ROOM if e.type == "unknown_room" else CLOSE_FULL
+            await self._close(code, e.msg)
+            return None
+        receiver = asyncio.create_task(self._receive())
+        sender = asyncio.create_task(self._send_posts())
+        try:
+            await asyncio.wait({receiver, sender}, return_when=asyncio.FIRST_COMPLETED)
+            if sender.done():  # the client went away
+                return None
+            outcome = receiver.result()
+            if outcome != "detach":
+                sender.cancel()
+                if outcome is not None:
+                    await self._close(*outcome)
+                return None
+            # Detach: let the sender finish the post it is sending (a state message
+            # is never left without its image), then hand over.
+            self.mailbox.close()
+            await sender
+            return self._current_state()
+        finally:
+            for task in (receiver, sender):
+                task.cancel()
+            await self.rooms.part(self.room, self.mailbox)
+
+    def _current_state(self):
+        """The newest state the room sent this follower (the initial scene if none)."""
+        post = self.mailbox.latest
+        if post is not None:
+            try:
+                return scene.state_from_dict(json.loads(post.text)["state"])
+            except (QuatError, KeyError, ValueError):  # a render error reply carries a state too
+                log.warning("follow: the room's last post has no usable state")
+        return scene.default_state()
+
+    # ------------------------------------------------------------- receiver
+
+    async def _receive(self):
+        """'detach', None (the client left) or (code, reason) to close with."""
+        limit = self.settings.ws_max_message_bytes
+        while True:
+            msg = await self.ws.receive()
+            if msg["type"] == "websocket.disconnect":
+                return None
+            text, data = msg.get("text"), msg.get("bytes")
+            size = len(data or b"") if text is None else len(text.encode())
+            if size > limit:
+                return (protocol.CLOSE_TOO_BIG, f"message of {size} bytes; the limit is {limit}")
+            ident = None
+            try:
+                if text is None:
+                    raise ProtocolError("bad_message", "send JSON text messages; binary messages are not accepted")
+                m = protocol.parse(text)
+                ident = m.id
+                if m.type == "detach":
+                    return "detach"
+                raise ProtocolError("following", f"this view follows room {self.room}: its {m.type!r} changes "
+                                    "nothing; take a copy (send {\"type\": \"detach\"}) to explore on your own")
+            except ProtocolError as e:
+                self.mailbox.offer(Post("error", _text({"type": "error", "error": e.to_json(), "input": ident})))
+
+    # ------------------------------------------------------------- sender
+
+    async def _send_posts(self) -> None:
+        while (posts := await self.mailbox.next()) is not None:
+            for post in posts:
+                if not await self._send(post):
+                    return
+
+    async def _send(self, post: Post) -> bool:
+        """Send one post (its text, then its image); False when the client is gone."""
+        try:
+            await self.ws.send_text(post.text)
+            if post.image is not None:
+                await self.ws.send_bytes(post.image)
+            return True
+        except Exception:
+            return False
+
+    async def _close(self, code: int, reason: str) -> None:
+        try:
+            await self.ws.close(code=code, reason=reason.encode()[:123].decode("utf-8", "ignore"))
+        except Exception:  # already gone
+            pass
+

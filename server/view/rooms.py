@@ -1,0 +1,309 @@
+"""Presenting and following: rooms, their keys, and one fan-out of each frame.
+
+One viewer *presents*: its connection gets a room (``ROOM``, unguessable) and
+a secret key to resume it. Any number *follow* the room
+(``/api/v1/view?follow=ROOM``, ``server/view/follow.py``) and receive the
+presenter's state messages and frames. A frame is rendered and encoded once,
+for the presenter's own connection; the room gets the same bytes
+(``Presenting.publish``), and each follower gets them from its ``Mailbox``.
+
+Newest wins, everywhere a post waits: a ``Mailbox`` holds at most the newest
+frame, a newer note, the presenter's absence and one error. A follower on a
+slow link takes what is newest when it is ready, so it gets fewer frames,
+never a backlog, and nobody waits for it: offering a post is a dictionary
+assignment, whatever the follower does. The presenter's posts leave this
+process the same way (one ``Mailbox`` and one task per room), so a slow
+broker never slows the presenter either.
+
+What processes must agree on (keys, follower counts, the posts a new follower
+sees first, the posts themselves) is the broker's (``server/view/broker.py``):
+in memory by default, Redis with ``--broadcast``. The protocol is in
+``docs/presenting.md``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+import hmac
+import json
+import logging
+import re
+import secrets
+
+from .broker import Mailbox, Post, remember
+from .protocol import Message, ProtocolError
+
+log = logging.getLogger("quatlab.view.rooms")
+
+#: Random bytes of a room id (96 bits, 16 URL-safe characters) and of a key (192 bits).
+ROOM_BYTES, KEY_BYTES = 12, 24
+ROOM_PATTERN = re.compile(r"[A-Za-z0-9_-]{16}")
+KEY_PATTERN = re.compile(r"[A-Za-z0-9_-]{32}")
+#: Rooms whose presenter is connected to this process, at most.
+MAX_ROOMS = 64
+#: Followers of one room, over all processes, at most.
+MAX_FOLLOWERS = 2000
+
+
+def new_room() -> str:
+    return secrets.token_urlsafe(ROOM_BYTES)
+
+
+def new_key() -> str:
+    return secrets.token_urlsafe(KEY_BYTES)
+
+
+def key_digest(key: str) -> str:
+    """What the broker keeps of a key: its SHA-256 (a Redis dump does not give the key away)."""
+    return hashlib.sha256(key.encode()).hexdigest()
+
+
+def key_matches(digest: str, key: str) -> bool:
+    """Constant-time comparison: the time taken says nothing about how much of the key was right."""
+    return hmac.compare_digest(digest.encode(), key_digest(key).encode())
+
+
+def post_text(obj) -> str:
+    """The JSON text of a message to a client (compact, no NaN)."""
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False)
+
+
+class Hub:
+    """One room on this process: its followers' mailboxes, its presenter if here, and
+    ``last``, what a follower joining here sees first (``broker.remember``)."""
+
+    def __init__(self):
+        self.mailboxes: set[Mailbox] = set()
+        self.presenter: "Presenting | None" = None
+        self.last: dict[str, Post] = {}
+        self.ready = asyncio.Event()  # set once subscribed and ``last`` is seeded
+
+    def deliver(self, post: Post) -> None:
+        if post.kind == "count":
+            if self.presenter is not None:
+                self.presenter.count_changed(json.loads(post.text)["followers"])
+            return
+        remember(self.last, post)
+        for mailbox in self.mailboxes:
+            mailbox.offer(post)
+
+
+class Rooms:
+    """This process's part of the rooms (``app.state.rooms``), over one broker."""
+
+    def __init__(self, broker):
+        self.broker = broker
+        self.hubs: dict[str, Hub] = {}
+
+    async def start(self) -> None:
+        await self.broker.start(self._from_broker)
+
+    async def close(self) -> None:
+        await self.broker.close()
+
+    # ------------------------------------------------------------- hubs
+
+    async def _hub(self, room: str) -> Hub:
+        """This process's hub of ``room``: subscribed, and seeded with what the broker kept."""
+        hub = self.hubs.get(room)
+        if hub is None:
+            hub = self.hubs[room] = Hub()
+            try:
+                await self.broker.subscribe(room)
+                for post in await self.broker.first_posts(room):
+                    remember(hub.last, post)
+            finally:
+                hub.ready.set()
+        await hub.ready.wait()
+        return hub
+
+    def _drop_if_empty(self, room: str) -> None:
+        hub = self.hubs.get(room)
+        if hub is not None and not hub.mailboxes and hub.presenter is None:
+            del self.hubs[room]
+            self.broker.unsubscribe(room)
+
+    def _from_broker(self, room: str, post: Post) -> None:
+        hub = self.hubs.get(room)
+        if hub is not None:
+            hub.deliver(post)
+
+    def publish(self, room: str, post: Post) -> None:
+        """Give ``post`` to this process's followers now, and to the broker; never waits."""
+        hub = self.hubs.get(room)
+        if hub is not None:
+            hub.deliver(post)
+        self.broker.offer(room, post)
+
+    # ------------------------------------------------------------- presenter
+
+    async def open(self, presenter: "Presenting") -> tuple[str, str]:
+        """A new room for ``presenter``: (room, key)."""
+        live = sum(1 for hub in self.hubs.values() if hub.presenter is not None)
+        if live >= MAX_ROOMS:
+            raise ProtocolError("rooms_full", f"this server already has {MAX_ROOMS} presenters; try again later")
+        room, key = new_room(), new_key()
+        await self.broker.create(room, key_digest(key))
+        (await self._hub(room)).presenter = presenter
+        return room, key
+
+    async def resume(self, presenter: "Presenting", room: str, key: str) -> int:
+        """``presenter`` takes ``room`` back with its key; the number of followers."""
+        digest = await self.broker.digest(room) if ROOM_PATTERN.fullmatch(room) else None
+        if digest is None:
+            raise ProtocolError("unknown_room", f"there is no room {room!r} (any more); present again for a new one")
+        if not key_matches(digest, key):
+            raise ProtocolError("wrong_key", "that key does not open this room")
+        hub = await self._hub(room)
+        if hub.presenter is not None and hub.presenter is not presenter:
+            hub.presenter.taken_over()  # the newest connection with the key presents
+        hub.presenter = presenter
+        await self.broker.set_present(room, True)
+        return await self.broker.add_followers(room, 0)
+
+    async def leave(self, presenter: "Presenting", room: str) -> None:
+        """The presenter is gone: followers keep the last frame and hear ``presenter_left``."""
+        hub = self.hubs.get(room)
+        if hub is None or hub.presenter is not presenter:
+            return
+        hub.presenter = None
+        self.publish(room, Post("left", post_text({"type": "presenter_left"})))
+        self._drop_if_empty(room)
+        await self.broker.set_present(room, False)
+
+    # ------------------------------------------------------------- followers
+
+    async def join(self, room: str, mailbox: Mailbox) -> None:
+        """``mailbox`` follows ``room``: it gets what a newcomer needs, then every post."""
+        if not ROOM_PATTERN.fullmatch(room) or await self.broker.digest(room) is None:
+            raise ProtocolError("unknown_room", f"there is no room {room[:40]!r}: check the link, "
+                                "or ask the presenter for a new one")
+        n = await self.broker.add_followers(room, 1)
+        if n > MAX_FOLLOWERS:
+            await self.broker.add_followers(room, -1)
+            raise ProtocolError("room_full", f"this room already has {MAX_FOLLOWERS} followers")
+        hub = await self._hub(room)
+        for post in hub.last.values():
+            mailbox.offer(post)
+        hub.mailboxes.add(mailbox)
+        self.publish(room, Post("count", post_text({"followers": n})))
+
+    async def part(self, room: str, mailbox: Mailbox) -> None:
+        hub = self.hubs.get(room)
+        if hub is None or mailbox not in hub.mailboxes:
+            return
+        hub.mailboxes.discard(mailbox)
+        self._drop_if_empty(room)
+        n = await self.broker.add_followers(room, -1)
+        self.publish(room, Post("count", post_text({"followers": n})))
+
+
+#: Queued into a ViewStream's pending input when the presenter has something to hear.
+_TELL = Message("presenting_changed")
+
+
+class Presenting:
+    """One viewer's side of presenting: the three hooks ``ViewStream`` calls.
+
+    - ``take(batch)`` (in the worker, before the session applies a batch):
+      handles ``present`` and ``detach`` messages and follower counts, returns
+      the rest; every reply goes through the worker, so it never splits a
+      frame's state message from its image;
+    - ``publish(reply, image)`` (for each state reply, before it is sent):
+      the same reply and bytes go to the room, rendered and encoded once;
+    - ``close()`` when the connection ends: followers hear ``presenter_left``.
+    """
+
+    def __init__(self, rooms: Rooms | None, stream):
+        self.rooms = rooms
+        self.stream = stream
+        self.room: str | None = None
+        self.key: str | None = None
+        self.followers = 0
+        self.last = None  # (reply, image) of the stream's last state reply
+        self.told = True  # the presenter has heard the newest count
+        self.taken = False
+
+    # -- hooks
+
+    async def take(self, batch: list) -> list:
+        kept = []
+        for item in batch:
+            if item is _TELL:
+                await self._tell()
+            elif isinstance(item, Message) and item.type == "present":
+                await self._present(item)
+            elif isinstance(item, Message) and item.type == "detach":
+                await self._error(item, ProtocolError("not_following", "detach is for a follower; this view is its own"))
+            else:
+                kept.append(item)
+        return kept
+
+    def publish(self, reply: dict, image: bytes | None) -> None:
+        self.last = (reply, image)
+        if self.room is not None:
+            self.rooms.publish(self.room, self.post())
+
+    async def close(self) -> None:
+        if self.room is not None:
+            room, self.room = self.room, None
+            await self.rooms.leave(self, room)
+
+    # -- from the rooms
+
+    def post(self) -> Post:
+        reply, image = self.last
+        if image is None:
+            return Post("note", post_text(reply))
+        return Post("frame", post_text(reply), image, still=bool(reply["image"]["still"]))
+
+    def count_changed(self, n: int) -> None:
+        self.followers = n
+        self._wake()
+
+    def taken_over(self) -> None:
+        self.room, self.taken = None, True
+        self._wake()
+
+    def _wake(self) -> None:
+        if self.told:
+            self.told = False
+            self.stream.pending.append(_TELL)
+            self.stream.wake.set()
+
+    # -- replies
+
+    async def _present(self, m: Message) -> None:
+        if self.rooms is None:
+            return await self._error(m, ProtocolError("unavailable", "presenting is not available on this server"))
+        try:
+            if "room" in m.fields:
+                if m["room"] != self.room:
+                    await self.close()
+                    self.followers = await self.rooms.resume(self, m["room"], m["key"])
+                    self.room, self.key = m["room"], m["key"]
+            elif self.room is None:
+                self.room, self.key = await self.rooms.open(self)
+                self.followers = 0
+        except ProtocolError as e:
+            return await self._error(m, e)
+        self.taken = False
+        await self._send_presenting()
+        if self.last is not None:
+            self.rooms.publish(self.room, self.post())  # followers see the view at once
+
+    async def _tell(self) -> None:
+        self.told = True
+        if self.taken:
+            self.taken = False
+            await self._error(None, ProtocolError("taken_over", "another connection with this room's key presents it now"))
+        elif self.room is not None:
+            await self._send_presenting()
+
+    async def _send_presenting(self) -> None:
+        await self.stream._send_json({"type": "presenting", "room": self.room, "key": self.key,
+                                      "followers": self.followers})
+
+    async def _error(self, m: Message | None, e: ProtocolError) -> None:
+        await self.stream._send_json({"type": "error", "error": e.to_json(), "input": m.id if m else None})
