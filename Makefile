@@ -26,7 +26,7 @@ serve: $(STAMP)
 	$(BIN)/quatlab serve --host $(HOST) --port $(PORT)
 
 test: $(STAMP)
-	@scripts/setup.sh egl chromium cxx
+	@scripts/setup.sh egl chromium cxx redis
 	$(BIN)/python -m pytest -n $(JOBS) -q $(PYTEST_ARGS)
 
 bench: $(STAMP)

@@ -90,3 +90,30 @@ def ws_frame(opcode: int, payload: bytes) -> bytes:
         head += bytes([0x80 | 127]) + struct.pack("!Q", n)
     mask = os.urandom(4)
     return head + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
+
+
+class RedisServer:
+    """A real ``redis-server`` on a free loopback port, nothing saved to disk, for the
+    rooms' tests and ``bench/follow.py`` (``with RedisServer() as r: r.url``)."""
+
+    def __init__(self, executable: str = "redis-server"):
+        self.executable = executable
+        self.port = free_port()
+        self.url = f"redis://127.0.0.1:{self.port}/0"
+        self.proc = None
+
+    def __enter__(self):
+        self.proc = subprocess.Popen(
+            [self.executable, "--port", str(self.port), "--bind", "127.0.0.1", "--save", "",
+             "--appendonly", "no", "--daemonize", "no", "--loglevel", "warning"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        wait_listening(self.proc, self.port, timeout=15)
+        return self
+
+    def __exit__(self, *exc):
+        self.proc.terminate()
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()

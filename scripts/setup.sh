@@ -3,13 +3,15 @@
 # for the test suite, Debian's Chromium (the browser tests). As root it uses
 # apt; otherwise it says exactly what to install and stops.
 #   scripts/setup.sh egl        # make serve
-#   scripts/setup.sh egl chromium cxx  # make test (g++: the C++ example autograder)
+#   scripts/setup.sh egl chromium cxx redis  # make test (g++: the C++ example autograder;
+#                                             redis-server: rooms shared across processes)
 set -euo pipefail
 
 missing=()
 have_egl() { ldconfig -p 2>/dev/null | grep -q 'libEGL\.so\.1' && ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa\.so\.0'; }
 have_chromium() { [ -n "${QUATLAB_CHROMIUM:-}" ] && [ -x "$QUATLAB_CHROMIUM" ] || command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; }
 have_cxx() { command -v c++ >/dev/null 2>&1; }
+have_redis() { command -v redis-server >/dev/null 2>&1; }
 have_venv() { python3 -c 'import ensurepip, venv' >/dev/null 2>&1; }
 
 for want in "$@"; do
@@ -18,6 +20,7 @@ for want in "$@"; do
     chromium) have_chromium || missing+=(chromium) ;;
     venv) have_venv || missing+=(python3-venv) ;;
     cxx) have_cxx || missing+=(g++) ;;
+    redis) have_redis || missing+=(redis-server) ;;
     *) echo "setup.sh: unknown requirement '$want'" >&2; exit 2 ;;
   esac
 done
@@ -38,7 +41,8 @@ QuatLab needs these system packages, which are not installed:
 Install them, then run the command again:
     sudo apt-get install ${missing[*]}
 (Mesa's EGL is for the server-side renderer; Chromium is for the browser tests;
- g++ builds the C++ submission of the example autograder.
+ g++ builds the C++ submission of the example autograder; redis-server is for the
+ tests of rooms shared across processes.
  Set QUATLAB_CHROMIUM=/path/to/chromium to use a Chromium installed elsewhere.)
 MSG
 exit 1

@@ -21,6 +21,8 @@ from __future__ import annotations
 import asyncio
 import json
 import logging
+import threading
+from collections import OrderedDict
 
 from quat_core import scene
 from quat_core.errors import QuatError
@@ -28,6 +30,7 @@ from quat_core.errors import QuatError
 from . import protocol
 from .broker import Mailbox, Post
 from .protocol import ProtocolError
+from .rooms import ROOM_PATTERN
 from .rooms import post_text as _text
 from .stream import ViewStream
 
@@ -143,3 +146,42 @@ class FollowStream:
         except Exception:  # already gone
             pass
 
+
+
+# ------------------------------------------------------------------ QR code
+
+#: Follow links whose QR code is kept (one per room and host name: a few per lecture).
+QR_CACHE_SIZE = 256
+_qr_cache: OrderedDict[str, str] = OrderedDict()
+#: One QR code is made at a time (about 5 ms of pure Python, off the event loop);
+#: a request while one is being made gets 503 with Retry-After.
+_qr_slot = threading.Semaphore(1)
+
+
+class QrBusy(Exception):
+    pass
+
+
+def _make_qr(link: str) -> str:
+    import segno  # a run-time dependency only this uses
+
+    return segno.make(link, error="m").svg_inline(scale=4, border=4, title=f"QuatLab: follow {link}")
+
+
+async def follow_qr_svg(rooms, room: str, link: str) -> str | None:
+    """The QR code (SVG) of ``link``, the follow link of ``room``; None for a room that does not exist."""
+    if not ROOM_PATTERN.fullmatch(room) or await rooms.broker.digest(room) is None:
+        return None
+    svg = _qr_cache.get(link)
+    if svg is None:
+        if not _qr_slot.acquire(blocking=False):
+            raise QrBusy()
+        try:
+            svg = await asyncio.to_thread(_make_qr, link)
+        finally:
+            _qr_slot.release()
+        _qr_cache[link] = svg
+        while len(_qr_cache) > QR_CACHE_SIZE:
+            _qr_cache.popitem(last=False)
+    _qr_cache.move_to_end(link)
+    return svg

@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import itertools
 
-from fastapi import APIRouter, WebSocket
+from fastapi import APIRouter, Request, WebSocket
+from fastapi.responses import JSONResponse, Response
 
-from .follow import FollowStream
+from .follow import FollowStream, QrBusy, follow_qr_svg
 from .stream import ViewStream
 
 router = APIRouter()
@@ -41,3 +42,22 @@ async def view(websocket: WebSocket) -> None:
     if follow is not None:
         stream.session.state = state  # a copy of the room's view, the viewer's own from now on
     await stream.run()
+
+
+@router.api_route("/view/rooms/{room}/qr.svg", methods=["GET", "HEAD"], tags=["view"],
+                  response_class=Response, summary="The QR code of a room's follow link",
+                  responses={200: {"content": {"image/svg+xml": {}}, "description": "an SVG image"},
+                             404: {"description": "no such room"},
+                             503: {"description": "another QR code is being made (Retry-After)"}})
+async def follow_qr(room: str, request: Request) -> Response:
+    """The link ``/?follow=ROOM`` on this server, as a QR code for the projector (docs/presenting.md)."""
+    link = f"{str(request.base_url).rstrip('/')}/?follow={room}"
+    try:
+        svg = await follow_qr_svg(request.app.state.rooms, room, link)
+    except QrBusy:
+        return JSONResponse({"detail": [{"loc": ["path", "room"], "msg": "busy making another QR code; retry",
+                                         "type": "busy"}]}, status_code=503, headers={"Retry-After": "1"})
+    if svg is None:
+        return JSONResponse({"detail": [{"loc": ["path", "room"], "msg": f"there is no room {room[:40]!r}",
+                                         "type": "unknown_room"}]}, status_code=404)
+    return Response(svg, media_type="image/svg+xml", headers={"Cache-Control": "private, max-age=3600"})
