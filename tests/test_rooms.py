@@ -8,6 +8,7 @@ on one process, followers on another, and ``quatlab serve --workers 2
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
@@ -15,6 +16,7 @@ import socket
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import segno
@@ -104,7 +106,9 @@ def test_a_mailbox_keeps_only_the_newest_frame():
         box.close()
         assert await box.next() is None
 
-    asyncio.run(scenario())
+    # Its own thread: a browser test in this process may hold this thread's event loop.
+    with ThreadPoolExecutor(1) as pool:
+        pool.submit(asyncio.run, scenario()).result()
 
 
 def test_the_broadcast_setting_names_a_redis_server_or_nothing():
@@ -343,7 +347,10 @@ def test_the_follow_link_as_a_qr_code(live_server):
     r = httpx.get(f"{live_server.url}/api/v1/view/rooms/{room}/qr.svg")
     assert r.status_code == 200 and r.headers["content-type"].startswith("image/svg+xml")
     link = f"{live_server.url}/?follow={room}"
-    assert r.text == segno.make(link, error="m").svg_inline(scale=4, border=4, title=f"QuatLab: follow {link}")
+    expected = io.BytesIO()
+    segno.make(link, error="m").save(expected, kind="svg", scale=4, border=4, xmldecl=False,
+                                     title=f"QuatLab: follow {link}")
+    assert r.text == expected.getvalue().decode() and 'xmlns="http://www.w3.org/2000/svg"' in r.text
     assert r.headers.get("cache-control")
     for bad in ("AAAAAAAAAAAAAAAA", "nope"):
         missing = httpx.get(f"{live_server.url}/api/v1/view/rooms/{bad}/qr.svg")

@@ -163,9 +163,14 @@ class QrBusy(Exception):
 
 
 def _make_qr(link: str) -> str:
+    import io
+
     import segno  # a run-time dependency only this uses
 
-    return segno.make(link, error="m").svg_inline(scale=4, border=4, title=f"QuatLab: follow {link}")
+    out = io.BytesIO()
+    segno.make(link, error="m").save(out, kind="svg", scale=4, border=4, xmldecl=False,
+                                     title=f"QuatLab: follow {link}")
+    return out.getvalue().decode()
 
 
 async def follow_qr_svg(rooms, room: str, link: str) -> str | None:

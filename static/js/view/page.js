@@ -6,6 +6,7 @@
 
 import { mountView } from "./view.js";
 import { mountFramesPanel } from "./panel.js";
+import { mountPresent, presentOptions } from "./present.js";
 import { stateFromHash, stateToHash } from "./urlstate.js";
 
 const params = new URLSearchParams(location.search);
@@ -51,7 +52,9 @@ function followState(state) {
   else urlTimer = setTimeout(writeUrl, wait);
 }
 
+const presentHooks = presentOptions(); // ?follow=ROOM, the Present button (present.js)
 const view = mountView($("#view"), {
+  ...presentHooks,
   state: initial,
   keys: false, // bound to the whole page below
   onState(reply) {
@@ -71,6 +74,7 @@ const view = mountView($("#view"), {
     statusLine.textContent = text;
   },
 });
+mountPresent(view, $("#present"), presentHooks, { keys: true, say });
 window.__view = view; // for tests and bench/view.py
 window.__viewStats = view.stats;
 

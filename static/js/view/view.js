@@ -21,6 +21,11 @@
 //               (the lecture page binds them to the whole document instead);
 //               on the focused view, arrows rotate, shift+arrows translate x/y
 //               and PageUp/PageDown translate z (10 px drags), for keyboard users
+//   follow      a room to follow (docs/presenting.md): the view shows the
+//               room's frames and sends no input until detach(); present.js
+//   onMessage   (reply) => void, for every server message (presenting, presenter_left...)
+//   onOpen      (hello) => void, after each (re)connection's own messages are sent
+//   onFollowInput (message) => void, input not sent because the view follows a room
 //   testid      the canvas's data-testid (default "view")
 //   label       the canvas's accessible name
 //
@@ -40,6 +45,9 @@
 //   size              {width, height} of the last frame in device pixels
 //   stats             timing figures (see ViewStats below), for bench/view.py
 //   canvas            the <canvas>
+//   send(message)     send any protocol message (e.g. {type: "present"}); its id
+//   detach()          stop following: an own view from the room's current state
+//   following         the room followed, or null
 //   destroy()         close the connection and remove the canvas
 
 import { ViewSocket, defaultViewUrl } from "./connection.js";
@@ -112,16 +120,20 @@ export function mountView(element, options = {}) {
   let size = { width: 0, height: 0 };
   let lastDragId = 0;
   let stillInput = -1; // the input of the last still drawn
+  let following = opts.follow || null; // a follower sends nothing but detach (presenting: present.js)
+  const ownUrl = opts.url || defaultViewUrl();
 
-  const socket = new ViewSocket(opts.url || defaultViewUrl(), {
-    onOpen() {
+  const socket = new ViewSocket(following ? `${ownUrl}?follow=${encodeURIComponent(following)}` : ownUrl, {
+    onOpen(hello) {
       // The state first: the server draws nothing until it has the viewport,
       // so the first frame is this state at this size.
       const state = lastState || initial;
-      if (state) send({ type: "state", state });
-      sendViewport(true);
+      if (!following && state) send({ type: "state", state });
+      if (!following) sendViewport(true);
+      opts.onOpen?.(hello);
     },
     onMessage(reply, blob) {
+      opts.onMessage?.(reply);
       if (reply.input != null && reply.input > acked) acked = reply.input;
       if (held && nextId - 1 - acked < MAX_OUTSTANDING) flushHeld();
       if (reply.type === "error") {
@@ -144,6 +156,10 @@ export function mountView(element, options = {}) {
   }
 
   function sendNow(message) {
+    if (following && message.type !== "detach") {
+      opts.onFollowInput?.(message);
+      return 0;
+    }
     message.id = nextId++;
     socket.send(message);
     return message.id;
@@ -195,6 +211,7 @@ export function mountView(element, options = {}) {
     const width = Math.max(1, Math.round(element.clientWidth));
     const height = Math.max(1, Math.round(element.clientHeight));
     const dpr = Math.min(8, Math.max(0.25, window.devicePixelRatio || 1));
+    if (following) return;
     if (!force && viewport && viewport.width === width && viewport.height === height && viewport.dpr === dpr) return;
     viewport = { width, height, dpr };
     send({ type: "viewport", width, height, dpr });
@@ -255,6 +272,14 @@ export function mountView(element, options = {}) {
       send({ type: "state", state }); // waits for the connection if there is none yet
     },
     still() { send({ type: "still" }); },
+    send,
+    detach() {
+      if (!following) return;
+      following = null;
+      socket.url = ownUrl; // a reconnection from now on is an own view
+      send({ type: "detach" }); // the server answers with a new hello: onOpen sends state and viewport
+    },
+    get following() { return following; },
     handleKey(event) {
       if (event.ctrlKey || event.metaKey || event.altKey) return false;
       if (event.target === canvas && keyDrag(event)) return true;

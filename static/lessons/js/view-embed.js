@@ -2,6 +2,7 @@
 // scene state kept in the lesson's URL (?scene=<base64url JSON>), so a
 // bookmarked lesson shows the same scene.
 import { mountView } from "/js/view/view.js";
+import { mountPresent, presentOptions } from "/js/view/present.js";
 import { getStr, setState } from "./state.js";
 
 function encode(state) {
@@ -26,7 +27,10 @@ export function embedView(element, { status, onState, label } = {}) {
     status.textContent = text;
     status.classList.toggle("error", error);
   };
-  return mountView(element, {
+  // Present this view to the class (/?follow=ROOM shows it): the controls go after the view.
+  const present = { ...presentOptions(), follow: null };
+  const view = mountView(element, {
+    ...present,
     state,
     label: label || "the Hello World 3D scene: drag to move the selected object; keys v, o, m, a",
     onState(reply) {
@@ -37,6 +41,13 @@ export function embedView(element, { status, onState, label } = {}) {
     onError: (e) => say(e.msg || String(e), true),
     onStatus: (text) => say(text),
   });
+  const controls = document.createElement("div");
+  controls.className = "present";
+  // Under the view's row (before its status line), not inside a grid beside it.
+  if (status) status.before(controls);
+  else (element.closest(".cols") || element).after(controls);
+  mountPresent(view, controls, present, { say: (text, kind) => say(text, kind === "error") });
+  return view;
 }
 
 export { encode as encodeScene, decode as decodeScene };
