@@ -302,8 +302,15 @@ class Presenting:
             await self._send_presenting()
 
     async def _send_presenting(self) -> None:
-        await self.stream._send_json({"type": "presenting", "room": self.room, "key": self.key,
-                                      "followers": self.followers})
+        await self._send({"type": "presenting", "room": self.room, "key": self.key, "followers": self.followers})
 
     async def _error(self, m: Message | None, e: ProtocolError) -> None:
-        await self.stream._send_json({"type": "error", "error": e.to_json(), "input": m.id if m else None})
+        await self._send({"type": "error", "error": e.to_json(), "input": m.id if m else None})
+
+    async def _send(self, obj) -> None:
+        # The stream's last frame (state text, then image) is sent by its own task:
+        # let it finish, so this message never lands between the two.
+        sending = getattr(self.stream, "sending", None)
+        if sending is not None and not sending.done():
+            await asyncio.wait([sending])
+        await self.stream._send_json(obj)

@@ -7,8 +7,9 @@ share or see each other's scene.
 Who may connect is decided before this route runs, by the WebSocket guard of
 ``server/security.py``: the ``Origin`` check (a page from another site gets
 HTTP 403), the per-process connection limit (close 1013) and the message rate
-per connection (close 1008). The message size limit and everything about the
-messages themselves are checked here (``stream.py``, ``protocol.py``).
+per connection (close 1008). The message size limit, the process's message
+budget shared by all views (``budget.py``) and everything about the messages
+themselves are checked here (``stream.py``, ``protocol.py``).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import itertools
 from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import JSONResponse, Response
 
+from .budget import MessageBudget
 from .follow import FollowStream, QrBusy, follow_qr_svg
 from .stream import ViewStream
 
@@ -30,18 +32,26 @@ _client_ids = itertools.count(1)
 async def view(websocket: WebSocket) -> None:
     """The live view: drags, keys and resizes in; states and frames out (``?follow=ROOM``: a room's)."""
     app = websocket.scope["app"]
+    settings = app.state.settings
     await websocket.accept()
     follow = websocket.query_params.get("follow")
     if follow is not None:  # docs/presenting.md: follow until the client detaches
-        state = await FollowStream(websocket, app.state.settings, app.state.rooms, follow).run()
+        state = await FollowStream(websocket, settings, app.state.rooms, follow).run()
         if state is None:
             return
     # The key under which the renderer shares its time fairly between viewers.
     client_key = f"view-{next(_client_ids)}"
-    stream = ViewStream(websocket, app.state.settings, app.state.renderer, client_key, app.state.rooms)
-    if follow is not None:
-        stream.session.state = state  # a copy of the room's view, the viewer's own from now on
-    await stream.run()
+    # One message budget for all the live views of this app (process), made on first use.
+    if getattr(app.state, "view_messages", None) is None:
+        app.state.view_messages = MessageBudget(settings.view_max_messages_per_s)
+    share = app.state.view_messages.join()
+    try:
+        stream = ViewStream(websocket, settings, app.state.renderer, client_key, share, app.state.rooms)
+        if follow is not None:
+            stream.session.state = state  # a copy of the room's view, the viewer's own from now on
+        await stream.run()
+    finally:
+        share.leave()
 
 
 @router.api_route("/view/rooms/{room}/qr.svg", methods=["GET", "HEAD"], tags=["view"],
