@@ -108,10 +108,21 @@ class Server:
 
 # ---------------------------------------------------------------- the presenter
 
+def cpu_s(pids) -> float:
+    """CPU seconds (user + system, all threads) the processes ``pids`` have used so far."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for pid in pids:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += int(fields[11]) + int(fields[12])  # utime, stime (fields 14 and 15 of stat)
+    return total / tick
+
+
 async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold: float = 0.0,
-                  room: tuple | None = None) -> dict:
-    """Present (or resume ``room``), call ``room_ready(room, key)``, wait ``hold`` s, then drag
-    at ``rate`` Hz for ``seconds``. The arrival times of this client's images."""
+                  pids=()) -> dict:
+    """Present, call ``room_ready(room, key)``, wait ``hold`` s, then drag at ``rate`` Hz for
+    ``seconds``: the arrival times of this client's images, and the CPU the server
+    processes ``pids`` used during the drag."""
     arrivals: list[float] = []
     acked = 0
     async with connect(url + "/api/v1/view", compression=None, max_size=None, proxy=None) as ws:
@@ -136,17 +147,14 @@ async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold
 
         task = asyncio.create_task(reader())
         ident += 1
-        body = {"type": "present", "id": ident}
-        if room:
-            body.update(room=room[0], key=room[1])
-        await ws.send(json.dumps(body))
+        await ws.send(json.dumps({"type": "present", "id": ident}))
         got = await asyncio.wait_for(presenting, 30)
         await room_ready(*got)
         await asyncio.sleep(hold)
         x, y = WIDTH / 2, HEIGHT / 2
         ident += 1
         await ws.send(json.dumps({"type": "down", "button": "left", "at": [x, y], "id": ident}))
-        begin = time.monotonic()
+        begin, cpu_begin = time.monotonic(), cpu_s(pids)
         arrivals.clear()
         held, n = None, int(seconds * rate)
         for i in range(1, n + 1):
@@ -159,11 +167,12 @@ async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold
                 await ws.send(json.dumps({"type": "drag", "button": "left", "from": [x, y], "to": list(held),
                                           "id": ident}))
                 x, y = held
-        end = time.monotonic()
         await asyncio.sleep(GRACE_S)
+        end, cpu = time.monotonic() - GRACE_S, cpu_s(pids) - cpu_begin
         task.cancel()
     shown = [t for t in arrivals if begin <= t <= end + GRACE_S]  # the same window as the followers'
-    return {"begin": begin, "end": end, "frames": len(shown), "fps": len(shown) / (end - begin), "room": got}
+    return {"begin": begin, "end": end, "frames": len(shown), "fps": len(shown) / (end - begin), "room": got,
+            "server_cpu_per_s": cpu / (end - begin + GRACE_S)}
 
 
 # ---------------------------------------------------------------- followers
@@ -247,17 +256,25 @@ class _Reader(asyncio.Protocol):
 async def _followers(specs, conn) -> None:
     """Open the followers of ``specs`` [(port, room, kbps)], say "ready", wait for "stop", report."""
     loop = asyncio.get_running_loop()
-    readers = []
-    for port, room, kbps in specs:
-        sock = socket.socket()
-        if kbps:
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-        sock.setblocking(False)
-        await loop.sock_connect(sock, ("127.0.0.1", port))
-        _, reader = await loop.create_connection(
-            lambda: _Reader(f"/api/v1/view?follow={room}", f"127.0.0.1:{port}", kbps), sock=sock)
-        await asyncio.wait_for(reader.opened, 30)
-        readers.append(reader)
+    opening = asyncio.Semaphore(16)  # a class arriving, not a SYN flood
+
+    async def open_one(port, room, kbps):
+        async with opening:
+            sock = socket.socket()
+            if kbps:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+            sock.setblocking(False)
+            await loop.sock_connect(sock, ("127.0.0.1", port))
+            _, reader = await loop.create_connection(
+                lambda: _Reader(f"/api/v1/view?follow={room}", f"127.0.0.1:{port}", kbps), sock=sock)
+            await asyncio.wait_for(reader.opened, 120)
+            return reader
+
+    try:
+        readers = await asyncio.gather(*(open_one(*spec) for spec in specs))
+    except Exception as e:
+        conn.send(f"failed: {type(e).__name__} {e}")
+        return
     conn.send("ready")
     await loop.run_in_executor(None, conn.recv)  # "stop"
     conn.send([{"arrivals": r.arrivals, "bytes": r.bytes, "slow": bool(specs[i][2])} for i, r in enumerate(readers)])
@@ -269,7 +286,7 @@ def _follower_process(specs, conn) -> None:
     asyncio.run(_followers(specs, conn))
 
 
-async def one_run(present_url: str, specs: list, seconds: float) -> dict:
+async def one_run(present_url: str, specs: list, seconds: float, pids=()) -> dict:
     """The presenter on ``present_url``; followers per ``specs`` [(port, kbps)] in another process."""
     loop = asyncio.get_running_loop()
     parent, child = mp.Pipe()
@@ -282,9 +299,12 @@ async def one_run(present_url: str, specs: list, seconds: float) -> dict:
         proc = mp.get_context("spawn").Process(target=_follower_process,
                                               args=([(port, room, kbps) for port, kbps in specs], child))
         proc.start()
-        assert await loop.run_in_executor(None, parent.recv) == "ready"
+        said = await loop.run_in_executor(None, lambda: parent.recv() if parent.poll(300) else "no answer")
+        if said != "ready":
+            proc.kill()
+            raise SystemExit(f"the followers could not connect: {said}")
 
-    p = await present(present_url, room_ready, seconds, hold=0.5 if specs else 0.0)
+    p = await present(present_url, room_ready, seconds, hold=0.5 if specs else 0.0, pids=pids)
     followers = []
     if proc is not None:
         parent.send("stop")
@@ -312,16 +332,21 @@ def spread(values, fmt="{:.0f}"):
     return f"{fmt.format(statistics.median(values))} (runs {', '.join(fmt.format(v) for v in values)})"
 
 
-def overhead(urls: list[tuple[str, int]], n: int, slow_kbps: float, seconds: float, runs: int, label: str) -> dict:
+def overhead(urls: list[tuple[str, int]], n: int, slow_kbps: float, seconds: float, runs: int, label: str,
+             pids=()) -> dict:
     """Solo vs with n followers + 1 slow, followers spread over ``urls`` [(ws_url, port)]."""
     rows = []
     for run in range(runs):
         # Solo before and after (the machine's load drifts): their mean is the solo rate.
-        before = asyncio.run(one_run(urls[0][0], [], seconds))["presenter"]
+        before = asyncio.run(one_run(urls[0][0], [], seconds, pids))["presenter"]
         specs = [(urls[i % len(urls)][1], 0.0) for i in range(n)] + [(urls[n % len(urls)][1], slow_kbps)]
-        r = asyncio.run(one_run(urls[0][0], specs, seconds))
-        after = asyncio.run(one_run(urls[0][0], [], seconds))["presenter"]
-        solo = {"fps": (before["fps"] + after["fps"]) / 2}
+        r = asyncio.run(one_run(urls[0][0], specs, seconds, pids))
+        after = asyncio.run(one_run(urls[0][0], [], seconds, pids))["presenter"]
+        solo = {"fps": (before["fps"] + after["fps"]) / 2,
+                "cpu": (before["server_cpu_per_s"] + after["server_cpu_per_s"]) / 2}
+        p = r["presenter"]
+        # What the followers cost the servers: CPU per follower per frame, beyond the solo presenter's.
+        fanout_us = (p["server_cpu_per_s"] - solo["cpu"]) / max(1e-9, p["fps"]) / (n + 1) * 1e6
         fast = [f for f in r["followers"] if not f["slow"]]
         slow = [f for f in r["followers"] if f["slow"]]
         row = {
@@ -332,35 +357,40 @@ def overhead(urls: list[tuple[str, int]], n: int, slow_kbps: float, seconds: flo
             "slow_share": slow[0]["share"] if slow else float("nan"),
             "follower_fps_median": statistics.median(f["fps"] for f in fast),
             "bytes_per_s_median": statistics.median(f["bytes_per_s"] for f in fast),
+            "server_cpu_solo": solo["cpu"], "server_cpu": p["server_cpu_per_s"], "fanout_us": fanout_us,
         }
         rows.append(row)
         print(f"  {label} run {run + 1}: load {row['load']:.2f}; presenter solo {row['solo_fps']:.1f} fps, "
               f"with {n}+1 followers {row['fps']:.1f} fps = {100 * row['kept']:.0f}% (target >= 90%); "
               f"followers: median {100 * row['median_share']:.0f}% of its frames (>= 80%), "
               f"lowest {100 * row['min_share']:.0f}% (>= 50%), slow one {100 * row['slow_share']:.0f}%; "
-              f"median follower {row['follower_fps_median']:.1f} fps, {row['bytes_per_s_median'] / 1e6:.2f} MB/s",
-              flush=True)
+              f"median follower {row['follower_fps_median']:.1f} fps, {row['bytes_per_s_median'] / 1e6:.2f} MB/s; "
+              f"server CPU {row['server_cpu_solo']:.2f} -> {row['server_cpu']:.2f} s/s "
+              f"({row['fanout_us']:.0f} us per follower per frame)", flush=True)
     print(f"  {label}: presenter kept {spread([100 * r['kept'] for r in rows])}% of solo; median follower "
           f"{spread([100 * r['median_share'] for r in rows])}%, lowest {spread([100 * r['min_share'] for r in rows])}%, "
           f"slow {spread([100 * r['slow_share'] for r in rows])}%; bytes/s per follower "
-          f"{spread([r['bytes_per_s_median'] / 1e6 for r in rows], '{:.2f}')} MB/s")
+          f"{spread([r['bytes_per_s_median'] / 1e6 for r in rows], '{:.2f}')} MB/s; server CPU per follower "
+          f"per frame {spread([r['fanout_us'] for r in rows])} us")
     return {"label": label, "runs": rows}
 
 
-def capacity(url: tuple[str, int], counts: list[int], seconds: float, runs: int) -> dict:
+def capacity(url: tuple[str, int], counts: list[int], seconds: float, runs: int, pids=()) -> dict:
     out = []
     for n in counts:
         rows = []
         for _ in range(runs):
-            r = asyncio.run(one_run(url[0], [(url[1], 0.0)] * n, seconds))
+            r = asyncio.run(one_run(url[0], [(url[1], 0.0)] * n, seconds, pids))
             fps = [f["fps"] for f in r["followers"]]
             rows.append({"n": n, "load": os.getloadavg()[0], "presenter_fps": r["presenter"]["fps"],
                          "min_fps": min(fps), "p10_fps": percentile(fps, 10), "median_fps": statistics.median(fps),
-                         "bytes_per_s_median": statistics.median(f["bytes_per_s"] for f in r["followers"])})
+                         "bytes_per_s_median": statistics.median(f["bytes_per_s"] for f in r["followers"]),
+                         "server_cpu": r["presenter"]["server_cpu_per_s"]})
             row = rows[-1]
             print(f"  {n} followers: load {row['load']:.2f}; presenter {row['presenter_fps']:.1f} fps; followers "
                   f"min {row['min_fps']:.1f}, p10 {row['p10_fps']:.1f}, median {row['median_fps']:.1f} fps; "
-                  f"{row['bytes_per_s_median'] / 1e6:.2f} MB/s each, {n * row['bytes_per_s_median'] / 1e6:.1f} MB/s in all",
+                  f"{row['bytes_per_s_median'] / 1e6:.2f} MB/s each, {n * row['bytes_per_s_median'] / 1e6:.1f} MB/s in all; "
+                  f"server CPU {row['server_cpu']:.2f} s/s",
                   flush=True)
         out.append(rows)
     held = [rows[0]["n"] for rows in out if all(r["min_fps"] >= 25 for r in rows)]
@@ -386,16 +416,17 @@ def main(argv=None) -> int:
               f"{args.followers} followers + 1 slow ({args.slow_kbps:g} KB/s)")
         with Server() as s:
             results["overhead"] = overhead([(s.ws_url, s.port)], args.followers, args.slow_kbps,
-                                           args.seconds, args.runs, "memory")
+                                           args.seconds, args.runs, "memory", [s.proc.pid])
     if args.part in ("redis", "all"):
         print(f"(2) two processes sharing rooms through redis-server: followers alternate between them")
         with RedisServer() as r, Server("--broadcast", r.url) as a, Server("--broadcast", r.url) as b:
             results["redis"] = overhead([(a.ws_url, a.port), (b.ws_url, b.port)], args.followers, args.slow_kbps,
-                                        args.seconds, args.runs, "redis")
+                                        args.seconds, args.runs, "redis", [a.proc.pid, b.proc.pid, r.proc.pid])
     if args.part in ("capacity", "all"):
         print(f"(3) capacity of one process: N followers, presenter at 60 Hz, {args.seconds:g} s")
         with Server() as s:
-            results["capacity"] = capacity((s.ws_url, s.port), args.capacity, args.seconds, max(1, args.runs - 1))
+            results["capacity"] = capacity((s.ws_url, s.port), args.capacity, args.seconds, max(1, args.runs - 1),
+                                           [s.proc.pid])
     print("machine (end):", machine())
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))
