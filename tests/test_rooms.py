@@ -252,6 +252,13 @@ def test_the_presenter_leaves_and_resumes_with_its_key(live_server):
     q.send(type="viewport", width=W, height=H)
     q.send(type="present", room=room, key=new_key())
     assert q.until(lambda r, i: r["type"] == "error")[0]["error"]["type"] == "wrong_key"
+    # A refused resume leaves a presenter's own room alone.
+    other, other_reply = present(live_server.ws_url)
+    other.send(type="present", room=room, key=new_key())
+    assert other.until(lambda r, i: r["type"] == "error")[0]["error"]["type"] == "wrong_key"
+    other.send(type="present")
+    assert other.until(lambda r, i: r["type"] == "presenting")[0]["room"] == other_reply["room"]
+    other.ws.close()
     q.send(type="present", room="AAAAAAAAAAAAAAAA", key=key)
     assert q.until(lambda r, i: r["type"] == "error")[0]["error"]["type"] == "unknown_room"
     q.send(type="present", room=room, key=key)

@@ -82,7 +82,7 @@ class Hub:
     def deliver(self, post: Post) -> None:
         if post.kind == "count":
             if self.presenter is not None:
-                self.presenter.count_changed(json.loads(post.text)["followers"])
+                self.presenter.count_changed()
             return
         remember(self.last, post)
         for mailbox in self.mailboxes:
@@ -258,9 +258,8 @@ class Presenting:
             return Post("note", post_text(reply))
         return Post("frame", post_text(reply), image, still=bool(reply["image"]["still"]))
 
-    def count_changed(self, n: int) -> None:
-        self.followers = n
-        self._wake()
+    def count_changed(self) -> None:
+        self._wake()  # the count itself is read from the broker when the presenter is told
 
     def taken_over(self) -> None:
         self.room, self.taken = None, True
@@ -280,9 +279,9 @@ class Presenting:
         try:
             if "room" in m.fields:
                 if m["room"] != self.room:
-                    await self.close()
-                    self.followers = await self.rooms.resume(self, m["room"], m["key"])
-                    self.room, self.key = m["room"], m["key"]
+                    followers = await self.rooms.resume(self, m["room"], m["key"])  # refused: nothing changes
+                    await self.close()  # the room presented until now, if any
+                    self.room, self.key, self.followers = m["room"], m["key"], followers
             elif self.room is None:
                 self.room, self.key = await self.rooms.open(self)
                 self.followers = 0
@@ -299,6 +298,8 @@ class Presenting:
             self.taken = False
             await self._error(None, ProtocolError("taken_over", "another connection with this room's key presents it now"))
         elif self.room is not None:
+            # Count posts from several processes may arrive out of order: ask the broker.
+            self.followers = await self.rooms.broker.add_followers(self.room, 0)
             await self._send_presenting()
 
     async def _send_presenting(self) -> None:
