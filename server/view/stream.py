@@ -64,6 +64,12 @@ MAX_PENDING = 4096
 MAX_RETRY_S = 1.0
 
 
+#: What a connection lost without a close frame means (uvicorn reports 1005 or 1006):
+#: the client answered no ping within the ping timeout (a page that stopped reading,
+#: a laptop that closed its lid), or its network went away.
+LOST = "the connection was lost without a close (no pong within the ping timeout, or the network went away)"
+
+
 class Disconnected(Exception):
     """The client went away while we were sending."""
 
@@ -151,9 +157,8 @@ class ViewStream:
         while True:
             msg = await self.ws.receive()
             if msg["type"] == "websocket.disconnect":
-                if msg.get("code") == 1011:  # uvicorn's keepalive: no pong within the ping timeout
-                    log.warning("live view %s: dropped, the client answered no ping (%s)",
-                                self.client_key, msg.get("reason") or "ping timeout")
+                if msg.get("code") in (1005, 1006):  # no close frame: see LOST
+                    log.warning("live view %s: dropped: %s", self.client_key, LOST)
                 return None
             await self.messages.admit()
             text, data = msg.get("text"), msg.get("bytes")
@@ -203,7 +208,7 @@ class ViewStream:
                 elif self.session.snapshot() != self.shown:
                     if batch or loop.time() >= (self.still_due or 0):
                         await self._still(step)
-                elif step.message is not None:
+                elif step.message is not None or step.asked:
                     await self._frame(step, None)  # e.g. a refused move: words, no new picture
         except (Disconnected, asyncio.CancelledError):
             raise
@@ -239,16 +244,14 @@ class ViewStream:
         job = None
         if still is not None:
             job = self._submit(reply, still)
+        if job is not None:  # the previous frame is encoded and sent meanwhile
+            try:
+                await asyncio.wait_for(asyncio.shield(job.drawn), self.renderer.timeout_s)
+            except asyncio.TimeoutError:
+                pass  # a stuck GL thread: the job's result() says so, in _finish
         previous, self.sending = self.sending, None
-        if previous is not None and job is None:
-            await previous  # nothing to overlap: keep the order
-            previous = None
-        elif previous is not None:
-            await asyncio.wait([previous, job.drawn], return_when=asyncio.ALL_COMPLETED)
-            previous.result()  # its send failed: Disconnected
-            previous = None
-        elif job is not None:
-            await job.drawn
+        if previous is not None:
+            await previous  # keeps the order; raises Disconnected if its send failed
         self.sending = asyncio.create_task(self._finish(reply, job, still))
 
     def _submit(self, reply: dict, still: bool):
