@@ -33,6 +33,9 @@ def _serve(args) -> int:
         settings = from_args(args)
     except ValueError as e:  # a bad flag or QUATLAB_* value: say which, no traceback
         raise SystemExit(f"quatlab serve: {e}") from None
+    if args.workers > 1 and not settings.broadcast:
+        print("quatlab serve: with several workers, presenting and following need --broadcast redis://HOST:PORT/DB "
+              "(a follower may land on another worker; see docs/presenting.md)", file=sys.stderr)
     # uvicorn builds the app in each worker process (factory=True): the settings
     # travel there as QUATLAB_* variables, which create_app() reads.
     os.environ.update(to_env(settings))
