@@ -309,6 +309,21 @@ def test_presenters_per_process_are_bounded(monkeypatch, live_server):
     q.ws.close()
 
 
+def test_followers_per_room_are_bounded(monkeypatch, live_server):
+    monkeypatch.setattr(rooms_module, "MAX_FOLLOWERS", 1)
+    p, reply = present(live_server.ws_url)
+    first = Follower(live_server.ws_url, reply["room"])
+    second = Follower(live_server.ws_url, reply["room"])
+    assert second.until(lambda r, i: r["type"] == "error")[0]["error"]["type"] == "room_full"
+    with pytest.raises(ConnectionClosed) as closed:
+        second.read()
+    assert closed.value.rcvd.code == 1013
+    followers_now(p, 1)  # the refused one is not counted
+    first.frame()
+    for c in (first, p):
+        c.ws.close()
+
+
 def test_a_slow_follower_slows_nobody_and_gets_no_backlog(live_server):
     p, reply = present(live_server.ws_url)
     room = reply["room"]
@@ -401,6 +416,24 @@ def test_rooms_shared_through_redis_between_two_servers():
         assert followers_now(q, 1)
         for c in (q, f, near):
             c.ws.close()
+
+
+def test_redis_going_away_is_an_error_message_never_a_1011():
+    with redis_server() as redis, LiveServer(Settings(broadcast=redis.url)) as server:
+        p, reply = present(server.ws_url)
+        redis.proc.kill()
+        redis.proc.wait()
+        # The presenter's own view goes on; its frames simply reach no other process.
+        ident = p.send(type="drag", **DRAG)
+        assert p.until(lambda r, i: r["type"] == "state" and i is not None and r["input"] == ident)
+        p.send(type="present", room="AAAAAAAAAAAAAAAA", key=new_key())  # Redis is asked: down
+        assert p.until(lambda r, i: r["type"] == "error")[0]["error"]["type"] == "unavailable"
+        f = Follower(server.ws_url, reply["room"])
+        assert f.until(lambda r, i: r["type"] == "error")[0]["error"]["type"] == "unavailable"
+        with pytest.raises(ConnectionClosed) as closed:
+            f.read()
+        assert closed.value.rcvd.code == 1013
+        p.ws.close()
 
 
 def test_quatlab_serve_with_two_workers_and_redis():

@@ -218,6 +218,7 @@ class RedisBroker:
         self.outboxes: dict[str, object] = {}  # room -> Mailbox of posts not yet published
         self.tasks: set[asyncio.Task] = set()
         self.reader: asyncio.Task | None = None
+        self.logged_at = float("-inf")  # when a failed publish was last logged
 
     async def start(self, deliver) -> None:
         """Connect; ``deliver(room, post)`` gets every post of a subscribed room from another process."""
@@ -307,7 +308,10 @@ class RedisBroker:
                 try:
                     await self._publish(room, post)
                 except Exception:  # a broker hiccup loses posts, never the presenter
-                    log.exception("rooms: could not publish to room %s", room)
+                    now = time.monotonic()
+                    if now - self.logged_at > 10:  # once in a while, not 60 times a second
+                        self.logged_at = now
+                        log.exception("rooms: could not publish to room %s (more may follow)", room)
         del self.outboxes[room]  # nothing waiting: the next offer starts a new drain
 
     async def _publish(self, room: str, post: Post) -> None:

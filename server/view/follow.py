@@ -38,8 +38,8 @@ log = logging.getLogger("quatlab.view.follow")
 
 #: Close code after an unknown room's error message (the 4000s are the application's).
 CLOSE_UNKNOWN_ROOM = 4404
-#: Close code when the room has as many followers as it may.
-CLOSE_FULL = 1013
+#: Close code when the room is full or the broker cannot be reached ("try again later").
+CLOSE_TRY_AGAIN = 1013
 
 
 class FollowStream:
@@ -59,9 +59,12 @@ class FollowStream:
             return None
         try:
             await self.rooms.join(self.room, self.mailbox)
-        except ProtocolError as e:
+        except Exception as e:
+            if not isinstance(e, ProtocolError):  # the broker failed (Redis down): say so, not 1011
+                log.exception("follow: could not join room %s", self.room)
+                e = ProtocolError("unavailable", "rooms are not available right now; try again in a minute")
             await self._send(Post("error", _text({"type": "error", "error": e.to_json(), "input": None})))
-            code = CLOSE_UNKNOWN_ROOM if e.type == "unknown_room" else CLOSE_FULL
+            code = CLOSE_UNKNOWN_ROOM if e.type == "unknown_room" else CLOSE_TRY_AGAIN
             await self._close(code, e.msg)
             return None
         receiver = asyncio.create_task(self._receive())
@@ -84,7 +87,10 @@ class FollowStream:
         finally:
             for task in (receiver, sender):
                 task.cancel()
-            await self.rooms.part(self.room, self.mailbox)
+            try:
+                await self.rooms.part(self.room, self.mailbox)
+            except Exception:  # the broker is down: its count expires with the room
+                log.exception("follow: could not leave room %s", self.room)
 
     def _current_state(self):
         """The newest state the room sent this follower (the initial scene if none)."""

@@ -111,7 +111,10 @@ class Rooms:
             hub = self.hubs[room] = Hub()
             try:
                 await self.broker.subscribe(room)
-                for post in await self.broker.first_posts(room):
+                first = await self.broker.first_posts(room)
+                # Posts delivered while we waited are newer than the broker's record.
+                live, hub.last = hub.last, {}
+                for post in [*first, *live.values()]:
                     remember(hub.last, post)
             finally:
                 hub.ready.set()
@@ -179,11 +182,12 @@ class Rooms:
         if not ROOM_PATTERN.fullmatch(room) or await self.broker.digest(room) is None:
             raise ProtocolError("unknown_room", f"there is no room {room[:40]!r}: check the link, "
                                 "or ask the presenter for a new one")
+        hub = await self._hub(room)
         n = await self.broker.add_followers(room, 1)
         if n > MAX_FOLLOWERS:
             await self.broker.add_followers(room, -1)
+            self._drop_if_empty(room)
             raise ProtocolError("room_full", f"this room already has {MAX_FOLLOWERS} followers")
-        hub = await self._hub(room)
         for post in hub.last.values():
             mailbox.offer(post)
         hub.mailboxes.add(mailbox)
@@ -248,7 +252,10 @@ class Presenting:
     async def close(self) -> None:
         if self.room is not None:
             room, self.room = self.room, None
-            await self.rooms.leave(self, room)
+            try:
+                await self.rooms.leave(self, room)
+            except Exception:  # the broker is down: the room expires on its own
+                log.exception("rooms: could not leave room %s", room)
 
     # -- from the rooms
 
@@ -287,6 +294,9 @@ class Presenting:
                 self.followers = 0
         except ProtocolError as e:
             return await self._error(m, e)
+        except Exception:  # the broker failed (Redis down): an error message, never a 1011
+            log.exception("rooms: present failed")
+            return await self._error(m, ProtocolError("unavailable", "presenting is not available right now; try again"))
         self.taken = False
         await self._send_presenting()
         if self.last is not None:
@@ -299,7 +309,10 @@ class Presenting:
             await self._error(None, ProtocolError("taken_over", "another connection with this room's key presents it now"))
         elif self.room is not None:
             # Count posts from several processes may arrive out of order: ask the broker.
-            self.followers = await self.rooms.broker.add_followers(self.room, 0)
+            try:
+                self.followers = await self.rooms.broker.add_followers(self.room, 0)
+            except Exception:
+                log.exception("rooms: could not count the followers of %s", self.room)
             await self._send_presenting()
 
     async def _send_presenting(self) -> None:
