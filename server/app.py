@@ -12,6 +12,8 @@ from .pool import WorkPool
 from .render.routes import router as render_router
 from .render.service import RenderService
 from .settings import Settings
+from .view.broker import make_broker
+from .view.rooms import Rooms
 from .view.routes import router as view_router
 
 
@@ -22,11 +24,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     renderer = RenderService(settings)
     # Worker processes for heavy requests, started on the first one (server/pool.py).
     pool = WorkPool(settings.work_processes, settings.work_queue, settings.work_per_address)
+    rooms = Rooms(make_broker(settings.broadcast))  # presenting and following (docs/presenting.md)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        await rooms.start()
         yield
         pool.close()
+        await rooms.close()
         await renderer.close()
 
     app = FastAPI(
@@ -43,6 +48,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.renderer = renderer
     app.state.pool = pool
+    app.state.rooms = rooms
 
     errors.install(app)
     middleware.install(app, settings)

@@ -16,9 +16,11 @@ from __future__ import annotations
 
 import itertools
 
-from fastapi import APIRouter, WebSocket
+from fastapi import APIRouter, Request, WebSocket
+from fastapi.responses import JSONResponse, Response
 
 from .budget import MessageBudget
+from .follow import FollowStream, QrBusy, follow_qr_svg
 from .stream import ViewStream
 
 router = APIRouter()
@@ -28,10 +30,15 @@ _client_ids = itertools.count(1)
 
 @router.websocket("/view")
 async def view(websocket: WebSocket) -> None:
-    """The live view: drags, keys and resizes in; states and frames out."""
+    """The live view: drags, keys and resizes in; states and frames out (``?follow=ROOM``: a room's)."""
     app = websocket.scope["app"]
     settings = app.state.settings
     await websocket.accept()
+    follow = websocket.query_params.get("follow")
+    if follow is not None:  # docs/presenting.md: follow until the client detaches
+        state = await FollowStream(websocket, settings, app.state.rooms, follow).run()
+        if state is None:
+            return
     # The key under which the renderer shares its time fairly between viewers.
     client_key = f"view-{next(_client_ids)}"
     # One message budget for all the live views of this app (process), made on first use.
@@ -39,6 +46,28 @@ async def view(websocket: WebSocket) -> None:
         app.state.view_messages = MessageBudget(settings.view_max_messages_per_s)
     share = app.state.view_messages.join()
     try:
-        await ViewStream(websocket, settings, app.state.renderer, client_key, share).run()
+        stream = ViewStream(websocket, settings, app.state.renderer, client_key, share, app.state.rooms)
+        if follow is not None:
+            stream.session.state = state  # a copy of the room's view, the viewer's own from now on
+        await stream.run()
     finally:
         share.leave()
+
+
+@router.api_route("/view/rooms/{room}/qr.svg", methods=["GET", "HEAD"], tags=["view"],
+                  response_class=Response, summary="The QR code of a room's follow link",
+                  responses={200: {"content": {"image/svg+xml": {}}, "description": "an SVG image"},
+                             404: {"description": "no such room"},
+                             503: {"description": "another QR code is being made (Retry-After)"}})
+async def follow_qr(room: str, request: Request) -> Response:
+    """The link ``/?follow=ROOM`` on this server, as a QR code for the projector (docs/presenting.md)."""
+    link = f"{str(request.base_url).rstrip('/')}/?follow={room}"
+    try:
+        svg = await follow_qr_svg(request.app.state.rooms, room, link)
+    except QrBusy:
+        return JSONResponse({"detail": [{"loc": ["path", "room"], "msg": "busy making another QR code; retry",
+                                         "type": "busy"}]}, status_code=503, headers={"Retry-After": "1"})
+    if svg is None:
+        return JSONResponse({"detail": [{"loc": ["path", "room"], "msg": f"there is no room {room[:40]!r}",
+                                         "type": "unknown_room"}]}, status_code=404)
+    return Response(svg, media_type="image/svg+xml", headers={"Cache-Control": "private, max-age=3600"})

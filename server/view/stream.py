@@ -37,6 +37,7 @@ from ..render.service import RenderBusy, RenderUnavailable
 from . import protocol
 from .budget import FrameBudget, PixelBucket
 from .protocol import ProtocolError
+from .rooms import Presenting
 from .session import Step, ViewSession
 
 log = logging.getLogger("quatlab.view")
@@ -76,7 +77,7 @@ class Disconnected(Exception):
 class ViewStream:
     """One WebSocket connection of the live view (``run()`` until it ends)."""
 
-    def __init__(self, websocket, settings, renderer, client_key, messages):
+    def __init__(self, websocket, settings, renderer, client_key, messages, rooms=None):
         self.ws = websocket
         self.settings = settings
         self.renderer = renderer
@@ -90,6 +91,7 @@ class ViewStream:
         self.still_due: float | None = None
         self.shown = None  # the snapshot of the last still sent (or being sent)
         self.sending: asyncio.Task | None = None  # the last frame's encode-and-send task
+        self.presenting = Presenting(rooms, self)  # present: this view's frames go to a room too
 
     # ------------------------------------------------------------- main
 
@@ -127,6 +129,7 @@ class ViewStream:
                     await task
                 except BaseException:  # cancelled, or already logged
                     pass
+            await self.presenting.close()
         if close is not None:
             code, reason = close
             try:
@@ -193,6 +196,7 @@ class ViewStream:
                         pass
                 self.wake.clear()
                 batch, self.pending = self.pending, []
+                batch = await self.presenting.take(batch)
                 step = self.session.apply(batch)
                 for error in step.errors:
                     await self._send_json({"type": "error", "error": error.to_json(), "input": step.input})
@@ -296,6 +300,7 @@ class ViewStream:
                 image.update(bytes=len(data), render_ms=round(sum(t.values()), 3), **t)
                 self.budget.learn(image["width"], image["height"], image["msaa"], t.get("draw_ms"),
                                   None if still else t.get("encode_ms"))
+        self.presenting.publish(reply, data)  # the same reply and bytes to the room, if presenting
         await self._send_json(reply)
         if data is not None:
             try:

@@ -6,6 +6,7 @@
 
 import { mountView } from "./view.js";
 import { mountFramesPanel } from "./panel.js";
+import { mountPresent, presentOptions } from "./present.js";
 import { stateFromHash, stateToHash } from "./urlstate.js";
 
 const params = new URLSearchParams(location.search);
@@ -75,7 +76,9 @@ function writeNumbers() {
   panel.update(reply.frames);
 }
 
+const presentHooks = presentOptions(); // ?follow=ROOM, the Present button (present.js)
 const view = mountView($("#view"), {
+  ...presentHooks,
   state: initial,
   keys: false, // bound to the whole page below
   onState(reply) {
@@ -95,6 +98,7 @@ const view = mountView($("#view"), {
     statusLine.dataset.kind = kind; // a lost connection shows as an error, with its next retry
   },
 });
+mountPresent(view, $("#present"), presentHooks, { keys: true, say });
 window.__view = view; // for tests and bench/view.py
 window.__viewStats = view.stats;
 

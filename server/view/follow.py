@@ -1,0 +1,198 @@
+"""A follower's connection: ``/api/v1/view?follow=ROOM`` (docs/presenting.md).
+
+The follower sees what the room's presenter sees: after the hello, the
+room's newest posts (its last frame, a newer note, ``presenter_left`` if the
+presenter is away), then every post as it comes. Two tasks share the
+connection, as in ``stream.py``:
+
+- the *sender* takes whatever is newest in the follower's ``Mailbox`` and
+  sends it; while it waits on a slow link, newer posts replace older ones,
+  so the follower gets fewer frames, never a backlog, and the presenter and
+  the other followers never wait for it;
+- the *receiver* reads the follower's messages: input is refused (an
+  ``error`` of type ``following``, through the mailbox so it never lands
+  between a frame's state message and its image), and ``detach`` ends the
+  following: ``FollowStream.run`` returns the room's current state and the
+  route carries on with an ordinary ``ViewStream`` from it (a new hello).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import threading
+from collections import OrderedDict
+
+from quat_core import scene
+from quat_core.errors import QuatError
+
+from . import protocol
+from .broker import Mailbox, Post
+from .protocol import ProtocolError
+from .rooms import ROOM_PATTERN
+from .rooms import post_text as _text
+from .stream import ViewStream
+
+log = logging.getLogger("quatlab.view.follow")
+
+#: Close code after an unknown room's error message (the 4000s are the application's).
+CLOSE_UNKNOWN_ROOM = 4404
+#: Close code when the room is full or the broker cannot be reached ("try again later").
+CLOSE_TRY_AGAIN = 1013
+
+
+class FollowStream:
+    """One follower's connection, until it leaves (``run()`` -> None) or detaches (-> the state)."""
+
+    def __init__(self, websocket, settings, rooms, room: str):
+        self.ws = websocket
+        self.settings = settings
+        self.rooms = rooms
+        self.room = room
+        self.mailbox = Mailbox()
+
+    async def run(self):
+        hello = ViewStream._hello(self)  # the same hello as any view, plus the room
+        hello["following"] = self.room
+        if not await self._send(Post("hello", _text(hello))):
+            return None
+        try:
+            await self.rooms.join(self.room, self.mailbox)
+        except Exception as e:
+            if not isinstance(e, ProtocolError):  # the broker failed (Redis down): say so, not 1011
+                log.exception("follow: could not join room %s", self.room)
+                e = ProtocolError("unavailable", "rooms are not available right now; try again in a minute")
+            await self._send(Post("error", _text({"type": "error", "error": e.to_json(), "input": None})))
+            code = CLOSE_UNKNOWN_ROOM if e.type == "unknown_room" else CLOSE_TRY_AGAIN
+            await self._close(code, e.msg)
+            return None
+        receiver = asyncio.create_task(self._receive())
+        sender = asyncio.create_task(self._send_posts())
+        try:
+            await asyncio.wait({receiver, sender}, return_when=asyncio.FIRST_COMPLETED)
+            if sender.done():  # the client went away
+                return None
+            outcome = receiver.result()
+            if outcome != "detach":
+                sender.cancel()
+                if outcome is not None:
+                    await self._close(*outcome)
+                return None
+            # Detach: let the sender finish the post it is sending (a state message
+            # is never left without its image), then hand over.
+            self.mailbox.close()
+            await sender
+            return self._current_state()
+        finally:
+            for task in (receiver, sender):
+                task.cancel()
+            try:
+                await self.rooms.part(self.room, self.mailbox)
+            except Exception:  # the broker is down: its count expires with the room
+                log.exception("follow: could not leave room %s", self.room)
+
+    def _current_state(self):
+        """The newest state the room sent this follower (the initial scene if none)."""
+        post = self.mailbox.latest
+        if post is not None:
+            try:
+                return scene.state_from_dict(json.loads(post.text)["state"])
+            except (QuatError, KeyError, ValueError):  # a render error reply carries a state too
+                log.warning("follow: the room's last post has no usable state")
+        return scene.default_state()
+
+    # ------------------------------------------------------------- receiver
+
+    async def _receive(self):
+        """'detach', None (the client left) or (code, reason) to close with."""
+        limit = self.settings.ws_max_message_bytes
+        while True:
+            msg = await self.ws.receive()
+            if msg["type"] == "websocket.disconnect":
+                return None
+            text, data = msg.get("text"), msg.get("bytes")
+            size = len(data or b"") if text is None else len(text.encode())
+            if size > limit:
+                return (protocol.CLOSE_TOO_BIG, f"message of {size} bytes; the limit is {limit}")
+            ident = None
+            try:
+                if text is None:
+                    raise ProtocolError("bad_message", "send JSON text messages; binary messages are not accepted")
+                m = protocol.parse(text)
+                ident = m.id
+                if m.type == "detach":
+                    return "detach"
+                raise ProtocolError("following", f"this view follows room {self.room}: its {m.type!r} changes "
+                                    "nothing; take a copy (send {\"type\": \"detach\"}) to explore on your own")
+            except ProtocolError as e:
+                self.mailbox.offer(Post("error", _text({"type": "error", "error": e.to_json(), "input": ident})))
+
+    # ------------------------------------------------------------- sender
+
+    async def _send_posts(self) -> None:
+        while (posts := await self.mailbox.next()) is not None:
+            for post in posts:
+                if not await self._send(post):
+                    return
+
+    async def _send(self, post: Post) -> bool:
+        """Send one post (its text, then its image); False when the client is gone."""
+        try:
+            await self.ws.send_text(post.text)
+            if post.image is not None:
+                await self.ws.send_bytes(post.image)
+            return True
+        except Exception:
+            return False
+
+    async def _close(self, code: int, reason: str) -> None:
+        try:
+            await self.ws.close(code=code, reason=reason.encode()[:123].decode("utf-8", "ignore"))
+        except Exception:  # already gone
+            pass
+
+
+
+# ------------------------------------------------------------------ QR code
+
+#: Follow links whose QR code is kept (one per room and host name: a few per lecture).
+QR_CACHE_SIZE = 256
+_qr_cache: OrderedDict[str, str] = OrderedDict()
+#: One QR code is made at a time (about 5 ms of pure Python, off the event loop);
+#: a request while one is being made gets 503 with Retry-After.
+_qr_slot = threading.Semaphore(1)
+
+
+class QrBusy(Exception):
+    pass
+
+
+def _make_qr(link: str) -> str:
+    import io
+
+    import segno  # a run-time dependency only this uses
+
+    out = io.BytesIO()
+    segno.make(link, error="m").save(out, kind="svg", scale=4, border=4, xmldecl=False,
+                                     title=f"QuatLab: follow {link}")
+    return out.getvalue().decode()
+
+
+async def follow_qr_svg(rooms, room: str, link: str) -> str | None:
+    """The QR code (SVG) of ``link``, the follow link of ``room``; None for a room that does not exist."""
+    if not ROOM_PATTERN.fullmatch(room) or await rooms.broker.digest(room) is None:
+        return None
+    svg = _qr_cache.get(link)
+    if svg is None:
+        if not _qr_slot.acquire(blocking=False):
+            raise QrBusy()
+        try:
+            svg = await asyncio.to_thread(_make_qr, link)
+        finally:
+            _qr_slot.release()
+        _qr_cache[link] = svg
+        while len(_qr_cache) > QR_CACHE_SIZE:
+            _qr_cache.popitem(last=False)
+    _qr_cache.move_to_end(link)
+    return svg
