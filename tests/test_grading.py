@@ -277,3 +277,111 @@ def test_every_hint_fires_on_its_own_mistake(api, suite):
             fired += 1
         assert fired >= 3, (suite, message)  # a hint that never fires is dead code
     assert expected is not None
+
+
+# ---------------------------------------------------------------- grading itself, pinned directly
+# Each test below was missing once: a mutated grader (rotation mode reading only w, a tolerance
+# without rtol, a changed generator constant, an RBT whose t was not compared) passed the suite.
+
+def test_rotation_mode_fails_a_wrong_rotation_with_the_same_w(api):
+    # The conjugate has the same w (and so the same angle) but turns the other way round.
+    cs = cases(api, "multiply", seed=6, n=5)
+    answers = []
+    for c in cs:
+        e = reference(api, "multiply", c)
+        answers.append({"id": c["id"], "output": [e[0], -e[1], -e[2], -e[3]]})
+    g = grade(api, "multiply", answers, seed=6, n=5, compare="rotation")
+    assert g["score"] == 0
+    assert all(c["error"] > 1 and "wrong rotation" in c["message"] for c in g["cases"])
+    # and the same for an RBT's r
+    cs = cases(api, "rbt_multiply", seed=6, n=5)
+    answers = []
+    for c in cs:
+        e = reference(api, "rbt_multiply", c)
+        answers.append({"id": c["id"], "output": {"t": e["t"], "r": [e["r"][0]] + [-x for x in e["r"][1:]]}})
+    g = grade(api, "rbt_multiply", answers, seed=6, n=5, compare="rotation")
+    assert g["score"] == 0 and all("t is right, r is not" in c["message"] for c in g["cases"])
+
+
+def test_rbt_in_rotation_mode_with_the_right_r_and_a_wrong_t_fails(api):
+    cs = cases(api, "rbt_inverse", seed=12, n=5)
+    answers = []
+    for c in cs:
+        e = reference(api, "rbt_inverse", c)
+        answers.append({"id": c["id"], "output": {"t": [e["t"][0] + 0.01, e["t"][1], e["t"][2]],
+                                                  "r": [-x for x in e["r"]]}})  # r right (as -r), t off
+    g = grade(api, "rbt_inverse", answers, seed=12, n=5, compare="rotation")
+    assert g["score"] == 0
+    assert all(c["error"] < 1e-6 and "r is right, t is off by up to 0.01" in c["message"] for c in g["cases"])
+
+
+def test_rtol_scales_with_the_expected_value(api):
+    from server.api.compare import close
+    # Large values: 0.5 off 1e6 is within rtol=1e-6 (allowed 1e-6 + 1), not within rtol=1e-7 (0.1).
+    assert close([1e6, 2e6], [1e6 + 0.5, 2e6], atol=1e-6, rtol=1e-6) == (True, 0.5)
+    assert close([1e6, 2e6], [1e6 + 0.5, 2e6], atol=1e-6, rtol=1e-7) == (False, 0.5)
+    assert close([-1e6], [-1e6 - 0.5], atol=0, rtol=1e-6)[0]  # |expected|, not expected
+    # Through the API, relative error only (atol=0) on rbt_apply, whose outputs reach ~10:
+    # each number off by 0.5e-3 of itself passes rtol=1e-3 and fails the default 1e-6.
+    cs = cases(api, "rbt_apply", seed=3, n=6)
+    answers = [{"id": c["id"], "output": [x * (1 + 5e-4) for x in reference(api, "rbt_apply", c)]} for c in cs]
+    assert grade(api, "rbt_apply", answers, seed=3, n=6, atol=0, rtol=1e-3)["score"] == 6
+    assert grade(api, "rbt_apply", answers, seed=3, n=6)["score"] == 0
+    twice = [{"id": a["id"], "output": [x * (1 + 3e-3) for x in a["output"]]} for a in answers]
+    assert grade(api, "rbt_apply", twice, seed=3, n=6, atol=0, rtol=1e-3)["score"] == 0
+
+
+#: sha256 (first 32 hex digits) of the cases of each suite for three seeds: quatlab-gen-1 promises
+#: these forever. A change here means the generator changed: bump gen.GENERATOR instead.
+#: A new suite is pinned by adding its line (print them with the snippet in the test).
+CASE_DIGESTS = {
+    "apply": "ea39f14c79aaaaf302d9c1277c275a07",
+    "arcball": "3128b299a3c5337ac290af9af461dd82",
+    "cn": "1a9735ad24e0e9cdfc34d72413624b63",
+    "conjugate": "189a3880ef2004c84e12523b31066c07",
+    "do_m_to_o_wrt_a": "16bda7ab345aaa3e4b0dbc33077f5e81",
+    "from_axis_angle": "a5ed3aab5fb9f2215e25ed86230714c2",
+    "from_matrix": "4a66377d5c09589594c139643a7b6867",
+    "inverse": "edc560125842cbb2d4a588ea7b4ec7d5",
+    "lerp": "f39ed3bd9b47d5f20e741eaf09d28df2",
+    "make_rotation": "1a40a54ab58cd7f8f826ac404d32125c",
+    "mixed_frame": "0ecb85b442f2c4fcee1f917398f83375",
+    "motion": "abb84e439bc177d3da2990dc9f651b52",
+    "multiply": "55802afe3438ece3d3c3ae951c5515a4",
+    "normalize": "8dbe4404921747ffb85cce8e1cb80695",
+    "pow": "963a039652a50d95553f5a0e2bb6e703",
+    "rbt_apply": "3f566b70730ae2ee83531fbae2b3d9d4",
+    "rbt_interpolate": "298503029aefd003716579bd8fa02827",
+    "rbt_inverse": "cc679476f80eb576267ce1bc0d4e1c75",
+    "rbt_multiply": "2181b77d77ced522980ad2875f624e57",
+    "slerp": "939de2f548aae632fa6fbbf99b7f71ce",
+    "to_axis_angle": "8da39d63c149a972b410a43ae081338c",
+    "to_matrix": "1363e417fbbc60053d2d79c0f9fa900e",
+}
+
+
+def case_digest(suite: str) -> str:
+    import hashlib
+
+    from server.api.grade import cases as make
+    blob = json.dumps([make(SUITES[suite], seed, 12) for seed in (0, 1, 2 ** 62 + 5)], sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()[:32]
+
+
+@pytest.mark.parametrize("suite", sorted(SUITES))
+def test_the_cases_of_every_suite_are_pinned(suite):
+    assert gen.GENERATOR == "quatlab-gen-1"
+    assert suite in CASE_DIGESTS, f'pin the new suite: "{suite}": "{case_digest(suite)}",'
+    assert case_digest(suite) == CASE_DIGESTS[suite], f"the cases of {suite} changed: bump gen.GENERATOR"
+
+
+def test_an_integer_beyond_double_range_is_an_unreadable_answer(api):
+    c = cases(api, "cn", n=2)
+    good = {"id": c[1]["id"], "output": reference(api, "cn", c[1])}
+    for compare in ("exact", "rotation"):
+        text = ('{"n": 2, "compare": "%s", "answers": [{"id": "cn-0", "output": [1%s, 0, 0, 0]}, %s]}'
+                % (compare, "0" * 400, json.dumps(good)))
+        r = api.post(V1 + "/grade/cn", content=text, headers={"content-type": "application/json"})
+        assert r.status_code == 200, r.text
+        bad = r.json()["cases"][0]
+        assert r.json()["score"] == 1 and bad["passed"] is False and "too large for a double" in bad["message"]

@@ -27,6 +27,14 @@ def _is_num(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _fits_double(n: int) -> bool:
+    try:
+        float(n)
+    except OverflowError:  # beyond ~1.8e308: JSON allows it, a double cannot hold it
+        return False
+    return True
+
+
 def shape_problem(expected, got, where: str = "output"):
     """A message if ``got`` is not shaped like ``expected`` (finite numbers where it has numbers)."""
     if expected is None:
@@ -34,6 +42,8 @@ def shape_problem(expected, got, where: str = "output"):
     if _is_num(expected):
         if not _is_num(got):
             return f"{where} should be a number, got {type(got).__name__ if got is not None else 'null'}"
+        if isinstance(got, int) and not _fits_double(got):
+            return f"{where} is an integer too large for a double; every answer must be a finite number"
         if not math.isfinite(got):
             return f"{where} is NaN or infinite; every answer must be a finite number"
         return None
