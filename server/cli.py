@@ -143,6 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
     grade.add_argument("--format", choices=["json", "gradescope", "prairielearn"], default="json")
     client(grade)
     grade.set_defaults(func=_grade)
+    from .autograde import add_parser as add_autograde
+    add_autograde(sub)
     return parser
 
 
