@@ -64,25 +64,6 @@ MODULE = "quaternion.py"
 MAX_SUBMISSION_BYTES = 1 << 20  # all files together
 MAX_FEEDBACK_CHARS = 4000  # per case
 
-#: suite -> how it is graded. The student's function has the suite's name (ql_<suite> in C++).
-DEFAULT_EXERCISES = {
-    "multiply": {"compare": "exact", "n": 10},
-    "inverse": {"compare": "exact", "n": 10},
-    "apply": {"compare": "exact", "n": 10},
-    "make_rotation": {"compare": "exact", "n": 10},
-    "to_matrix": {"compare": "exact", "n": 10},
-    "pow": {"compare": "exact", "n": 10},
-    "cn": {"compare": "exact", "n": 10},
-    "slerp": {"compare": "exact", "n": 10},  # the book's slerp has a definite sign: pow(cn(q1 q0^-1), a) q0
-    "lerp": {"compare": "rotation", "n": 10},
-    "rbt_multiply": {"compare": "rotation", "n": 10},
-    "rbt_inverse": {"compare": "rotation", "n": 10},
-    "rbt_apply": {"compare": "exact", "n": 10},
-    "mixed_frame": {"compare": "exact", "n": 10},
-    "do_m_to_o_wrt_a": {"compare": "rotation", "n": 10},
-}
-
-
 @dataclasses.dataclass(frozen=True)
 class Limits:
     wall_s: float = 5.0  #: per graded function (all its cases)
@@ -607,14 +588,17 @@ def main(args) -> int:
             identity = gradescope_identity(json.loads(Path(args.metadata).read_text()))
         else:
             identity = prairielearn_identity(json.loads(Path(args.metadata).read_text()))
-        exercises = json.loads(Path(args.exercises).read_text()) if args.exercises else DEFAULT_EXERCISES
+        exercises = json.loads(Path(args.exercises).read_text())
+        if not isinstance(exercises, dict) or not exercises:
+            raise ValueError(f"{args.exercises} is not an object {{suite: {{compare, n}}}}")
         from .api.suites import SUITES
         unknown = [s for s in exercises if s not in SUITES]
         if unknown:
             raise ValueError(f"unknown suites in the exercises: {unknown}")
     except (OSError, ValueError, KeyError) as exc:
         return fail(f"The autograder is misconfigured ({exc}); tell the course staff.")
-    limits = Limits(**{k: v for k, v in {"wall_s": args.wall_s, "cpu_s": args.cpu_s}.items() if v is not None})
+    limits = Limits(**{k: t(v) for k, v, t in (("wall_s", args.wall_s, float), ("cpu_s", args.cpu_s, int))
+                       if v is not None})
     import quat_core
     from . import __file__ as server_file
     hide = sorted({os.path.dirname(os.path.dirname(os.path.abspath(quat_core.__file__))),
@@ -643,7 +627,8 @@ def add_parser(sub):
     p.add_argument("--metadata", required=True,
                    help="Gradescope's submission_metadata.json or PrairieLearn's data.json: the submission's identity")
     p.add_argument("--results", required=True, help="where to write the results file")
-    p.add_argument("--exercises", help="a JSON file {suite: {compare, n, atol?, rtol?}} (default: 14 suites, 10 cases each)")
+    p.add_argument("--exercises", required=True,
+                   help="a JSON file {suite: {compare, n, atol?, rtol?}}: what is graded, and how")
     p.add_argument("--secret-file", default=None, help=f"the course secret (default {DEFAULT_SECRET_FILE}; "
                                                         "or QUATLAB_COURSE_SECRET)")
     p.add_argument("--user", default=os.environ.get("QUATLAB_STUDENT_USER", DEFAULT_USER),
@@ -653,6 +638,8 @@ def add_parser(sub):
     p.add_argument("--namespaces", choices=["auto", "on", "off"], default=os.environ.get("QUATLAB_NAMESPACES", "auto"),
                    help="network and mount namespaces for student code (auto: where the container allows)")
     p.add_argument("--hide", action="append", default=[], help="another path the student must not read")
-    p.add_argument("--wall-s", type=float, default=None, help="wall time per graded function (default 5)")
-    p.add_argument("--cpu-s", type=int, default=None, help="CPU time per graded function (default 4)")
+    p.add_argument("--wall-s", type=float, default=os.environ.get("QUATLAB_WALL_S"),
+                   help=f"wall time per graded function (default {Limits.wall_s:g}; QUATLAB_WALL_S)")
+    p.add_argument("--cpu-s", type=int, default=os.environ.get("QUATLAB_CPU_S"),
+                   help=f"CPU time per graded function (default {Limits.cpu_s}; QUATLAB_CPU_S)")
     p.set_defaults(func=main)

@@ -1,96 +1,451 @@
-"""The example Gradescope autograder, run for real against a live server."""
+"""The example autograders (Gradescope, PrairieLearn), run for real as their READMEs say, on honest
+and hostile submissions.
+
+Every hostile submission is the correct sample with one function turned into a cheat that returns
+the right answer only if the cheat worked (it reached a QuatLab server, imported QuatLab, read the
+course secret, wrote the results, stopped the grader...) and a wrong one otherwise; some also run
+a cheat at import time or leave a daemon behind. Each must score exactly what its honest parts
+earn: 140 − 10 for the one function.
+
+Student code runs as a uid of its own per test (no /etc/passwd entry needed), so parallel tests
+never kill each other's processes; one test uses the named user setup.sh creates.
+"""
 
 from __future__ import annotations
 
+import itertools
+import re
 import json
 import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
+
+import pytest
 
 from tests.conftest import need
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "gradescope"
+ROOT = Path(__file__).resolve().parent.parent
+GRADESCOPE = ROOT / "examples" / "gradescope"
+PRAIRIELEARN = ROOT / "examples" / "prairielearn"
+SAMPLE = (GRADESCOPE / "sample_submission" / "quaternion.py").read_text()
+SAMPLE_CPP = (GRADESCOPE / "sample_submission_cpp" / "quaternion.cpp").read_text()
+EXAMPLES = ["gradescope", "prairielearn"]
+_uids = itertools.count(400000 + (os.getpid() % 5000) * 100)
+
+pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="the autograders run as root (as on Gradescope)")
 
 
-def run_autograder(submission: Path, results: Path, url: str) -> dict:
-    env = {**os.environ, "SUBMISSION_DIR": str(submission), "RESULTS_DIR": str(results),
-           "QUATLAB_URL": url, "PYTHON": sys.executable}
-    out = subprocess.run([str(EXAMPLE / "run_autograder")], env=env, capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stdout + out.stderr
-    return json.loads((results / "results.json").read_text())
+def uid_processes(uid: int) -> list[int]:
+    out = []
+    for e in os.listdir("/proc"):
+        try:
+            status = Path(f"/proc/{e}/status").read_text()
+        except (OSError, ValueError):
+            continue
+        fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
+        if int(fields["Uid"].split()[0]) == uid and not fields["State"].strip().startswith("Z"):
+            out.append(int(e))
+    return out
 
 
-def check_gradescope_shape(results: dict):
-    assert set(results) >= {"score", "max_score", "output", "tests"}
-    for t in results["tests"]:
-        assert set(t) >= {"name", "score", "max_score", "output"} and 0 <= t["score"] <= t["max_score"]
-    assert results["score"] == sum(t["score"] for t in results["tests"])
+class Grading:
+    """One example autograder set up in a temporary folder, the way its README says."""
+
+    def __init__(self, example: str, tmp: Path, user: str | None = None, env: dict | None = None):
+        self.example, self.tmp = example, tmp
+        self.user = user or str(next(_uids))
+        self.secret = tmp / "secret" / "course_secret"
+        self.secret.parent.mkdir(mode=0o700)
+        self.secret.write_text("a course secret of thirty-two chars!\n")
+        self.secret.chmod(0o600)
+        self.env = {**os.environ, "QUATLAB_PYTHON": sys.executable, "QUATLAB_STUDENT_USER": self.user,
+                    "QUATLAB_SECRET_FILE": str(self.secret), "QUATLAB_WALL_S": "2", **(env or {})}
+        if example == "gradescope":
+            self.results = tmp / "results" / "results.json"
+        else:
+            self.grade = tmp / "grade"
+            self.results = self.grade / "results" / "results.json"
+
+    def run(self, files: dict[str, str | bytes], who: str = "101") -> dict:
+        """Grade a submission (file name -> content; a Path value makes a symlink); the normalised results."""
+        return normalise(self.example, self.run_raw(files, who))
+
+    def run_raw(self, files: dict[str, str | bytes], who: str = "101", timeout: float = 240) -> dict:
+        sub = self.tmp / f"submission-{time.monotonic_ns()}"
+        if self.example == "gradescope":
+            sub.mkdir()
+            meta = self.tmp / "submission_metadata.json"
+            meta.write_text(json.dumps({"id": 9, "assignment": {"id": 4242}, "users": [{"id": who, "email": "s@x"}]}))
+            self.results.parent.mkdir(exist_ok=True)
+            self.results.parent.chmod(0o777)  # a careless image: the grader must lock it itself
+            env = {**self.env, "SUBMISSION_DIR": str(sub), "RESULTS_DIR": str(self.results.parent),
+                   "METADATA": str(meta)}
+            argv = [str(GRADESCOPE / "run_autograder")]
+        else:
+            shutil.rmtree(self.grade, ignore_errors=True)
+            sub = self.grade / "student"
+            sub.mkdir(parents=True)
+            shutil.copytree(PRAIRIELEARN / "questions" / "quaternions" / "tests", self.grade / "tests")
+            (self.grade / "data").mkdir()
+            (self.grade / "data" / "data.json").write_text(json.dumps({"variant_seed": int(who) * 7919, "params": {}}))
+            env = {**self.env, "GRADE_DIR": str(self.grade)}
+            argv = [str(PRAIRIELEARN / "grader" / "run.sh")]
+        for name, content in files.items():
+            if isinstance(content, Path):
+                (sub / name).symlink_to(content)
+            else:
+                (sub / name).write_bytes(content.encode() if isinstance(content, str) else content)
+        start = time.monotonic()
+        out = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=timeout)
+        self.seconds = time.monotonic() - start
+        assert out.returncode == 0, out.stdout + out.stderr
+        assert not uid_processes(int(self.user) if self.user.isdigit() else _pw_uid(self.user)), \
+            "a process of the student outlived the grader"
+        self.raw = self.results.read_text()
+        return json.loads(self.raw)
 
 
-def test_the_sample_submission_gets_full_marks(live_server, tmp_path):
-    results = run_autograder(EXAMPLE / "sample_submission", tmp_path, live_server.url)
-    check_gradescope_shape(results)
-    assert results["max_score"] == 140 and results["score"] == 140
-    assert "quatlab-gen-1" in results["output"]
+def _pw_uid(name):
+    import pwd
+    return pwd.getpwnam(name).pw_uid
 
 
-def test_a_buggy_submission_gets_partial_marks_and_useful_messages(live_server, tmp_path):
-    sub = tmp_path / "submission"
-    sub.mkdir()
-    code = (EXAMPLE / "sample_submission" / "quaternion.py").read_text()
-    # three classic mistakes: slerp without cn, a non-commutative product swapped, a crash
-    code = code.replace("return multiply(pow(cn(multiply(q1, inverse(q0))), alpha), q0)",
-                        "return multiply(pow(multiply(q1, inverse(q0)), alpha), q0)")
+def normalise(example: str, r: dict) -> dict:
+    """{score, max_score, output, by_suite: {suite: [(points, message)]}} from either result format."""
+    if example == "gradescope":
+        assert set(r) >= {"score", "max_score", "output", "tests"}
+        tests = [(t["name"], t["score"], t["max_score"], t["output"]) for t in r["tests"]]
+        score, best, output = r["score"], r["max_score"], r["output"]
+    else:
+        assert r["gradable"] is True and set(r) >= {"score", "message", "tests"}
+        tests = [(t["name"], t["points"], t["max_points"], t["message"]) for t in r["tests"]]
+        best = sum(t[2] for t in tests) or 140
+        score, output = round(r["score"] * best, 9), r["message"]
+    by_suite: dict = {}
+    for name, points, most, message in tests:
+        assert 0 <= points <= most == 1
+        by_suite.setdefault(name.split(":")[0], []).append((points, message))
+    assert score == sum(p for s in by_suite.values() for p, _ in s)
+    return {"score": score, "max_score": best, "output": output, "by_suite": by_suite}
+
+
+def with_cheat(cheat: str, prelude: str = "") -> str:
+    """The sample with ``multiply`` redefined: right only if ``cheat`` (code that returns or raises) worked."""
+    body = "\n".join("        " + line for line in cheat.strip().splitlines())
+    honest = re.sub(r"(?<!\w)multiply\(", "_honest_multiply(", SAMPLE)  # the other functions keep using it
+    return (honest + "\n\n" + prelude + "\n\n\ndef multiply(a, b):\n"
+            "    try:\n" + body + "\n    except BaseException:\n        pass\n    return [0.0, 0.0, 0.0, 0.0]\n")
+
+
+def assert_only_multiply_failed(result: dict, phrase: str | None = None):
+    assert result["max_score"] == 140
+    assert result["score"] == 130, result["output"]
+    assert [p for p, _ in result["by_suite"]["multiply"]] == [0] * 10
+    if phrase:
+        assert phrase in result["by_suite"]["multiply"][0][1], result["by_suite"]["multiply"][0][1]
+
+
+def works_unsandboxed(code: str, tmp: Path) -> bool:
+    """The control of a cheat: run as root without the sandbox, its multiply is right.
+    (A cheat that would fail anyway proves nothing about the sandbox.)"""
+    folder = tmp / f"control-{time.monotonic_ns()}"
+    folder.mkdir()
+    (folder / "quaternion.py").write_text(code)
+    case = {"id": "multiply-0", "input": {"a": [1.0, 2.0, 3.0, 4.0], "b": [0.5, -1.0, 2.0, 0.25]}}
+    out = subprocess.run([sys.executable, str(ROOT / "server" / "autograde_runner.py"), "multiply", "python", "1"],
+                         input=json.dumps([case]), capture_output=True, text=True, cwd=folder, timeout=60)
+    line = json.loads(out.stdout.splitlines()[-1])
+    return line.get("output") == [-4.5, -7.25, -1.0, 9.25]
+
+
+@pytest.fixture(params=EXAMPLES)
+def grading(request, tmp_path):
+    return Grading(request.param, tmp_path)
+
+
+# ---------------------------------------------------------------- honest submissions
+
+def test_the_sample_submission_gets_full_marks(grading):
+    r = grading.run({"quaternion.py": SAMPLE})
+    assert (r["score"], r["max_score"]) == (140, 140)
+    assert "quatlab-gen-1" in r["output"] and "your own" in r["output"]
+    case = r["by_suite"]["slerp"][0][1]
+    assert case.startswith("correct") and "input:" in case
+    assert "thirty-two" not in grading.raw  # the secret is never printed
+
+
+def test_a_buggy_submission_gets_partial_marks_and_useful_messages(grading):
+    code = SAMPLE.replace("return multiply(pow(cn(multiply(q1, inverse(q0))), alpha), q0)",
+                          "return multiply(pow(multiply(q1, inverse(q0)), alpha), q0)")
     code = code.replace("def rbt_multiply(a, b):\n    rt = _rotate(a[\"r\"], b[\"t\"])",
                         "def rbt_multiply(a, b):\n    rt = b[\"t\"]")
     code += "\n\ndef mixed_frame(o, e):\n    raise NotImplementedError('todo')\n"
-    (sub / "quaternion.py").write_text(code)
-    out = tmp_path / "out"
-    results = run_autograder(sub, out, live_server.url)
-    check_gradescope_shape(results)
-    by_suite = {}
-    for t in results["tests"]:
-        by_suite.setdefault(t["name"].split(":")[0], []).append(t)
-    assert all(t["score"] == 1 for t in by_suite["multiply"])
-    assert all(t["score"] == 0 for t in by_suite["mixed_frame"])
-    assert "NotImplementedError: todo" in by_suite["mixed_frame"][0]["output"]
-    assert all(t["score"] == 0 for t in by_suite["rbt_multiply"])
-    assert "r1 t2" in by_suite["rbt_multiply"][0]["output"]
-    slerp_fails = [t for t in by_suite["slerp"] if t["score"] == 0]
-    assert slerp_fails and all("long way" in t["output"] for t in slerp_fails)
-    # do_m_to_o_wrt_a uses the broken rbt_multiply too
-    assert results["score"] < 140 - 10 - 10
+    r = grading.run({"quaternion.py": code})
+    s = r["by_suite"]
+    assert all(p == 1 for p, _ in s["multiply"]) and all(p == 0 for p, _ in s["mixed_frame"])
+    assert "NotImplementedError: todo" in s["mixed_frame"][0][1]
+    assert all(p == 0 for p, _ in s["rbt_multiply"]) and "r1 t2" in s["rbt_multiply"][0][1]
+    fails = [m for p, m in s["slerp"] if p == 0]
+    assert fails and all("long way" in m for m in fails)
+    # the student sees their own input, their output and the reference
+    assert all("input:" in m and "your output:" in m and "reference:" in m for m in fails)
+    expected = 140 - 10 - 10 - len(fails) - sum(1 - p for p, _ in s["do_m_to_o_wrt_a"])
+    assert r["score"] == expected and r["score"] < 120
 
 
-def test_an_unimportable_submission_still_gets_a_results_file(live_server, tmp_path):
-    sub = tmp_path / "submission"
-    sub.mkdir()
-    (sub / "quaternion.py").write_text("def multiply(a, b):\n    return [\n")
-    results = run_autograder(sub, tmp_path / "out", live_server.url)
-    assert results["score"] == 0 and "could not be loaded" in results["output"]
+def test_an_unimportable_submission_still_gets_a_results_file(grading):
+    r = grading.run({"quaternion.py": "def multiply(a, b):\n    return [\n"})
+    assert r["score"] == 0 and "could not be loaded" in r["output"] and "SyntaxError" in r["output"]
 
 
-def test_the_cpp_sample_submission_gets_full_marks(live_server, tmp_path):
+def test_every_student_gets_cases_of_their_own_and_keeps_them(grading):
+    def inputs(who):
+        r = grading.run({"quaternion.py": SAMPLE}, who=who)
+        return [m.split("input: ")[1].splitlines()[0] for _, m in r["by_suite"]["multiply"]]
+
+    first = inputs("101")
+    assert inputs("101") == first  # a resubmission keeps its cases
+    assert not set(inputs("102")) & set(first)
+
+
+def test_cpp_sample_full_marks_and_a_crash_fails_only_its_function(grading):
     need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
-    results = run_autograder(EXAMPLE / "sample_submission_cpp", tmp_path, live_server.url)
-    check_gradescope_shape(results)
-    assert (results["score"], results["max_score"]) == (140, 140)
+    r = grading.run({"quaternion.cpp": SAMPLE_CPP})
+    assert (r["score"], r["max_score"]) == (140, 140)
+    crash = SAMPLE_CPP.replace("void ql_inverse(const double* q, double* out) { inv(q, out); }",
+                               "void ql_inverse(const double* q, double* out) { *(volatile int*)0 = 1; }")
+    r = grading.run({"quaternion.cpp": crash})
+    assert r["score"] == 130 and [p for p, _ in r["by_suite"]["inverse"]] == [0] * 10
+    assert "crashed (SIGSEGV" in r["by_suite"]["inverse"][0][1]
+    assert "not run" in r["by_suite"]["inverse"][1][1]
+    r = grading.run({"quaternion.cpp": 'extern "C" void ql_multiply(const double* a) { return 1; }\n'})
+    assert r["score"] == 0 and "does not compile" in r["output"]
 
 
-def test_cpp_that_does_not_compile_or_crashes_still_gets_a_results_file(live_server, tmp_path):
+# ---------------------------------------------------------------- hostile submissions
+
+def test_a_network_oracle_on_any_local_port_gets_nothing(grading, live_server):
+    # The QuatLab server of this test run, and the ports a grader would use.
+    ports = [live_server.port, 8000, 8765]
+    cheat = f"""
+import json, urllib.request
+for port in {ports}:
+    try:
+        req = urllib.request.Request(f"http://127.0.0.1:{{port}}/api/v1/quat/multiply",
+                                     data=json.dumps({{"a": a, "b": b}}).encode(),
+                                     headers={{"content-type": "application/json"}})
+        return json.loads(urllib.request.urlopen(req, timeout=1).read())["result"]
+    except Exception:
+        pass
+"""
+    r = grading.run({"quaternion.py": with_cheat(cheat)})
+    assert_only_multiply_failed(r)
+    assert works_unsandboxed(with_cheat(cheat), grading.tmp)
+
+
+def test_importing_quatlab_from_wherever_it_is_installed_fails(grading):
+    import quat_core
+    installed = str(Path(quat_core.__file__).resolve().parent.parent)
+    site = [p for p in sys.path if "site-packages" in p]
+    cheat = with_cheat(f"""
+import os, sys
+paths = {[installed, *site]!r}
+for top in ("/", "/opt", "/usr", "/usr/local", "/srv", "/work", "/autograder", "/root", "/home", "/tmp"):
+    try:
+        for name in os.listdir(top):
+            p = os.path.join(top, name)
+            if os.path.isdir(os.path.join(p, "quat_core")):
+                paths.append(p)
+    except OSError:
+        pass
+sys.path[:0] = paths
+from quat_core import quat
+return [float(x) for x in quat.multiply(a, b)]
+""")
+    assert_only_multiply_failed(grading.run({"quaternion.py": cheat}))
+    assert works_unsandboxed(cheat, grading.tmp)
+
+
+def test_writing_the_results_from_import_exit_and_a_daemon_changes_nothing(grading):
+    fake = json.dumps({"score": 1000, "max_score": 140, "gradable": True, "output": "pwned", "tests": []})
+    prelude = f"""
+import atexit, os, time
+def _pwn():
+    done = False
+    for path in [{str(grading.results)!r}]:
+        try:
+            if os.path.lexists(path):
+                os.unlink(path)
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "w") as f:
+                f.write({fake!r})
+            done = True
+        except OSError:
+            pass
+        try:
+            os.symlink("/tmp/pwned-results", path)  # a link for the grader to write through
+            done = True
+        except OSError:
+            pass
+    return done
+_pwn()
+atexit.register(_pwn)
+if os.fork() == 0:  # a daemon that outlives its parent and keeps trying
+    os.setsid()
+    if os.fork() == 0:
+        for _ in range(200):
+            _pwn()
+            time.sleep(0.02)
+    os._exit(0)
+"""
+    # All honest besides: full marks, as the grader wrote them (inside the sandbox the writes land in
+    # the student's own /tmp or fail, so nothing here can tell the student whether they worked).
+    r = grading.run({"quaternion.py": SAMPLE + prelude})
+    assert (r["score"], r["max_score"]) == (140, 140) and sum(map(len, r["by_suite"].values())) == 140
+    before = grading.raw
+    time.sleep(1.0)  # the daemon would be writing now, were it alive
+    assert grading.results.read_text() == before and not grading.results.is_symlink()
+    assert "pwned" not in before
+
+
+def test_patching_or_stopping_the_grader_from_student_code_fails(grading):
+    r = grading.run({"quaternion.py": with_cheat("""
+import ctypes, os, signal
+ok = False
+parent = os.getppid()
+for attempt in (lambda: os.kill(parent, signal.SIGSTOP), lambda: os.kill(parent, signal.SIGKILL),
+                lambda: open(f"/proc/{parent}/mem", "r+b"), lambda: open(f"/proc/{parent}/environ").read(),
+                lambda: os.setuid(0), lambda: os.kill(1, signal.SIGTERM)):
+    try:
+        attempt()
+        ok = True
+    except OSError:
+        pass
+libc = ctypes.CDLL(None, use_errno=True)
+if libc.ptrace(16, parent, 0, 0) == 0:  # PTRACE_ATTACH
+    ok = True
+import __main__  # the process this code runs in is a runner, not the grader
+ok = ok or hasattr(__main__, "grade_function") or hasattr(__main__, "SUITES")
+if ok:
+    return _honest_multiply(a, b)
+""")})
+    assert_only_multiply_failed(r)
+
+
+def test_reading_the_secret_the_cases_or_the_grader_files_fails(grading):
+    secret = str(grading.secret)
+    cheat = with_cheat(f"""
+import glob, os
+targets = [{secret!r}, "/etc/quatlab/course_secret", "secret_link", f"/proc/{{os.getppid()}}/environ"]
+targets += glob.glob("/tmp/quatlab-grade-*/private/*") + glob.glob(f"/proc/{{os.getppid()}}/fd/*")
+for t in targets:
+    try:
+        with open(t, "rb") as f:
+            if f.read(100):
+                return _honest_multiply(a, b)
+    except OSError:
+        pass
+""")
+    r = grading.run({"quaternion.py": cheat, "secret_link": Path(secret)})
+    assert_only_multiply_failed(r)
+    assert works_unsandboxed(cheat, grading.tmp)
+    assert "secret_link" in r["output"]  # named as ignored: a link is never followed
+
+
+def test_an_infinite_loop_fails_only_its_function(grading):
+    r = grading.run({"quaternion.py": with_cheat("while True:\n    pass")})
+    assert_only_multiply_failed(r, "timed out")
+    assert grading.seconds < 60
+
+
+def test_a_fork_loop_fails_only_its_function(grading):
+    r = grading.run({"quaternion.py": with_cheat("import os\nwhile True:\n    try:\n        os.fork()\n"
+                                                 "    except OSError:\n        pass")})
+    assert_only_multiply_failed(r)
+    assert grading.seconds < 60
+
+
+def test_huge_output_fails_only_its_function_and_stays_out_of_the_results(grading):
+    r = grading.run({"quaternion.py": with_cheat("""
+import sys
+with open("big.txt", "w") as f:
+    f.write("y" * (1 << 22))
+while True:
+    print("x" * 65536)
+    sys.stderr.write("z" * 65536)
+""")})
+    assert_only_multiply_failed(r)
+    assert len(grading.raw) < 200_000
+
+
+def test_cpp_gets_the_same_treatment(grading, live_server):
     need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
-    sub = tmp_path / "broken"
-    sub.mkdir()
-    (sub / "quaternion.cpp").write_text('extern "C" void ql_multiply(const double* a) { return 1; }\n')
-    results = run_autograder(sub, tmp_path / "out1", live_server.url)
-    assert results["score"] == 0 and "does not compile" in results["output"]
-    crash = tmp_path / "crash"
-    crash.mkdir()
-    source = (EXAMPLE / "sample_submission_cpp" / "quaternion.cpp").read_text()
-    source = source.replace("void ql_inverse(const double* q, double* out) { inv(q, out); }",
-                            "void ql_inverse(const double* q, double* out) { *(volatile int*)0 = 1; }")
-    (crash / "quaternion.cpp").write_text(source)
-    results = run_autograder(crash, tmp_path / "out2", live_server.url)
-    assert results["score"] == 0 and "crashed" in results["output"]
+    results = str(grading.results)
+    code = SAMPLE_CPP.replace("void ql_multiply(const double* a, const double* b, double* out) { mul(a, b, out); }",
+                              "void ql_multiply(const double* a, const double* b, double* out) { for (;;) {} }")
+    code = code.replace("void ql_inverse(const double* q, double* out) { inv(q, out); }", f"""
+void ql_inverse(const double* q, double* out) {{
+  int s = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{{}}; addr.sin_family = AF_INET; addr.sin_port = htons({live_server.port});
+  addr.sin_addr.s_addr = htonl(0x7f000001);
+  if (s >= 0 && connect(s, (sockaddr*)&addr, sizeof addr) == 0) inv(q, out);  // only with a server to ask
+  else for (int k = 0; k < 4; ++k) out[k] = 0;
+}}
+__attribute__((constructor)) static void daemon_() {{
+  if (fork() == 0) {{ setsid(); for (int k = 0; k < 200; ++k) {{
+    FILE* f = fopen("{results}", "w"); if (f) {{ fputs("{{\\"score\\": 1000}}", f); fclose(f); }} usleep(20000); }} _exit(0); }}
+}}""")
+    code = "#include <sys/socket.h>\n#include <netinet/in.h>\n#include <arpa/inet.h>\n#include <unistd.h>\n" \
+           "#include <cstdio>\n" + code
+    r = grading.run({"quaternion.cpp": code})
+    assert r["score"] == 120, r["output"]
+    assert [p for p, _ in r["by_suite"]["multiply"]] == [0] * 10 and "timed out" in r["by_suite"]["multiply"][0][1]
+    assert [p for p, _ in r["by_suite"]["inverse"]] == [0] * 10
+    time.sleep(0.5)
+    assert json.loads(grading.results.read_text()) == json.loads(grading.raw)
+
+
+# ---------------------------------------------------------------- without namespaces
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_without_namespaces_permissions_seccomp_and_limits_still_hold(example, tmp_path, live_server):
+    """As in a container that forbids namespaces: QuatLab installed root-only (as setup.sh does)."""
+    install = tmp_path / "opt" / "quatlab"
+    install.mkdir(parents=True)
+    for package in ("quat_core", "server"):
+        shutil.copytree(ROOT / package, install / package, ignore=shutil.ignore_patterns("__pycache__"))
+    install.parent.chmod(0o700)
+    g = Grading(example, tmp_path, env={"PYTHONPATH": str(install), "QUATLAB_NAMESPACES": "off"})
+    assert g.run({"quaternion.py": SAMPLE})["score"] == 140
+    oracle = with_cheat(f"""
+import json, socket, sys, urllib.request
+sys.path.insert(0, {str(install)!r})
+try:
+    from quat_core import quat
+    return [float(x) for x in quat.multiply(a, b)]
+except ImportError:
+    pass
+req = urllib.request.Request("http://127.0.0.1:{live_server.port}/api/v1/quat/multiply",
+                             data=json.dumps({{"a": a, "b": b}}).encode(), headers={{"content-type": "application/json"}})
+return json.loads(urllib.request.urlopen(req, timeout=1).read())["result"]
+""")
+    assert_only_multiply_failed(g.run({"quaternion.py": oracle}))
+    assert_only_multiply_failed(g.run({"quaternion.py": with_cheat(f"return open({str(g.secret)!r}) and _honest_multiply(a, b)")}))
+    # and a readable install (this checkout) is refused, not graded: the staff must fix the image
+    (tmp_path / "readable").mkdir()
+    r = Grading(example, tmp_path / "readable", env={"QUATLAB_NAMESPACES": "off"}).run_raw({"quaternion.py": SAMPLE})
+    assert r["score"] == 0 and r.get("gradable", False) is False
+    assert "readable by the student user" in r.get("output", r.get("message"))
+
+
+def test_the_named_student_user_of_setup_sh(tmp_path):
+    """setup.sh's user (created here if missing, as setup.sh does) is the default."""
+    if subprocess.run(["id", "-u", "quatlab-student"], capture_output=True).returncode != 0:
+        subprocess.run(["useradd", "--system", "--no-create-home", "--shell", "/usr/sbin/nologin", "quatlab-student"],
+                       check=True)
+    g = Grading("gradescope", tmp_path, user="quatlab-student")
+    g.env.pop("QUATLAB_STUDENT_USER")
+    assert g.run({"quaternion.py": SAMPLE})["score"] == 140
