@@ -7,6 +7,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 
 from . import __version__, api_docs, errors, middleware, security, static
+from .api import grade as grader_gate
 from .api import router as api_router
 from .render.routes import router as render_router
 from .render.service import RenderService
@@ -41,6 +42,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     errors.install(app)
     middleware.install(app, settings)
+    grader_gate.install(app, settings)  # a hosted grader: only the token holder gets answers
     security.install(app, settings)  # outermost: headers on every answer, WebSocket guard
     app.include_router(api_router, prefix="/api/v1")
     app.include_router(render_router, prefix="/api/v1")

@@ -57,6 +57,9 @@ class Settings:
     cors_origins: str = field(default="", metadata={"help": "comma-separated CORS origins for the API ('*' for any; empty: off)"})
     #: Who may show the pages in a frame (CSP frame-ancestors), e.g. "'self' https://lms.example.edu".
     frame_ancestors: str = field(default="'self'", metadata={"help": "CSP frame-ancestors: who may embed the pages in a frame"})
+    #: A hosted grader (docs/grading.md): with a token, the API answers only its holder
+    #: (Authorization: Bearer ...) besides GET /version, /grade/suites and cases.
+    grader_token: str = field(default="", metadata={"help": "hosted grader: reference answers and grading need this bearer token (prefer the variable: flags show in ps)"})
     #: Seconds in-flight requests get to finish on shutdown (Ctrl-C, SIGTERM).
     shutdown_timeout_s: float = field(default=10.0, metadata={"help": "seconds in-flight requests get to finish on shutdown"})
 

@@ -385,3 +385,32 @@ def test_an_integer_beyond_double_range_is_an_unreadable_answer(api):
         assert r.status_code == 200, r.text
         bad = r.json()["cases"][0]
         assert r.json()["score"] == 1 and bad["passed"] is False and "too large for a double" in bad["message"]
+
+
+# ---------------------------------------------------------------- a hosted grader
+
+def test_a_hosted_grader_answers_only_its_token_holder():
+    token = "t0ken-of-the-course"
+    with TestClient(create_app(Settings(grader_token=token))) as c:
+        body = {"seed": 1, "n": 2, "answers": [], "atol": 1e300}
+        for method, path, kw in [("post", "/grade/slerp", {"json": body}),
+                                 ("post", "/quat/multiply", {"json": {"a": [1, 0, 0, 0], "b": [1, 0, 0, 0]}}),
+                                 ("post", "/quat/multiply", {"content": b'{"a": [1,0,0,0], "b": [1,0,0,0]}'}),
+                                 ("post", "/batch", {"json": {"ops": []}})]:
+            for headers in ({}, {"authorization": "Bearer wrong"}, {"authorization": token}):
+                r = getattr(c, method)(V1 + path, headers=headers, **kw)
+                assert r.status_code == 401 and "grader token" in r.json()["detail"], (path, headers, r.text)
+                assert r.headers["www-authenticate"] == "Bearer"
+        auth = {"authorization": f"Bearer {token}"}
+        assert c.post(V1 + "/quat/multiply", headers=auth,
+                      json={"a": [1, 0, 0, 0], "b": [1, 0, 0, 0]}).json()["result"] == [1, 0, 0, 0]
+        g = c.post(V1 + "/grade/cn", headers=auth, json={"n": 1, "answers": [], "atol": 0.5}).json()
+        assert g["atol"] == 0.5 and g["max_score"] == 1  # the holder sets the tolerances
+        # what answers nothing stays open: the version, the suites, the cases (inputs only)
+        for path in ("/version", "/grade/suites", "/grade/slerp/cases?seed=3&n=2"):
+            assert c.get(V1 + path).status_code == 200
+        with pytest.raises(Exception):
+            with c.websocket_connect(V1 + "/view"):
+                pass
+    with TestClient(create_app(Settings())) as c:  # the default server stays open
+        assert c.post(V1 + "/grade/cn", json={"n": 1, "answers": []}).status_code == 200

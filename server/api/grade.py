@@ -11,6 +11,9 @@ systems' result files.
 from __future__ import annotations
 
 import functools
+import hmac
+import json
+import re
 from typing import Any, Literal, Optional
 
 from fastapi import APIRouter, HTTPException, Query
@@ -237,3 +240,53 @@ async def post_grade(suite: str, body: GradeBody,
     if format == "prairielearn":
         return prairielearn(g)
     return g
+
+
+# ---------------------------------------------------------------- a hosted grader
+
+#: What stays open to anyone on a hosted grader: nothing here answers a case.
+_OPEN = re.compile(r"^/api/v1/(version|grade/suites|grade/[^/]+/cases)$")
+
+
+class GraderGate:
+    """ASGI middleware of ``quatlab serve --grader-token``: the API answers only the token's holder.
+
+    The open API is an oracle by design (every operation answers, ``POST /grade`` returns
+    ``expected`` and takes the caller's tolerances): right for lessons and a TA's scripts, wrong
+    on a server students can reach while they are graded. With a token, every ``/api/v1``
+    request needs ``Authorization: Bearer <token>`` (401 otherwise; a WebSocket is closed 1008)
+    except ``GET /version``, ``/grade/suites`` and ``/grade/{suite}/cases``, which answer
+    nothing a student could use: the holder (the autograder) alone gets reference answers and
+    grades, with the tolerances it sets.
+    """
+
+    def __init__(self, app, token: str, prefix: str = "/api/v1"):
+        self.app, self.token, self.prefix = app, token.encode(), prefix
+
+    def _allowed(self, scope) -> bool:
+        if scope.get("method", "GET") == "GET" and _OPEN.match(scope["path"]):
+            return True
+        for name, value in scope.get("headers", ()):
+            if name == b"authorization":
+                scheme, _, given = value.partition(b" ")
+                return scheme.lower() == b"bearer" and hmac.compare_digest(given.strip(), self.token)
+        return False
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] not in ("http", "websocket") or not scope["path"].startswith(self.prefix) \
+                or self._allowed(scope):
+            return await self.app(scope, receive, send)
+        if scope["type"] == "websocket":
+            return await send({"type": "websocket.close", "code": 1008})
+        body = json.dumps({"detail": "this QuatLab server is a hosted grader: reference answers and grading "
+                                     "need its grader token (Authorization: Bearer <token>)"}).encode()
+        await send({"type": "http.response.start", "status": 401,
+                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode()),
+                                (b"www-authenticate", b"Bearer")]})
+        await send({"type": "http.response.body", "body": body})
+
+
+def install(app, settings) -> None:
+    """Put the gate in front of the API's fast path, when the settings name a grader token."""
+    if settings.grader_token:
+        app.add_middleware(GraderGate, token=settings.grader_token)
