@@ -2,7 +2,10 @@
 
 * ``quatlab serve`` runs the web app and the API;
 * ``quatlab cases SUITE --seed S -n N`` prints the test cases of a grading suite;
-* ``quatlab grade SUITE ANSWERS.json`` grades a file of answers.
+* ``quatlab grade SUITE ANSWERS.json`` grades a file of answers: a line per failing case
+  with its message, then the score (``--json``: the whole reply, for scripts);
+* ``quatlab autograde`` grades a submission with the student's code sandboxed
+  (``server/autograde.py``; the engine of ``examples/gradescope`` and ``examples/prairielearn``).
 
 ``cases`` and ``grade`` talk to a running server (``--url``, default
 ``http://127.0.0.1:8000``) with nothing but the standard library, so an
@@ -14,6 +17,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 import urllib.error
 import urllib.parse
@@ -25,8 +30,6 @@ DEFAULT_URL = "http://127.0.0.1:8000"
 
 
 def _serve(args) -> int:
-    import os
-
     import uvicorn
 
     try:
@@ -100,14 +103,23 @@ def _grade(args) -> int:
     except ApiError as exc:
         print(f"quatlab grade: {exc}", file=sys.stderr)
         return 2
-    json.dump(reply, sys.stdout, indent=args.indent)
-    print()
-    score, best = reply.get("score"), reply.get("max_score")
+    if args.json or args.format != "json":  # for scripts: the reply itself, nothing else
+        json.dump(reply, sys.stdout, indent=args.indent)
+        print()
+    else:
+        print(summary(reply))
     if args.format == "prairielearn":
-        score, best = reply.get("score"), 1
-    if score is not None and best is not None:
-        print(f"score: {score} / {best}", file=sys.stderr)
-    return 0 if score == best else 1
+        return 0 if reply.get("score") == 1 else 1
+    return 0 if reply.get("score") == reply.get("max_score") else 1
+
+
+def summary(g: dict) -> str:
+    """What a TA reads at a terminal: a line per failing case with its message, the notes, the score."""
+    lines = [f"FAIL {c['id']}: {c['message']}" for c in g["cases"] if not c["passed"]]
+    lines += [f"note: {n}" for n in g["notes"]]
+    lines.append(f"score: {g['score']} / {g['max_score']} ({g['suite']}, seed {g['seed']}, compare={g['compare']}, "
+                 f"atol={g['atol']:g}, rtol={g['rtol']:g})")
+    return "\n".join(lines)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -140,7 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
     grade.add_argument("--compare", choices=["exact", "rotation"], default=None)
     grade.add_argument("--atol", type=float, default=None)
     grade.add_argument("--rtol", type=float, default=None)
-    grade.add_argument("--format", choices=["json", "gradescope", "prairielearn"], default="json")
+    grade.add_argument("--format", choices=["json", "gradescope", "prairielearn"], default="json",
+                       help="gradescope/prairielearn: print that system's result file (JSON)")
+    grade.add_argument("--json", action="store_true", help="print the whole JSON reply instead of the summary")
     client(grade)
     grade.set_defaults(func=_grade)
     from .autograde import add_parser as add_autograde
@@ -150,7 +164,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        code = args.func(args)
+        sys.stdout.flush()
+    except BrokenPipeError:  # `quatlab cases slerp | head`: the reader has all it wants; end quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        return 128 + signal.SIGPIPE
+    return code
 
 
 if __name__ == "__main__":

@@ -35,7 +35,9 @@ def test_grade_exit_codes_and_formats(live_server, tmp_path):
     path.write_text(json.dumps(right))
     out = quatlab("grade", "cn", str(path), "--seed", "1", url=live_server.url)
     assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout)["score"] == 4 and "score: 4 / 4" in out.stderr
+    assert out.stdout.startswith("score: 4 / 4 (cn, seed 1") and "FAIL" not in out.stdout and out.stderr == ""
+    out = quatlab("grade", "cn", str(path), "--seed", "1", "--json", url=live_server.url)
+    assert json.loads(out.stdout)["score"] == 4 and out.stderr == ""
 
     # a full request file, one answer negated: exact fails it (exit 1), rotation passes it
     wrong = [dict(a) for a in right]
@@ -43,7 +45,11 @@ def test_grade_exit_codes_and_formats(live_server, tmp_path):
     path.write_text(json.dumps({"seed": 1, "n": 4, "answers": wrong}))
     out = quatlab("grade", "cn", str(path), url=live_server.url)
     assert out.returncode == 1
-    reply = json.loads(out.stdout)
+    # the summary: a line per failing case with its message, then the score; no floats to 16 digits
+    lines = out.stdout.splitlines()
+    assert len(lines) == 2 and lines[0].startswith("FAIL cn-2: right rotation, wrong sign")
+    assert lines[1].startswith("score: 3 / 4")
+    reply = json.loads(quatlab("grade", "cn", str(path), "--json", url=live_server.url).stdout)
     assert reply["score"] == 3 and "wrong sign" in reply["cases"][2]["message"]
     assert quatlab("grade", "cn", str(path), "--compare", "rotation", url=live_server.url).returncode == 0
 
@@ -62,3 +68,13 @@ def test_errors_are_reported_not_raised(live_server, tmp_path):
     assert out.returncode == 2 and "cannot read" in out.stderr
     out = quatlab("cases", "cn", url="http://127.0.0.1:9")  # nothing listens on port 9
     assert out.returncode == 2 and "cannot reach" in out.stderr
+
+
+def test_a_closed_pipe_ends_quietly(live_server):
+    # `quatlab cases slerp -n 1000 | head -1`: the reader stops early; no BrokenPipeError traceback
+    proc = subprocess.Popen([sys.executable, "-m", "server.cli", "cases", "slerp", "-n", "1000", "--url",
+                             live_server.url], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout.readline().strip() == b"{"
+    proc.stdout.close()  # what head does after its lines
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141 and err == "", err
