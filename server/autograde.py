@@ -35,7 +35,6 @@ threat model and what each measure stops are in ``docs/grading.md``. In order:
 
 from __future__ import annotations
 
-import argparse
 import ctypes
 import dataclasses
 import errno
@@ -86,13 +85,16 @@ def student_seed(secret: bytes, identity: str) -> int:
 
 
 def gradescope_identity(metadata: dict) -> str:
-    """Assignment and user ids of Gradescope's submission_metadata.json (a group: every member).
-    Resubmissions of one student keep their cases; two students never share them."""
+    """Assignment and user ids of Gradescope's submission_metadata.json (a group: every member), and
+    the attempt (how many submissions came before). Two students never share cases, a regrade of
+    one submission gets the same ones, and each new attempt new ones: the references shown in one
+    attempt's feedback are no lookup table for the next."""
     users = sorted(str(u.get("id")) for u in metadata.get("users") or [] if isinstance(u, dict))
     assignment = (metadata.get("assignment") or {}).get("id")
     if assignment is None or not users:
         raise ValueError("submission_metadata.json has no assignment id or no users")
-    return f"gradescope\0{assignment}\0{','.join(users)}"
+    attempt = len(metadata.get("previous_submissions") or [])
+    return f"gradescope\0{assignment}\0{','.join(users)}\0{attempt}"
 
 
 def prairielearn_identity(data: dict) -> str:
@@ -295,9 +297,10 @@ class Sandbox:
         with open(paths["in"], "rb") as fin, open(paths["out"], "wb") as fout, open(paths["log"], "wb") as flog:
             out_fd = fout.fileno()
             argv = [a.replace("{fd}", str(out_fd)) for a in argv]
+            env = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8",  # nothing of the grader's environment
+                   "HOME": "/sandbox" if self.namespaces else str(self.home)}
             proc = subprocess.Popen(
-                argv, stdin=fin, stdout=flog, stderr=flog, env={"PATH": "/usr/bin:/bin", "HOME": "/sandbox" if self.namespaces else str(self.home), "LANG": "C.UTF-8"},
-                close_fds=True, pass_fds=(out_fd,),
+                argv, stdin=fin, stdout=flog, stderr=flog, env=env, close_fds=True, pass_fds=(out_fd,),
                 preexec_fn=lambda: self._enter(cpu_s or lim.cpu_s, memory_bytes or lim.memory_bytes))
             timed_out = False
             try:
@@ -434,7 +437,10 @@ def _crash_text(returncode: int, timed_out: bool, limits: Limits) -> str:
     if timed_out:
         return f"timed out: your code ran past {limits.wall_s:g} s on this case (an infinite loop?)"
     if returncode < 0:
-        sig = signal.Signals(-returncode).name if -returncode in signal.Signals._value2member_map_ else -returncode
+        try:
+            sig = signal.Signals(-returncode).name
+        except ValueError:
+            sig = f"signal {-returncode}"
         why = {"SIGXCPU": "it used more than its CPU time", "SIGSEGV": "a segmentation fault",
                "SIGKILL": "it was killed (out of time or memory)", "SIGXFSZ": "it wrote too much output"}.get(sig, "")
         return f"your code crashed ({sig}{': ' + why if why else ''}) on this case"
@@ -525,13 +531,9 @@ def autograde(submission: str, exercises: dict, seed: int, sandbox: Sandbox) -> 
             load_errors.add(r["load_error"])
     if load_errors:
         lines.insert(0, f"Your {MODULE} could not be loaded:\n" + sorted(load_errors)[0])
+    from . import __version__
     from .api.gen import GENERATOR
-    from importlib.metadata import PackageNotFoundError, version
-    try:
-        package = version("quatlab")
-    except PackageNotFoundError:
-        package = "dev"
-    lines.insert(0, f"Graded by QuatLab {package} (cases {GENERATOR}, your own: every student has different ones). "
+    lines.insert(0, f"Graded by QuatLab {__version__} (cases {GENERATOR}, your own: every student has different ones). "
                     "Each case shows its input, your output and the reference.")
     return {"score": score, "max_score": max_score, "output": "\n".join(lines), "tests": tests}
 

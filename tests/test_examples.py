@@ -69,16 +69,17 @@ class Grading:
             self.grade = tmp / "grade"
             self.results = self.grade / "results" / "results.json"
 
-    def run(self, files: dict[str, str | bytes], who: str = "101") -> dict:
+    def run(self, files: dict[str, str | bytes], who: str = "101", attempt: int = 0) -> dict:
         """Grade a submission (file name -> content; a Path value makes a symlink); the normalised results."""
-        return normalise(self.example, self.run_raw(files, who))
+        return normalise(self.example, self.run_raw(files, who, attempt))
 
-    def run_raw(self, files: dict[str, str | bytes], who: str = "101", timeout: float = 240) -> dict:
+    def run_raw(self, files: dict[str, str | bytes], who: str = "101", attempt: int = 0, timeout: float = 240):
         sub = self.tmp / f"submission-{time.monotonic_ns()}"
         if self.example == "gradescope":
             sub.mkdir()
             meta = self.tmp / "submission_metadata.json"
-            meta.write_text(json.dumps({"id": 9, "assignment": {"id": 4242}, "users": [{"id": who, "email": "s@x"}]}))
+            meta.write_text(json.dumps({"id": 9, "assignment": {"id": 4242}, "users": [{"id": who, "email": "s@x"}],
+                                        "previous_submissions": [{"score": 1}] * attempt}))
             self.results.parent.mkdir(exist_ok=True)
             self.results.parent.chmod(0o777)  # a careless image: the grader must lock it itself
             env = {**self.env, "SUBMISSION_DIR": str(sub), "RESULTS_DIR": str(self.results.parent),
@@ -90,7 +91,8 @@ class Grading:
             sub.mkdir(parents=True)
             shutil.copytree(PRAIRIELEARN / "questions" / "quaternions" / "tests", self.grade / "tests")
             (self.grade / "data").mkdir()
-            (self.grade / "data" / "data.json").write_text(json.dumps({"variant_seed": int(who) * 7919, "params": {}}))
+            variant = int(who) * 7919 + attempt  # a new attempt: a new variant
+            (self.grade / "data" / "data.json").write_text(json.dumps({"variant_seed": variant, "params": {}}))
             env = {**self.env, "GRADE_DIR": str(self.grade)}
             argv = [str(PRAIRIELEARN / "grader" / "run.sh")]
         for name, content in files.items():
@@ -201,14 +203,15 @@ def test_an_unimportable_submission_still_gets_a_results_file(grading):
     assert r["score"] == 0 and "could not be loaded" in r["output"] and "SyntaxError" in r["output"]
 
 
-def test_every_student_gets_cases_of_their_own_and_keeps_them(grading):
-    def inputs(who):
-        r = grading.run({"quaternion.py": SAMPLE}, who=who)
+def test_every_student_and_attempt_gets_cases_of_its_own(grading):
+    def inputs(who, attempt=0):
+        r = grading.run({"quaternion.py": SAMPLE}, who=who, attempt=attempt)
         return [m.split("input: ")[1].splitlines()[0] for _, m in r["by_suite"]["multiply"]]
 
     first = inputs("101")
-    assert inputs("101") == first  # a resubmission keeps its cases
-    assert not set(inputs("102")) & set(first)
+    assert inputs("101") == first  # a regrade of the same submission: the same cases
+    assert not set(inputs("102")) & set(first)  # another student
+    assert not set(inputs("101", attempt=1)) & set(first)  # the next attempt: this feedback is no lookup table
 
 
 def test_cpp_sample_full_marks_and_a_crash_fails_only_its_function(grading):
