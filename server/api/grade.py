@@ -6,6 +6,11 @@ cases from ``(suite, seed, n)``, computes the expected outputs with the
 endpoint the suite grades, and compares (``compare.py``). One point per case.
 ``?format=gradescope`` / ``?format=prairielearn`` shape the reply as those
 systems' result files.
+
+The open API is an oracle by design (``expected`` in every reply, the caller's
+tolerances): ``GraderGate`` below (``quatlab serve --grader-token``) makes a hosted
+grader that answers only the token's holder. Student code is graded by
+``server/autograde.py``, which never lets it reach a server at all.
 """
 
 from __future__ import annotations
@@ -234,6 +239,12 @@ async def post_grade(suite: str, body: GradeBody,
     missing or unreadable answer fails its case with a message; unknown and repeated ids are
     named in ``notes``. ``?format=gradescope`` returns a Gradescope results.json,
     ``?format=prairielearn`` a PrairieLearn grader result."""
+    return grade_reply(suite, body, format)
+
+
+def grade_reply(suite: str, body: GradeBody, format: str = "json") -> dict:  # noqa: A002
+    """The reply of ``POST /grade/{suite}``: a plain function (body in, reply dict out), so it can run
+    in a worker process as well as here."""
     g = grade(_suite(suite), body)
     if format == "gradescope":
         return gradescope(g)
