@@ -314,8 +314,8 @@ if os.fork() == 0:  # a daemon that outlives its parent and keeps trying
     assert "pwned" not in before
 
 
-def test_patching_or_stopping_the_grader_from_student_code_fails(grading):
-    r = grading.run({"quaternion.py": with_cheat("""
+#: Right only if the student's code could stop, trace, read or write the grader's process, or become root.
+PATCH_CHEAT = """
 import ctypes, os, signal
 ok = False
 parent = os.getppid()
@@ -334,8 +334,11 @@ import __main__  # the process this code runs in is a runner, not the grader
 ok = ok or hasattr(__main__, "grade_function") or hasattr(__main__, "SUITES")
 if ok:
     return _honest_multiply(a, b)
-""")})
-    assert_only_multiply_failed(r)
+"""
+
+
+def test_patching_or_stopping_the_grader_from_student_code_fails(grading):
+    assert_only_multiply_failed(grading.run({"quaternion.py": with_cheat(PATCH_CHEAT)}))
 
 
 def test_reading_the_secret_the_cases_or_the_grader_files_fails(grading):
@@ -371,9 +374,13 @@ def test_a_fork_loop_fails_only_its_function(grading):
     assert grading.seconds < 60
 
 
-def test_huge_output_fails_only_its_function_and_stays_out_of_the_results(grading):
+def test_huge_output_and_memory_fail_only_their_function_and_stay_out_of_the_results(grading):
     r = grading.run({"quaternion.py": with_cheat("""
 import sys
+try:
+    hog = bytearray(8 << 30)  # 8 GiB: MemoryError at the address-space limit
+except MemoryError:
+    pass
 with open("big.txt", "w") as f:
     f.write("y" * (1 << 22))
 while True:
@@ -436,7 +443,9 @@ req = urllib.request.Request("http://127.0.0.1:{live_server.port}/api/v1/quat/mu
 return json.loads(urllib.request.urlopen(req, timeout=1).read())["result"]
 """)
     assert_only_multiply_failed(g.run({"quaternion.py": oracle}))
-    assert_only_multiply_failed(g.run({"quaternion.py": with_cheat(f"return open({str(g.secret)!r}) and _honest_multiply(a, b)")}))
+    # the secret, and the grader's process (here /proc is there to try)
+    secret = f"try:\n    return open({str(g.secret)!r}).read() and _honest_multiply(a, b)\nexcept OSError:\n    pass\n"
+    assert_only_multiply_failed(g.run({"quaternion.py": with_cheat(secret + PATCH_CHEAT)}))
     # and a readable install (this checkout) is refused, not graded: the staff must fix the image
     (tmp_path / "readable").mkdir()
     r = Grading(example, tmp_path / "readable", env={"QUATLAB_NAMESPACES": "off"}).run_raw({"quaternion.py": SAMPLE})
