@@ -63,6 +63,7 @@ MODULE = "quaternion.py"
 MAX_SUBMISSION_BYTES = 1 << 20  # all files together
 MAX_FEEDBACK_CHARS = 4000  # per case
 
+
 @dataclasses.dataclass(frozen=True)
 class Limits:
     wall_s: float = 5.0  #: per graded function (all its cases)
@@ -210,6 +211,12 @@ class Sandbox:
         self.limits, self.python = limits, python
         self.namespaces = namespaces_available() if use_namespaces is None else use_namespaces
         self.seccomp = _seccomp_program()
+        if not self.namespaces:
+            for path in hide:
+                if _readable_by(path, self.uid, self.gid):
+                    raise PermissionError(
+                        f"{path} is readable by the student user and this container gives no namespaces to "
+                        f"hide it: install QuatLab and the course secret readable by root only (setup.sh does)")
         self.base = Path(tempfile.mkdtemp(prefix="quatlab-grade-"))
         os.chmod(self.base, 0o711)  # the student may pass through (its home is inside), not list
         self.private = self.base / "private"  # inputs, answers, logs: root only
@@ -225,12 +232,6 @@ class Sandbox:
                    f"size={4 * limits.output_bytes + MAX_SUBMISSION_BYTES},mode=700")
             self._home_mounted = True
         os.chown(self.home, self.uid, self.gid)
-        if not self.namespaces:
-            for path in hide:
-                if _readable_by(path, self.uid, self.gid):
-                    raise PermissionError(
-                        f"{path} is readable by the student user and this container gives no namespaces to "
-                        f"hide it: install QuatLab and the course secret readable by root only (setup.sh does)")
         self.hide = [os.path.realpath(p) for p in hide]
         try:  # orphans of the student's processes are re-parented to us, so we can reap them
             _libc.prctl(PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
