@@ -77,6 +77,9 @@ class Settings:
     frame_ancestors: str = field(default="'self'", metadata={"help": "CSP frame-ancestors: who may embed the pages in a frame"})
     #: Where rooms of presenting and following live: "" this process, or a Redis URL shared by all.
     broadcast: str = field(default="", metadata={"help": "rooms shared by every process through this Redis server, e.g. redis://127.0.0.1:6379/0 (empty: this process only; see docs/presenting.md)"})
+    #: A hosted grader (docs/grading.md): with a token, the API answers only its holder
+    #: (Authorization: Bearer ...) besides GET /version, /grade/suites and cases.
+    grader_token: str = field(default="", metadata={"help": "hosted grader: reference answers and grading need this bearer token (prefer the variable: flags show in ps)"})
     #: Seconds in-flight requests get to finish on shutdown (Ctrl-C, SIGTERM).
     shutdown_timeout_s: float = field(default=10.0, metadata={"help": "seconds in-flight requests get to finish on shutdown"})
 
