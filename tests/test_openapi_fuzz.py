@@ -41,7 +41,7 @@ def test_every_operation_conforms_and_never_fails(case):
 def test_every_operation_has_a_worked_example():
     doc = app.openapi()
     for path, item in doc["paths"].items():
-        if not path.startswith("/api/v1/") or path.startswith(("/api/v1/render", "/api/v1/view")):
+        if not path.startswith("/api/v1/") or path.startswith(("/api/v1/render", "/api/v1/view", "/api/v1/keyframes/render")):
             continue
         for method, op in item.items():
             assert op.get("summary") and op.get("description"), (method, path)

@@ -7,8 +7,8 @@ registers every POST operation once, for HTTP and ``/batch`` alike.
 
 from fastapi import APIRouter
 
-from . import batch, grade, motion, quat, rbt, scene
+from . import batch, grade, keyframes, motion, quat, rbt, scene
 
 router = APIRouter()
-for _part in (quat, rbt, motion, scene, grade, batch):
+for _part in (quat, rbt, motion, scene, keyframes, grade, batch):
     router.include_router(_part.router)

@@ -18,7 +18,6 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
 from ..errors import safe_json
 from . import gen
-from ._ops import OPS
 from .compare import grade_case
 from .models import Num
 from .suites import SUITES, Suite
@@ -132,8 +131,8 @@ def cases(suite: Suite, seed: int, n: int) -> list[dict]:
 def suites_reply() -> dict:
     return {"suites": [
         {"name": s.name, "endpoint": s.endpoint, "description": s.description,
-         "input_schema": OPS[s.op].body.model_json_schema(),
-         "output_schema": TypeAdapter(OPS[s.op].reply.model_fields["result"].annotation).json_schema()}
+         "input_schema": s.entry.body.model_json_schema(),
+         "output_schema": TypeAdapter(s.entry.reply.model_fields["result"].annotation).json_schema()}
         for s in SUITES.values()]}
 
 

@@ -14,31 +14,38 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
+from quat_core import keyframes as KF
 from quat_core import quat as Q
 from quat_core import rbt as R
 
 from . import gen
-from ._ops import OPS
+from . import keyframes as _registers_keyframes_sample  # noqa: F401 - the keyframes suite grades it
+from ._ops import ROUTES
 
 
 @dataclass(frozen=True)
 class Suite:
     name: str
-    op: str  #: the OPS name of the endpoint graded ("quat.slerp")
+    op: str  #: the name of the endpoint graded ("quat.slerp"; its path with "." for "/")
     description: str
     make: Callable[[gen.Draws], dict]  #: one case's input body
     kind: str = "value"  #: "quat", "rbt" or "value"
     hints: tuple = field(default=())  #: (wrong_answer(input) -> output, message)
 
     @property
+    def entry(self):
+        """The graded endpoint's registered operation (batchable or not, e.g. /keyframes/sample)."""
+        return ROUTES["/" + self.op.replace(".", "/")]
+
+    @property
     def endpoint(self) -> str:
-        return OPS[self.op].path
+        return self.entry.path
 
     def case(self, seed: int, index: int) -> dict:
         return {"id": f"{self.name}-{index}", "input": self.make(gen.Draws(self.name, seed, index))}
 
     def expected(self, case_input: dict):
-        entry = OPS[self.op]
+        entry = self.entry
         return entry.handler(entry.body.model_validate(case_input))["result"]
 
 
@@ -82,6 +89,27 @@ def _arcball(d: gen.Draws) -> dict:
     p0 = _pixel(d, vp)
     return {"viewport": vp, "eye": _eye(d), "center": [d.number(-1, 1), d.number(-1, 1), d.number(-1, 1)],
             "from": p0, "to": [p0[0] + d.integer(-60, 60), p0[1] + d.integer(-60, 60)]}
+
+
+def _keyframes(d: gen.Draws) -> dict:
+    """4 to 6 keyframes of 1 to 3 RBTs, each rotation a turn of at most about 40 degrees from the
+    one before (so no transition is near a half turn, where cn's choice would be a coin toss), and
+    3 to 5 times in the playback [1, m - 2], by linear or Catmull-Rom."""
+    m, n = d.integer(4, 6), d.integer(1, 3)
+    rs = [d.unit_quat() for _ in range(n)]
+    frames = []
+    for _ in range(m):
+        frames.append([{"t": d.vec3(), "r": r} for r in rs])
+        rs = [[round(c, 9) for c in Q.normalize(Q.multiply(d.small_rotation(0.35), r))] for r in rs]
+    return {"keyframes": frames, "method": d.choice(["linear", "catmull_rom"]),
+            "t": [d.number(1, m - 2) for _ in range(d.integer(3, 5))]}
+
+
+def _keyframes_linear(i):  # a Catmull-Rom case answered by the linear method
+    if i["method"] != "catmull_rom":
+        raise ValueError("not a Catmull-Rom case")
+    return [[_rbt_out(a) for a in row] for row in
+            KF.sample([[_rbt(a) for a in k] for k in i["keyframes"]], i["t"], "linear")]
 
 
 def _slerp_no_cn(i):  # the long way: pow(q1 q0^-1, a) q0 without cn
@@ -154,6 +182,10 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
     Suite("rbt_interpolate", "rbt.interpolate", "lerp of t, slerp of r",
           lambda d: (lambda p: {"a0": {"t": d.vec3(), "r": p[0]}, "a1": {"t": d.vec3(), "r": p[1]},
                                 "alpha": d.number(0, 1)})(d.unit_pair()), "rbt"),
+    Suite("keyframes", "keyframes.sample", "the animator's frames at times t: linear or Catmull-Rom",
+          _keyframes, "value",
+          ((_keyframes_linear, "this is linear interpolation (lerp t, slerp r between k_i and k_i+1): "
+                               "Catmull-Rom goes through the Bézier control points d and e of each segment"),)),
     Suite("arcball", "arcball", "the arcball rotation [0, v1][0, −v0] of a drag", _arcball, "quat"),
     Suite("motion", "motion", "one event of the motion callback: the moved target", _motion, "rbt"),
 ]}

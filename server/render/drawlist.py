@@ -139,7 +139,7 @@ def _eye_lights(eye_inv: np.ndarray, lights) -> tuple:
     return tuple(tuple(float(c) for c in e) for e in eye)
 
 
-def scene_frame(state, width: int, height: int, arcball_scale=None) -> Frame:
+def scene_frame(state, width: int, height: int, arcball_scale=None, models=None) -> Frame:
     """The draw list of the course's scene for ``state`` (a ``quat_core.scene.SceneState``).
 
     Ground, the two cubes, and the arcball where the course shows it: around
@@ -147,12 +147,14 @@ def scene_frame(state, width: int, height: int, arcball_scale=None) -> Frame:
     only when that centre is in front of the eye. ``arcball_scale`` (eye units per
     pixel), when given, replaces the one computed at the centre's depth: the course keeps
     the scale a z-drag started with, so the ball keeps its world size while it moves.
+    ``models`` (``{"cube1": 4x4, "cube2": 4x4}``, either optional) draws a cube with that
+    object matrix instead of its RBT: the animator's matrix lerp, not rigid, drawn as it is.
     """
     with np.errstate(all="ignore"):  # far-out (finite) inputs may overflow: _draw drops those
-        return _scene_frame(state, width, height, arcball_scale)
+        return _scene_frame(state, width, height, arcball_scale, models or {})
 
 
-def _scene_frame(state, width, height, arcball_scale) -> Frame:
+def _scene_frame(state, width, height, arcball_scale, models) -> Frame:
     eye = S.frame(state, state.eye)
     eye_inv = _matrix(rbt.inverse(eye))
     fovy = course_fovy(width, height)
@@ -163,7 +165,8 @@ def _scene_frame(state, width, height, arcball_scale) -> Frame:
         # The eye's own cube is seen from inside, where the course's back-face culling
         # leaves nothing of it: it is left out.
         if name != state.eye:
-            draws.append(_draw("cube", eye_inv, _matrix(getattr(state, name)), CUBE_COLOURS[name]))
+            model = models[name] if name in models else _matrix(getattr(state, name))
+            draws.append(_draw("cube", eye_inv, np.asarray(model, dtype=float), CUBE_COLOURS[name]))
     center = S.arcball_center(state)  # None in ego motion, with the arcball off, or behind the eye
     if center is not None:
         # radius: the arcball scale (eye units per pixel at the centre's depth) times the

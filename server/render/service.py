@@ -382,7 +382,7 @@ class RenderService:
             raise RenderUnavailable(f"the renderer did not answer within {self.timeout_s:g} s") from None
 
     async def render(self, state, width, height, *, fmt="png", quality=85, msaa=True, client=None,
-                     arcball_scale=None, backlog=None) -> bytes:
+                     arcball_scale=None, backlog=None, models=None) -> bytes:
         """The course's scene for ``state`` (a ``quat_core.scene.SceneState``, or its JSON dict,
         checked by ``state_from_dict``) as image bytes.
 
@@ -391,7 +391,8 @@ class RenderService:
         anti-aliasing (still frames; a moving view may turn it off for speed). ``client``:
         any hashable key; clients share the renderer round-robin. ``arcball_scale``: the
         arcball's eye units per pixel, to keep the one a z-drag started with (default: computed
-        at the centre's depth, as ``quat_core.scene.arcball_radius`` does).
+        at the centre's depth, as ``quat_core.scene.arcball_radius`` does). ``models``: object
+        matrices drawn instead of the cubes' RBTs (``drawlist.scene_frame``; the animator's matrix lerp).
         """
         self.check_size(width, height)
         if isinstance(state, dict):  # the JSON form is welcome too
@@ -399,7 +400,7 @@ class RenderService:
         if arcball_scale is not None and not (isinstance(arcball_scale, (int, float))
                                               and 0 < arcball_scale < drawlist.MAX_GL_COORD):
             raise ValueError(f"arcball_scale must be a positive number, got {arcball_scale!r}")
-        frame = drawlist.scene_frame(state, width, height, arcball_scale)
+        frame = drawlist.scene_frame(state, width, height, arcball_scale, models)
         return await self.render_frame(frame, fmt=fmt, quality=quality, msaa=msaa, client=client,
                                        backlog=backlog)
 
