@@ -32,7 +32,7 @@ FIELDS = {
     "up": set(),
     "key": {"key"},
     "reset": set(),
-    "state": {"state"},
+    "state": {"state", "moving", "matrices"},
     "still": set(),
 }
 
@@ -40,6 +40,10 @@ FIELDS = {
 MAX_CSS_SIDE = 16384
 #: Pixel positions further than this off the view are refused (a typo, not a drag).
 MAX_PIXEL = 1e6
+#: Objects whose matrix a state message may override (the animator's matrix lerp), and the
+#: largest entry allowed in such a matrix.
+MATRIX_OBJECTS = ("cube1", "cube2")
+MAX_MATRIX_ENTRY = 1e6
 #: Device pixel ratios outside this range are refused.
 DPR_RANGE = (0.25, 8.0)
 
@@ -148,4 +152,27 @@ def parse(text: str) -> Message:
         if not isinstance(data.get("state"), dict):
             raise ProtocolError("bad_message", "a state message needs state: the scene state object (see GET /api/v1/scene/default)")
         f["state"] = data["state"]
+        if "moving" in data:
+            if not isinstance(data["moving"], bool):
+                raise ProtocolError("bad_message", "moving must be true or false")
+            f["moving"] = data["moving"]
+        if "matrices" in data:
+            f["matrices"] = _matrices(data["matrices"])
     return Message(kind, ident, f)
+
+
+def _matrices(value) -> dict:
+    """``{"cube1": 4x4, "cube2": 4x4}`` (either optional): object matrices drawn instead of the
+    state's RBTs, for a frame of the animator's matrix lerp (not rigid, so not an RBT)."""
+    if not isinstance(value, dict) or not set(value) <= set(MATRIX_OBJECTS):
+        raise ProtocolError("bad_message", f"matrices must be an object with keys among {', '.join(MATRIX_OBJECTS)}")
+    out = {}
+    for name, m in value.items():
+        if not (isinstance(m, list) and len(m) == 4 and all(isinstance(row, list) and len(row) == 4 for row in m)):
+            raise ProtocolError("bad_message", f"matrices.{name} must be a 4x4 matrix, a list of 4 rows of 4 numbers")
+        rows = tuple(tuple(_number(c, f"matrices.{name}[{i}][{j}]", -MAX_MATRIX_ENTRY, MAX_MATRIX_ENTRY)
+                           for j, c in enumerate(row)) for i, row in enumerate(m))
+        if rows[3] != (0.0, 0.0, 0.0, 1.0):
+            raise ProtocolError("bad_message", f"matrices.{name} must have the bottom row [0, 0, 0, 1]")
+        out[name] = rows
+    return out

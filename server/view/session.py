@@ -86,6 +86,9 @@ class ViewSession:
         self.viewport = Viewport()
         self.viewport_known = False  # no frame is drawn before the client says its size (see stream.py)
         self.gesture: _Gesture | None = None
+        #: Object matrices drawn instead of the cubes' RBTs: a frame of the animator's matrix
+        #: lerp (a state message's "matrices"); any other change of the scene drops them.
+        self.models: dict = {}
         self.last_input: int | None = None  # the id of the last message applied
 
     # ------------------------------------------------------------- input
@@ -111,6 +114,8 @@ class ViewSession:
     def _apply_one(self, m: Message, step: Step):
         """Apply one message; return True (a drag moved something), False (a still is due) or None."""
         kind = m.type
+        if kind in ("drag", "key", "reset", "state"):
+            self.models = {}
         if kind == "drag":
             button = m["button"]
             if self.gesture is None or self.gesture.button != button:
@@ -143,10 +148,12 @@ class ViewSession:
             step.message = "Reset to the initial scene"
         elif kind == "state":
             self.state = scene.state_from_dict(m["state"])
+            self.models = m.fields.get("matrices", {})
         # key, reset, state, viewport, still: the next drag event starts afresh
         if self.gesture is not None:
             self.gesture.translation_scale = None
-        return False
+        # A playback frame ("moving": true) is drawn like a drag: quick now, a still when it stops.
+        return kind == "state" and m.fields.get("moving", False)
 
     # ------------------------------------------------------------- output
 
@@ -155,7 +162,7 @@ class ViewSession:
 
     def snapshot(self):
         """What a still shows: equal snapshots give equal pictures."""
-        return (self.state, self.render_size())
+        return (self.state, self.render_size(), self.models)
 
     def frames(self) -> dict:
         """The numbers the page shows beside the view, all computed by quat_core.

@@ -200,7 +200,8 @@ class ViewStream:
             started = time.perf_counter()
             try:
                 data = await self.renderer.render(state, width, height, fmt=fmt, quality=JPEG_QUALITY,
-                                                  msaa=still, client=self.client_key)
+                                                  msaa=still, client=self.client_key,
+                                                  models=session.models or None)
             except RenderUnavailable as e:
                 install = f" (install: {e.install})" if e.install else ""
                 reply["render_error"] = {"type": "render_unavailable", "msg": f"{e.reason}{install}"}
