@@ -6,7 +6,8 @@
 
 import { mountView } from "./view.js";
 import { mountFramesPanel } from "./panel.js";
-import { stateFromHash, stateToHash } from "./urlstate.js";
+import { keyframesFromHash, keyframesToHash, stateFromHash, stateToHash } from "./urlstate.js";
+import { mountAnimator } from "./animator.js";
 
 const params = new URLSearchParams(location.search);
 if (params.get("mode") === "projector") document.documentElement.classList.add("projector");
@@ -40,7 +41,7 @@ let urlState = null;
 function writeUrl() {
   urlTimer = null;
   urlWritten = performance.now();
-  const hash = stateToHash(urlState);
+  const hash = stateToHash(urlState) + keyframesToHash(animator.snapshot());
   if (hash !== location.hash) history.replaceState(null, "", location.pathname + location.search + hash);
 }
 function followState(state) {
@@ -74,6 +75,19 @@ const view = mountView($("#view"), {
 window.__view = view; // for tests and bench/view.py
 window.__viewStats = view.stats;
 
+// The keyframe animator (animator.js): its panel, its keys; its keyframes live in the URL too.
+const animator = mountAnimator($("#animator"), view, {
+  say,
+  onChange() { if (view.state) followState(view.state); },
+});
+window.__animator = animator; // for tests and bench/animator.py
+try {
+  const anim = keyframesFromHash(location.hash);
+  if (anim) animator.load(anim);
+} catch (e) {
+  say(`${e.message}; no keyframes loaded.`, "error");
+}
+
 // A link pasted into this tab changes only the fragment: show that state.
 window.addEventListener("hashchange", () => {
   try {
@@ -98,7 +112,7 @@ document.addEventListener("keydown", (event) => {
     return;
   }
   if (help.open) return; // the dialog has the keys (Esc closes it)
-  view.handleKey(event);
+  if (!animator.handleKey(event)) view.handleKey(event);
 });
 
 async function copyLink() {

@@ -47,3 +47,28 @@ export function stateFromHash(hash) {
   }
   return state;
 }
+
+// The animator's keyframes ride along as "&k=<base64url of JSON>":
+// {"frames": [[sky, cube1, cube2] RBTs...], "ms": 2000, "method": "catmull_rom", "play": true}.
+// A fragment without it reads as before; a page that does not know it ignores it.
+const KEYFRAMES = "k=";
+
+/** The "&k=..." part for an animation (empty without keyframes). */
+export function keyframesToHash(anim) {
+  if (!anim || !anim.frames || !anim.frames.length) return "";
+  return "&" + KEYFRAMES + toBase64Url(JSON.stringify(anim));
+}
+
+/** The animation in a fragment, null when there is none; throws a readable Error when unreadable. */
+export function keyframesFromHash(hash) {
+  const part = (hash || "").replace(/^#/, "").split("&").find((p) => p.startsWith(KEYFRAMES));
+  if (!part) return null;
+  let anim;
+  try {
+    anim = JSON.parse(fromBase64Url(part.slice(KEYFRAMES.length)));
+  } catch {
+    throw new Error("the link's keyframes are not readable (is the link complete?)");
+  }
+  if (!anim || !Array.isArray(anim.frames)) throw new Error("the link's keyframes are not a list of keyframes");
+  return anim;
+}

@@ -31,7 +31,9 @@
 // The returned controller:
 //   key(k)            press a key: "v" eye, "o" object, "m" sky frame, "a" arcball
 //   reset()           the initial scene
-//   setState(state)   show this state (the server checks it; onError if refused)
+//   setState(state, extra)  show this state (the server checks it; onError if refused);
+//                     extra: optional fields of the state message ({moving, matrices}: a
+//                     playback frame of the animator, see docs/view-protocol.md)
 //   still()           ask for a still (lossless, anti-aliased) frame now
 //   handleKey(event)  apply a KeyboardEvent if it is one of the view's keys (or an
 //                     arrow on the focused view); true if it was
@@ -251,8 +253,8 @@ export function mountView(element, options = {}) {
       send({ type: "key", key: k });
     },
     reset() { send({ type: "reset" }); },
-    setState(state) {
-      send({ type: "state", state }); // waits for the connection if there is none yet
+    setState(state, extra = {}) {
+      send({ type: "state", state, ...extra }); // waits for the connection if there is none yet
     },
     still() { send({ type: "still" }); },
     handleKey(event) {

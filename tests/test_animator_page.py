@@ -1,0 +1,249 @@
+"""The keyframe animator in the live view, in headless Chromium (static/js/view/animator.js).
+
+The course's keys on the real page, the panel's data attributes, playback through the
+real server (its frames are the server's /keyframes/sample, sent back as state messages),
+the course's file format both ways, and keyframes in the link.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+
+import pytest
+
+from quat_core import scene
+
+from .test_view_page import open_view, wait_state
+
+DEFAULT = scene.state_to_dict(scene.default_state())
+
+# Every message the page sends on the view's WebSocket, for the tests to read.
+RECORD_WS = """
+window.__sent = [];
+const send = WebSocket.prototype.send;
+WebSocket.prototype.send = function (data) { window.__sent.push(JSON.parse(data)); return send.call(this, data); };
+"""
+
+
+@pytest.fixture()
+def animator(page, live_server):
+    page.add_init_script(RECORD_WS)
+    return open_view(page, live_server)
+
+
+def panel(page) -> dict:
+    return page.evaluate("""() => {
+        const p = document.querySelector('[data-testid="keyframes"]');
+        return {count: +p.dataset.count, current: +p.dataset.current, playing: p.dataset.playing};
+    }""")
+
+
+def with_cube1_at(x: float) -> dict:
+    return {**DEFAULT, "cube1": {"t": [x, 0.0, 0.0], "r": [1.0, 0.0, 0.0, 0.0]}}
+
+
+def show(page, state):
+    page.evaluate("(s) => window.__view.setState(s)", state)
+    wait_state(page, state)
+
+
+def make_keyframes(page, xs):
+    """One keyframe per x: cube 1 at (x, 0, 0), made with the n key."""
+    for x in xs:
+        show(page, with_cube1_at(x))
+        page.keyboard.press("n")
+
+
+def cube1_x(page) -> float:
+    return page.evaluate("() => window.__view.state.cube1.t[0]")
+
+
+def test_the_course_keys_make_walk_and_delete_keyframes(animator):
+    page = animator
+    assert panel(page) == {"count": 0, "current": -1, "playing": "false"}
+    make_keyframes(page, [0.0, 1.0, 2.0])
+    assert panel(page) == {"count": 3, "current": 2, "playing": "false"}
+    page.keyboard.press("<")  # the scene shows the previous keyframe
+    wait_state(page, with_cube1_at(1.0))
+    page.keyboard.press("<")
+    wait_state(page, with_cube1_at(0.0))
+    show(page, with_cube1_at(5.0))
+    page.keyboard.press("n")  # inserted after the current one (0)
+    assert panel(page)["current"] == 1 and panel(page)["count"] == 4
+    page.keyboard.press(">")
+    wait_state(page, with_cube1_at(1.0))
+    show(page, with_cube1_at(-3.0))
+    page.keyboard.press("u")  # keyframe 2 is now at -3
+    show(page, DEFAULT)
+    page.keyboard.press("c")
+    wait_state(page, with_cube1_at(-3.0))
+    page.keyboard.press("d")  # deletes 2: the previous one (1, at 5) becomes current and is shown
+    assert panel(page) == {"count": 3, "current": 1, "playing": "false"}
+    wait_state(page, with_cube1_at(5.0))
+    page.keyboard.press("<")
+    page.keyboard.press("d")  # the first deleted: the next one becomes current
+    assert panel(page)["current"] == 0
+    wait_state(page, with_cube1_at(5.0))
+    # the list marks the current one
+    marked = page.locator('[data-testid="keyframe-list"] li[aria-current="true"]')
+    assert marked.count() == 1 and "keyframe 0" in marked.inner_text()
+    page.keyboard.press("d")
+    page.keyboard.press("d")
+    assert panel(page) == {"count": 0, "current": -1, "playing": "false"}
+
+
+def test_u_without_a_keyframe_acts_as_n_and_buttons_do_what_keys_do(animator):
+    page = animator
+    page.keyboard.press("u")
+    assert panel(page) == {"count": 1, "current": 0, "playing": "false"}
+    new = page.locator('[data-anim="n"]')
+    box = new.bounding_box()
+    assert box["height"] >= 36 and box["width"] >= 40  # finger-sized
+    new.click()
+    assert panel(page)["count"] == 2
+
+
+def test_play_needs_four_keyframes_and_the_speed_is_clamped(animator):
+    page = animator
+    make_keyframes(page, [0.0, 1.0, 2.0])
+    page.keyboard.press("y")
+    assert panel(page)["playing"] == "false"
+    assert "at least 4 keyframes" in page.locator('[data-testid="message"]').inner_text()
+    ms = page.locator('[data-testid="anim-ms"]')
+    assert ms.inner_text() == "2000 ms"
+    page.keyboard.press("-")
+    assert ms.inner_text() == "2100 ms"
+    for _ in range(25):
+        page.keyboard.press("+")
+    assert ms.inner_text() == "100 ms"
+    for _ in range(120):
+        page.keyboard.press("-")
+    assert ms.inner_text() == "10000 ms"
+
+
+def test_playback_runs_from_the_second_keyframe_to_the_one_before_last(animator):
+    page = animator
+    make_keyframes(page, [0.0, 1.0, 2.0, 3.0, 4.0])
+    for _ in range(15):
+        page.keyboard.press("+")  # 500 ms between keyframes: 30 frames a segment at 60 fps
+    page.evaluate("() => { window.__sent.length = 0; }")
+    page.keyboard.press("y")
+    assert panel(page)["playing"] == "true"
+    page.wait_for_function("() => document.querySelector('[data-testid=\"keyframes\"]').dataset.playing === 'false'",
+                           timeout=15000)
+    assert panel(page)["current"] == 3  # ends on the keyframe before last
+    wait_state(page, with_cube1_at(3.0))
+    frames = page.evaluate("() => window.__sent.filter((m) => m.type === 'state')")
+    moving = [m for m in frames if m.get("moving")]
+    xs = [m["state"]["cube1"]["t"][0] for m in moving]
+    # Catmull-Rom through equally spaced keyframes: uniform motion from 1 to 3, in order
+    assert xs[0] == pytest.approx(1.0) and all(1 - 1e-9 <= x <= 3 + 1e-9 for x in xs)
+    assert xs == sorted(xs) and len(moving) >= 40  # 60 frames at 60 fps; a loaded machine drops some
+    assert frames[-1].get("moving") is False  # the last one is drawn as a still
+    # The frames are the server's: compare one with POST /keyframes/sample
+    k = [[DEFAULT["sky"], with_cube1_at(x)["cube1"], DEFAULT["cube2"]] for x in (0.0, 1.0, 2.0, 3.0, 4.0)]
+    mid = moving[len(moving) // 2]["state"]
+    t = 1 + (mid["cube1"]["t"][0] - 1.0)  # uniform: x = t
+    reply = page.evaluate("""async ([k, t]) => (await (await fetch('/api/v1/keyframes/sample', {method: 'POST',
+        headers: {'Content-Type': 'application/json'}, body: JSON.stringify({keyframes: k, method: 'catmull_rom', t: [t]})})).json())""",
+                          [k, t])
+    assert reply["result"][0][1]["t"][0] == pytest.approx(mid["cube1"]["t"][0], abs=1e-9)
+
+
+def test_matrix_lerp_frames_carry_the_squashed_matrices(animator):
+    page = animator
+    make_keyframes(page, [0.0, 1.0, 2.0, 3.0])
+    page.select_option('[data-testid="anim-method"]', "matrix_lerp")
+    for _ in range(15):
+        page.keyboard.press("+")
+    page.evaluate("() => { window.__sent.length = 0; }")
+    page.keyboard.press("y")
+    page.wait_for_function("() => document.querySelector('[data-testid=\"keyframes\"]').dataset.playing === 'false'",
+                           timeout=15000)
+    moving = page.evaluate("() => window.__sent.filter((m) => m.type === 'state' && m.moving)")
+    assert moving and all(set(m["matrices"]) == {"cube1", "cube2"} for m in moving)
+
+
+def test_y_stops_a_playback_where_it_is(animator):
+    page = animator
+    make_keyframes(page, [0.0, 1.0, 2.0, 3.0])
+    page.keyboard.press("y")
+    page.wait_for_function("() => window.__animator.stats.frames > 5")
+    page.keyboard.press("y")
+    assert panel(page)["playing"] == "false" and panel(page)["current"] == 1
+    x = cube1_x(page)
+    page.wait_for_timeout(300)
+    assert cube1_x(page) == x  # stopped
+    assert 1.0 <= x < 2.0
+
+
+def test_save_writes_the_course_file_format_and_load_reads_it_back(animator):
+    page = animator
+    make_keyframes(page, [0.0, 1.5, 2.0, 3.25])
+    with page.expect_download() as info:
+        page.keyboard.press("w")
+    text = open(info.value.path()).read()
+    lines = text.strip().split("\n")
+    assert lines[0] == "4 3" and len(lines) == 1 + 4 * 3
+    sky, cube1, cube2 = (list(map(float, lines[1 + j].split())) for j in range(3))
+    assert sky == [*DEFAULT["sky"]["t"], *DEFAULT["sky"]["r"]]
+    assert cube1 == [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0] and len(cube2) == 7
+    assert list(map(float, lines[1 + 3 * 3 + 1].split()))[0] == 3.25  # keyframe 3's cube 1
+    # A student's file, printed by C++ with 6 digits: read, normalized, shown
+    student = "4 3\n" + "\n".join(
+        f"0 0.25 4 1 0 0 0\n{x} 0 0 0.707107 0 0.707107 0\n1 0 0 1 0 0 0" for x in (-2, -1, 0, 1)) + "\n"
+    page.keyboard.press("d")
+    page.set_input_files('[data-testid="keyframes"] input[type=file]',
+                         files=[{"name": "student.txt", "mimeType": "text/plain", "buffer": student.encode()}])
+    page.wait_for_function("() => document.querySelector('[data-testid=\"keyframes\"]').dataset.count === '4'")
+    assert panel(page)["current"] == 0
+    page.wait_for_function("() => window.__view.state.cube1.t[0] === -2")
+    r = page.evaluate("() => window.__view.state.cube1.r")
+    assert abs(sum(c * c for c in r) - 1) < 1e-12
+    bad = "2 5\n" + "0 0 0 1 0 0 0\n" * 10
+    page.set_input_files('[data-testid="keyframes"] input[type=file]',
+                         files=[{"name": "robot.txt", "mimeType": "text/plain", "buffer": bad.encode()}])
+    page.wait_for_function("() => document.querySelector('[data-testid=\"message\"]').textContent.includes('5 RBTs')")
+    assert panel(page)["count"] == 4  # unchanged
+
+
+def test_keyframes_are_in_the_link_and_a_link_replays_them(animator, browser, live_server):
+    page = animator
+    make_keyframes(page, [0.0, 1.0, 2.0, 3.0])
+    page.keyboard.press("-")
+    page.wait_for_function("() => location.hash.includes('&k=')")
+    part = page.evaluate("() => location.hash").split("&k=")[1]
+    anim = json.loads(base64.urlsafe_b64decode(part + "=" * (-len(part) % 4)))
+    assert len(anim["frames"]) == 4 and anim["ms"] == 2100 and anim["method"] == "catmull_rom"
+    # a link with play set opens playing
+    anim.update(play=True, ms=100)
+    k = base64.urlsafe_b64encode(json.dumps(anim).encode()).decode().rstrip("=")
+    other = browser.new_context(viewport={"width": 1100, "height": 760}).new_page()
+    try:
+        other.goto(f"{live_server.url}/#k={k}")
+        other.wait_for_function("() => window.__animator && window.__animator.stats.ended >= 1", timeout=15000)
+        assert panel(other) == {"count": 4, "current": 2, "playing": "false"}
+        wait_state(other, with_cube1_at(2.0))
+    finally:
+        other.context.close()
+
+
+def test_help_lists_the_animator_keys(animator):
+    page = animator
+    page.keyboard.press("h")
+    text = page.locator("#help").inner_text()
+    for words in ("new keyframe", "update the current keyframe", "copy the current keyframe", "next / previous",
+                  "delete the current keyframe", "play / stop", "faster / slower", "save / load"):
+        assert words in text, words
+
+
+def test_download_animation_gives_a_webp(animator):
+    page = animator
+    make_keyframes(page, [0.0, 1.0, 2.0, 3.0])
+    for _ in range(19):
+        page.keyboard.press("+")  # 100 ms: a short animation
+    with page.expect_download(timeout=30000) as info:
+        page.locator('[data-testid="download-animation"]').click()
+    data = open(info.value.path(), "rb").read()
+    assert data[:4] == b"RIFF" and data[8:12] == b"WEBP"
