@@ -247,3 +247,15 @@ def test_download_animation_gives_a_webp(animator):
         page.locator('[data-testid="download-animation"]').click()
     data = open(info.value.path(), "rb").read()
     assert data[:4] == b"RIFF" and data[8:12] == b"WEBP"
+
+
+def test_lesson_13_draws_both_paths_from_the_server_and_opens_the_animation_live(page, live_server):
+    page.goto(live_server.url + "/lessons/13-keyframe-animation.html")
+    page.wait_for_function("() => document.querySelector('#speeds').dataset.value")
+    speeds = json.loads(page.locator("#speeds").get_attribute("data-value"))
+    assert speeds["catmull_rom"] < 0.05 < speeds["linear"]  # a corner at k2 only for linear
+    paths = json.loads(page.locator("#paths").get_attribute("data-value"))
+    assert paths["catmull_rom"][0] == pytest.approx([-1.8, 0, -0.4]) == paths["linear"][0]
+    page.locator('[data-testid="open-live"]').click()
+    page.wait_for_function("() => window.__animator && window.__animator.stats.ended >= 1", timeout=20000)
+    assert panel(page) == {"count": 5, "current": 3, "playing": "false"}

@@ -27,7 +27,7 @@ STATIC = Path(__file__).resolve().parent.parent / "static"
 LESSONS = [
     "01-hello-world-3d", "02-moving-things", "03-quaternion-units", "04-why-not-matrices-or-euler",
     "05-representation", "06-operations", "07-power-and-cycles", "08-slerp", "09-lerp",
-    "10-rigid-body-transforms", "11-arcball", "12-the-code",
+    "10-rigid-body-transforms", "11-arcball", "12-the-code", "13-keyframe-animation",
 ]
 
 

@@ -1,4 +1,4 @@
-// The twelve lessons of chapter 7, in order: the index page and the
+// The lessons of chapter 7 (and the animator it leads to), in order: the index page and the
 // previous/next links are both built from this one list.
 export const LESSONS = [
   { slug: "01-hello-world-3d", title: "Hello World 3D, recapped",
@@ -25,6 +25,8 @@ export const LESSONS = [
     summary: "Drag on the sphere: the rotation [0,v₁][0,−v₀] turns twice the arc, and a closed drag loop comes back to the start." },
   { slug: "12-the-code", title: "The code",
     summary: "q1*q2, inv(q), q*c, makeRotation, pow and slerp as Python calls and as REST calls you can copy." },
+  { slug: "13-keyframe-animation", title: "Keyframe animation",
+    summary: "The course's animator: keyframes played by lerp and slerp, then Catmull-Rom with its control points d and e, and the bad ideas in the live view." },
 ];
 
 export function lessonIndex(slug) {
