@@ -139,7 +139,9 @@ def test_playback_runs_from_the_second_keyframe_to_the_one_before_last(animator)
     xs = [m["state"]["cube1"]["t"][0] for m in moving]
     # Catmull-Rom through equally spaced keyframes: uniform motion from 1 to 3, in order
     assert xs[0] == pytest.approx(1.0) and all(1 - 1e-9 <= x <= 3 + 1e-9 for x in xs)
-    assert xs == sorted(xs) and len(moving) >= 40  # 60 frames at 60 fps; a loaded machine drops some
+    assert xs == sorted(xs) and 5 <= len(moving) <= 60  # at most the 60 frames (a loaded machine skips some)
+    # each on the 60 fps grid: 500 ms a segment is 30 frames, t = 1 + f / 30 (and x = t here)
+    assert all(abs((x - 1) * 30 - round((x - 1) * 30)) < 1e-6 for x in xs)
     assert frames[-1].get("moving") is False  # the last one is drawn as a still
     # The frames are the server's: compare one with POST /keyframes/sample
     k = [[DEFAULT["sky"], with_cube1_at(x)["cube1"], DEFAULT["cube2"]] for x in (0.0, 1.0, 2.0, 3.0, 4.0)]
@@ -172,10 +174,12 @@ def test_y_stops_a_playback_where_it_is(animator):
     page.wait_for_function("() => window.__animator.stats.frames > 5")
     page.keyboard.press("y")
     assert panel(page)["playing"] == "false" and panel(page)["current"] == 1
-    x = cube1_x(page)
+    last = page.evaluate("() => window.__sent.filter((m) => m.type === 'state').pop()")
+    assert last["moving"] is False  # the frame it stopped on, drawn as a still
+    wait_state(page, last["state"])
     page.wait_for_timeout(300)
-    assert cube1_x(page) == x  # stopped
-    assert 1.0 <= x < 2.0
+    assert cube1_x(page) == last["state"]["cube1"]["t"][0]  # nothing more was sent
+    assert 1.0 <= cube1_x(page) < 2.0
 
 
 def test_save_writes_the_course_file_format_and_load_reads_it_back(animator):
@@ -212,7 +216,9 @@ def test_keyframes_are_in_the_link_and_a_link_replays_them(animator, browser, li
     page = animator
     make_keyframes(page, [0.0, 1.0, 2.0, 3.0])
     page.keyboard.press("-")
-    page.wait_for_function("() => location.hash.includes('&k=')")
+    # the URL follows a few times a second: wait for the last change to be written
+    page.wait_for_function("""() => { const k = location.hash.split('&k=')[1];
+        return k && JSON.parse(atob(k.replace(/-/g, '+').replace(/_/g, '/'))).ms === 2100; }""")
     part = page.evaluate("() => location.hash").split("&k=")[1]
     anim = json.loads(base64.urlsafe_b64decode(part + "=" * (-len(part) % 4)))
     assert len(anim["frames"]) == 4 and anim["ms"] == 2100 and anim["method"] == "catmull_rom"

@@ -73,7 +73,9 @@ _FOUR = [[rbt((float(i), 0, 0))] for i in range(4)]
     ({"keyframes": _FOUR, "method": "bezier", "t": [1]}, "linear"),
     ({"keyframes": _FOUR, "method": "linear", "t": []}, "at least 1"),
     ({"keyframes": _FOUR, "method": "linear", "t": [1.0] * 2049}, "at most 2048"),
-    ({"keyframes": [[rbt((0, 0, 0))] * 16] * 4, "method": "linear", "t": [1.0] * 1000}, "at most 8192"),
+    ({"keyframes": [[rbt((0, 0, 0))] * 16] * 4, "method": "linear", "t": [1.0] * 1000}, "at most 2048"),
+    ({"keyframes": [[rbt((0, 0, 0))] * 16] * 65, "method": "linear", "t": [1.0]}, "at most 1024"),
+    ({"keyframes": [[rbt((0, 0, 0))] * 3] * 4, "method": "matrix_lerp", "t": [1.0] * 300}, "counts 3"),
     ({"keyframes": [[rbt((0, 0, 0))] * 17] * 4, "method": "linear", "t": [1.0]}, "at most 16"),
     ({"keyframes": [[rbt((0, 0, 0))]] * 257, "method": "linear", "t": [1.0]}, "at most 256"),
 ])

@@ -8,9 +8,10 @@ cube 2) as an animated WebP or GIF. The math is ``quat_core.keyframes``; these
 routes only bound the cost, parse and shape.
 
 Cost, known before anything runs: a sample request holds at most MAX_KEYFRAMES
-keyframes of MAX_RBTS RBTs and MAX_TIMES times, and at most MAX_SAMPLES (time,
-RBT) pairs (one vectorized numpy pass: milliseconds); past those it is a 422 that
-says the limit. A render holds at most MAX_FRAMES frames and MAX_ANIMATION_PIXELS
+keyframes of MAX_RBTS RBTs (MAX_KEYFRAME_RBTS in all) and MAX_TIMES times, and at
+most MAX_SAMPLES (time, RBT) pairs, a matrix_lerp one counting three (one vectorized
+numpy pass; building the reply's JSON costs more); past those it is a 422 that says
+the limit. A render holds at most MAX_FRAMES frames and MAX_ANIMATION_PIXELS
 pixels over all frames (413 beyond), and at most MAX_RENDERS run at once per
 process (503 with Retry-After beyond). Its frames go through the render service's
 fair queue like any HTTP render, and the animation is encoded off the event loop.
@@ -43,10 +44,12 @@ router = APIRouter(prefix="/keyframes", tags=["keyframes"])
 MAX_KEYFRAMES = 256
 #: Most RBTs in one keyframe (the live view has 3: sky, cube 1, cube 2).
 MAX_RBTS = 16
-#: Most times in one sample request (ten seconds of one segment at 60 fps is 600).
+#: Most RBTs over all keyframes of one request (256 keyframes of the live view's 3 is 768).
+MAX_KEYFRAME_RBTS = 1024
+#: Most times in one sample request (ten seconds of one segment at 60 fps is 601).
 MAX_TIMES = 2048
-#: Most (time, RBT) pairs in one sample request: a few milliseconds of numpy.
-MAX_SAMPLES = 8192
+#: Most (time, RBT) pairs in one sample request: tens of milliseconds at most, mostly building the JSON.
+MAX_SAMPLES = 2048
 #: The live view's objects, in the order a keyframe lists them (the course's file format too).
 OBJECTS = ("sky", "cube1", "cube2")
 #: Render limits: frames of one animation, pixels over all of them, renders at once per process.
@@ -96,10 +99,19 @@ def _keyframe_pairs(keyframes) -> list:
     return [[k.pair() for k in frame] for frame in keyframes]
 
 
-def _check_cost(times: int, rbts: int) -> None:
-    if times * rbts > MAX_SAMPLES:
-        raise OutOfRangeError(f"{times} times x {rbts} RBTs is {times * rbts} samples; one request "
-                              f"computes at most {MAX_SAMPLES}: split the times over several requests")
+#: What one (time, RBT) sample costs, by method: a matrix_lerp sample also carries a 4x4 in the reply.
+WEIGHT = {"matrix_lerp": 3}
+
+
+def _check_cost(keyframes: int, times: int, rbts: int, method: str) -> None:
+    if keyframes * rbts > MAX_KEYFRAME_RBTS:
+        raise OutOfRangeError(f"{keyframes} keyframes x {rbts} RBTs is {keyframes * rbts} RBTs; one request "
+                              f"holds at most {MAX_KEYFRAME_RBTS}")
+    weight = WEIGHT.get(method, 1)
+    if times * rbts * weight > MAX_SAMPLES:
+        what = f"{times} times x {rbts} RBTs" + (f" x {weight} (a {method} sample counts {weight})" if weight > 1 else "")
+        raise OutOfRangeError(f"{what} is {times * rbts * weight} samples; one request computes at most "
+                              f"{MAX_SAMPLES}: split the times over several requests")
 
 
 @operation(router, "/sample", SampleBody, SampleReply, summary="the animator's frames at times t",
@@ -111,7 +123,7 @@ def sample(body: SampleBody) -> dict:
     course's Catmull-Rom of ``k_{i−1} … k_{i+2}``: ``d = c₁ + (c₂ − c₀)/6``, ``e = c₂ − (c₃ − c₁)/6``
     and ``d = pow(cn(q₂ q₀⁻¹), 1/6) q₁``, ``e = pow(cn(q₃ q₁⁻¹), 1/6)⁻¹ q₂``, then de Casteljau
     with slerp. Fewer than 4 keyframes, uneven keyframes or a ``t`` outside the range: 422."""
-    _check_cost(len(body.t), len(body.keyframes[0]) if body.keyframes else 0)
+    _check_cost(len(body.keyframes), len(body.t), len(body.keyframes[0]) if body.keyframes else 0, body.method)
     keyframes = _keyframe_pairs(body.keyframes)
     frames = K.sample_arrays(keyframes, body.t, body.method)
     ts, rs = frames.t.tolist(), frames.r.tolist()

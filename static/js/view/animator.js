@@ -15,7 +15,7 @@
 //
 // Playback runs from the second keyframe to the one before last at 60 frames a
 // second. The page asks the server for the frames (POST /api/v1/keyframes/sample,
-// one segment at a time, the next one fetched while this one plays) and sends each
+// 200 frames at a time, the next ones fetched while these play) and sends each
 // as a state message with "moving": true over the view's WebSocket, so the server
 // draws it as it draws a drag, and a presenter's followers see it. Matrix lerp is
 // not rigid: its frames also carry "matrices", the cubes' 4x4 matrices, which the
@@ -281,44 +281,42 @@ export function mountAnimator(element, view, options = {}) {
   function setMs(value) {
     const next = clampMs(value);
     if (next === ms) return say(`The time between keyframes is ${ms} ms (${MIN_MS} to ${MAX_MS}).`);
-    const t = play ? playTime(performance.now()) : null;
+    const t = play ? play.shownT : null;
     ms = next;
-    if (play) { play.segments.clear(); rebase(t); }
+    if (play) { play.chunks.clear(); rebase(t); }
     say(`${ms} ms between keyframes.`);
   }
 
-  // --- playback: t runs from 1 to m - 2; frame f (60 a second) shows t = 1 + f / perSegment
+  // --- playback: t runs from 1 to m - 2; frame f (60 a second) shows t = 1 + f / perSegment.
+  // Frames are fetched CHUNK at a time (a request's cost stays within the server's limit of
+  // 2,048 samples, a matrix lerp one counting three), the next chunk while this one plays.
+  const CHUNK = 200;
   const perSegment = () => Math.max(1, Math.round((FPS * ms) / 1000));
-
-  function playTime(now) {
-    const f = Math.floor(((now - play.t0) * FPS) / 1000);
-    return 1 + f / perSegment();
-  }
+  const frameCount = () => (play.frames.length - 3) * perSegment() + 1;
+  const frameAt = (now) => Math.min(frameCount() - 1, Math.floor(((now - play.t0) * FPS) / 1000));
 
   function rebase(t) {
     play.t0 = performance.now() - ((t - 1) * ms);
   }
 
-  function segment(i) {
-    // The frames of segment i (t from i to i + 1; the last segment includes t = m - 2).
-    let got = play.segments.get(i);
+  function chunk(c) {
+    let got = play.chunks.get(c);
     if (got) return got;
     const per = perSegment();
-    const m = play.frames.length;
-    const count = i === m - 3 ? per + 1 : per;
-    const t = Array.from({ length: count }, (_, k) => i + k / per);
+    const first = c * CHUNK;
+    const t = Array.from({ length: Math.min(CHUNK, frameCount() - first) }, (_, k) => 1 + (first + k) / per);
     const asked = performance.now();
     const mine = play;
-    got = { ready: false, samples: null, method: play.method };
-    play.segments.set(i, got);
+    got = { ready: false, samples: null };
+    play.chunks.set(c, got);
     fetch("/api/v1/keyframes/sample", {
       method: "POST",
       headers: { "Content-Type": "application/json" },
-      body: JSON.stringify({ keyframes: play.frames, method: got.method, t }),
+      body: JSON.stringify({ keyframes: play.frames, method: play.method, t }),
     }).then(async (response) => {
       const body = await response.json();
       if (!response.ok) throw new Error(body.detail?.[0]?.msg || response.statusText);
-      got.samples = body.result.map((rbts, k) => ({ rbts, matrices: body.matrices?.[k] }));
+      got.samples = body.result.map((rbts, k) => ({ t: t[k], rbts, matrices: body.matrices?.[k] }));
       got.ready = true;
       stats.fetchMs.push(performance.now() - asked);
     }).catch((e) => {
@@ -333,10 +331,10 @@ export function mountAnimator(element, view, options = {}) {
       return;
     }
     if (!view.state) return say("Wait for the scene to arrive.");
-    play = { frames: frames.map((f) => f.map((a) => ({ t: a.t, r: a.r }))), method, segments: new Map(),
+    play = { frames: frames.map((f) => f.map((a) => ({ t: a.t, r: a.r }))), method, chunks: new Map(),
       t0: null, last: null, shownT: 1 };
     stats.started++;
-    segment(1);
+    chunk(0);
     say(`Playing keyframes 1 to ${frames.length - 2}, ${ms} ms apart, ${METHODS[method]}.`);
     requestAnimationFrame(tick);
   }
@@ -349,25 +347,23 @@ export function mountAnimator(element, view, options = {}) {
 
   function tick(now) {
     if (!play) return;
-    const m = play.frames.length;
-    if (play.t0 === null) { // the clock starts with the first frame in hand
-      if (!play.segments.get(1).ready) return requestAnimationFrame(tick);
+    if (play.t0 === null) { // the clock starts with the first frames in hand
+      if (!chunk(0).ready) return requestAnimationFrame(tick);
       play.t0 = now;
     }
-    const t = Math.min(m - 2, playTime(now));
-    const i = Math.min(m - 3, Math.floor(t));
-    const seg = segment(i);
-    if (seg.ready && seg.method === play.method) {
-      const k = Math.round((t - i) * perSegment());
-      const sample = seg.samples[Math.min(k, seg.samples.length - 1)];
+    const f = frameAt(now);
+    const c = Math.floor(f / CHUNK);
+    const got = chunk(c);
+    if (got.ready) { // else the last frame stays until these arrive (after a switch of method or speed)
+      const sample = got.samples[f - c * CHUNK];
       if (sample !== play.last) {
         play.last = sample;
-        play.shownT = t;
+        play.shownT = sample.t;
         stats.frames++;
-        if (t >= m - 2) return finish(sample);
+        if (f === frameCount() - 1) return finish(sample);
         sendFrame(sample, true);
       }
-      if (i + 1 <= m - 3) segment(i + 1); // the next one, while this one plays
+      if ((c + 1) * CHUNK < frameCount()) chunk(c + 1); // the next one, while this one plays
     }
     requestAnimationFrame(tick);
   }
@@ -395,7 +391,7 @@ export function mountAnimator(element, view, options = {}) {
 
   methodSelect.addEventListener("change", () => {
     method = methodSelect.value;
-    if (play) { play.method = method; play.segments.clear(); }
+    if (play) { play.method = method; play.chunks.clear(); }
     say(`Interpolation: ${METHODS[method]}.`);
     onChange();
   });
