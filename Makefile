@@ -35,6 +35,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/api.py
 	$(BIN)/python bench/render.py
 	$(BIN)/python bench/view.py
+	$(BIN)/python bench/animator.py
 
 # Load, soak, faults and scale-out (about 8 minutes; see docs/reliability.md).
 bench-reliability: $(STAMP)
