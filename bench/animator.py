@@ -11,8 +11,10 @@ It starts its own server (``quatlab serve``, in a separate process: bench/view.p
 and cube 2 moving and turning), and plays them by Catmull-Rom at 2,000 ms between
 keyframes: 2 segments, 4 s, 241 frames at 60 a second. Measured in the page with its
 own clock: the frames drawn on the canvas per second of playback
-(``window.__viewStats.frames``), beside the floor measured in the same page at the same
-time: requestAnimationFrame callbacks per second (what the browser can show at most).
+(``window.__viewStats.frames``), beside two floors measured in the same page in the same
+run: requestAnimationFrame callbacks per second during the playback (what the browser can
+show at most), and the frames drawn per second during a 4 s left-button drag at 60 mouse
+moves a second (what the view's frame pipeline delivers for a drag on this machine now).
 Target: >= 55 frames drawn per second.
 
 (2) Render: POST /api/v1/keyframes/render of 4 keyframes, 2,000 ms apart, 320x240 at
@@ -74,6 +76,24 @@ PLAY = """async ([frames]) => {
 }"""
 
 
+def drag_fps(page, cx: float, cy: float, seconds: float = 4.0, rate: float = 60.0) -> float:
+    """Frames drawn per second during a left drag on a slow circle, one mouse move per 1/rate s."""
+    import math
+
+    page.mouse.move(cx + 100, cy)
+    page.mouse.down()
+    before = page.evaluate("window.__viewStats.frames")
+    start = time.perf_counter()
+    for i in range(1, int(seconds * rate) + 1):
+        delay = start + i / rate - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+        page.mouse.move(cx + 100 * math.cos(i / rate), cy + 80 * math.sin(i / rate))
+    elapsed = time.perf_counter() - start
+    page.mouse.up()
+    return (page.evaluate("window.__viewStats.frames") - before) / elapsed
+
+
 def bench_page(server: Server, runs: int) -> list[dict]:
     from playwright.sync_api import sync_playwright
 
@@ -89,10 +109,13 @@ def bench_page(server: Server, runs: int) -> list[dict]:
             v.style.flex = 'none'; v.style.width = '{WIDTH}px'; v.style.height = '{HEIGHT}px';
         }}""")
         page.wait_for_function(f"() => window.__view.size.width === {WIDTH} && window.__view.size.height === {HEIGHT}")
+        box = page.evaluate("() => { const r = document.querySelector('[data-testid=view]').getBoundingClientRect();"
+                            " return [r.left + r.width / 2, r.top + r.height / 2]; }")
         for _ in range(runs):
             r = page.evaluate(PLAY, [keyframes(5)])
             r["fps"] = r["drawn"] / r["seconds"]
             r["raf_fps"] = r["raf"] / r["seconds"]
+            r["drag_fps"] = drag_fps(page, *box)
             results.append(r)
         browser.close()
     return results
@@ -131,7 +154,8 @@ def main(argv=None) -> int:
             rs = bench_page(server, args.runs)
             for r in rs:
                 print(f"playback 640x480: {r['fps']:.1f} frames drawn/s ({r['drawn']} in {r['seconds']:.2f} s, "
-                      f"{r['sent']} sent); floor: requestAnimationFrame {r['raf_fps']:.1f}/s; "
+                      f"{r['sent']} sent); floors: requestAnimationFrame {r['raf_fps']:.1f}/s, a drag "
+                      f"{r['drag_fps']:.1f} frames drawn/s; "
                       f"sample fetch ms {[round(x, 1) for x in r['fetch_ms']]}")
             fps = [r["fps"] for r in rs]
             print(f"playback fps: median {statistics.median(fps):.1f}, min {min(fps):.1f}, max {max(fps):.1f} "
