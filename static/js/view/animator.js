@@ -42,20 +42,6 @@ export const METHODS = {
   euler_xyz: "Euler-angle lerp (bad idea)",
 };
 
-export const ANIMATOR_KEYS = [
-  ["n", "new keyframe after the current one (a copy of the scene)"],
-  ["u", "update the current keyframe from the scene (new when there is none)"],
-  ["c", "copy the current keyframe to the scene (also space)"],
-  [">", "next keyframe (the scene shows it)"],
-  ["<", "previous keyframe"],
-  ["d", "delete the current keyframe"],
-  ["y", "play / stop the animation (at least 4 keyframes)"],
-  ["+", "faster: 100 ms less between keyframes"],
-  ["-", "slower: 100 ms more between keyframes"],
-  ["w", "save the keyframes (the course's file format)"],
-  ["i", "load keyframes from a file"],
-];
-
 // ------------------------------------------------------------------ the file format
 
 /** The course's animation file: "numFrames numRbts", then "tx ty tz qw qx qy qz" per RBT. */
@@ -119,6 +105,16 @@ export function checkFrames(frames) {
 
 const clampMs = (ms) => Math.min(MAX_MS, Math.max(MIN_MS, Math.round(ms / STEP_MS) * STEP_MS));
 
+/** Save ``blob`` as a file called ``name`` (the browser's download). */
+function downloadBlob(blob, name) {
+  const url = URL.createObjectURL(blob);
+  const a = el("a", { href: url, download: name });
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
+}
+
 function el(tag, attrs = {}, text) {
   const e = document.createElement(tag);
   for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
@@ -140,33 +136,27 @@ export function mountAnimator(element, view, options = {}) {
   const root = el("section", { class: "animator", "aria-label": "Keyframe animator", "data-testid": "keyframes",
     "data-count": "0", "data-current": "-1", "data-playing": "false" });
   const buttons = el("div", { class: "btn-row", role: "group", "aria-label": "Keyframes" });
-  const button = (key, label, title, action = key) => {
-    const b = el("button", { type: "button", class: "btn", "data-anim": action, "aria-keyshortcuts": key === " " ? "Space" : key, title });
-    b.append(label + " ", el("kbd", {}, key));
-    buttons.append(b);
-    return b;
-  };
-  button("n", "New", "New keyframe after the current one (n)");
-  button("u", "Update", "Update the current keyframe from the scene (u)");
-  button("c", "Show", "Copy the current keyframe to the scene (c or space)");
-  button("<", "Prev", "Previous keyframe (<)");
-  button(">", "Next", "Next keyframe (>)");
-  button("d", "Delete", "Delete the current keyframe (d)");
-  const playButton = button("y", "Play", "Play / stop, from the second keyframe to the one before last (y)");
-  playButton.dataset.testid = "play";
   const speed = el("div", { class: "btn-row", role: "group", "aria-label": "Speed and files" });
-  buttons.after(speed);
-  const speedButton = (key, label, title) => {
+  const button = (row, key, label, title) => {
     const b = el("button", { type: "button", class: "btn", "data-anim": key, "aria-keyshortcuts": key, title });
     b.append(label + " ", el("kbd", {}, key));
-    speed.append(b);
+    row.append(b);
+    return b;
   };
-  speedButton("-", "Slower", "100 ms more between keyframes (-)");
+  button(buttons, "n", "New", "New keyframe after the current one (n)");
+  button(buttons, "u", "Update", "Update the current keyframe from the scene (u)");
+  button(buttons, "c", "Show", "Copy the current keyframe to the scene (c or space)");
+  button(buttons, "<", "Prev", "Previous keyframe (<)");
+  button(buttons, ">", "Next", "Next keyframe (>)");
+  button(buttons, "d", "Delete", "Delete the current keyframe (d)");
+  const playButton = button(buttons, "y", "Play", "Play / stop, from the second keyframe to the one before last (y)");
+  playButton.dataset.testid = "play";
+  button(speed, "-", "Slower", "100 ms more between keyframes (-)");
   const msOut = el("output", { class: "anim-ms", "data-testid": "anim-ms", "aria-live": "polite" });
   speed.append(msOut);
-  speedButton("+", "Faster", "100 ms less between keyframes (+)");
-  speedButton("w", "Save", "Save the keyframes in the course's file format (w)");
-  speedButton("i", "Load", "Load keyframes from a file in the course's format (i)");
+  button(speed, "+", "Faster", "100 ms less between keyframes (+)");
+  button(speed, "w", "Save", "Save the keyframes in the course's file format (w)");
+  button(speed, "i", "Load", "Load keyframes from a file in the course's format (i)");
   const download = el("button", { type: "button", class: "btn", "data-testid": "download-animation",
     title: "An animated WebP of the playback, rendered by the server" }, "Download animation");
   speed.append(download);
@@ -399,13 +389,7 @@ export function mountAnimator(element, view, options = {}) {
   // --- files
   function save() {
     if (!frames.length) return say("No keyframes to save: n makes one.");
-    const blob = new Blob([formatKeyframes(frames)], { type: "text/plain" });
-    const url = URL.createObjectURL(blob);
-    const a = el("a", { href: url, download: "quatlab-animation.txt" });
-    document.body.append(a);
-    a.click();
-    a.remove();
-    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    downloadBlob(new Blob([formatKeyframes(frames)], { type: "text/plain" }), "quatlab-animation.txt");
     say(`Saved ${frames.length} keyframes (the course's format: sky, cube 1, cube 2 per keyframe).`);
   }
 
@@ -436,12 +420,7 @@ export function mountAnimator(element, view, options = {}) {
         const body = await response.json().catch(() => ({}));
         return say(`The server could not render it (${response.status}): ${body.detail?.[0]?.msg || response.statusText}`, "error");
       }
-      const url = URL.createObjectURL(await response.blob());
-      const a = el("a", { href: url, download: "quatlab-animation.webp" });
-      document.body.append(a);
-      a.click();
-      a.remove();
-      setTimeout(() => URL.revokeObjectURL(url), 10000);
+      downloadBlob(await response.blob(), "quatlab-animation.webp");
       say(`Downloaded the animation: ${response.headers.get("X-Frames")} frames, 320\u00d7240, 30 fps.`);
     } catch (e) {
       say(`Download failed: ${e.message}`, "error");
