@@ -67,14 +67,15 @@ Keyframes = Annotated[list[Keyframe], Field(max_length=MAX_KEYFRAMES, descriptio
     "keyframes k_0 ... k_{m-1} (m >= 4), each a list of RBTs, one per object, the same count in each"))]
 
 
-def _rbt(t, r) -> dict:
-    return {"t": [0.0 + c for c in t], "r": [0.0 + c for c in r]}
+def _rbt(t, r=(1, 0, 0, 0)) -> dict:
+    return {"t": [float(c) for c in t], "r": [float(c) for c in r]}
 
 
-_STILL = _rbt((0, 0, 0), (1, 0, 0, 0))
-_EXAMPLE_KEYFRAMES = [[_STILL, _rbt((x, 0, 0), (c, 0, 0, s))] for x, (c, s) in
-                      enumerate([(1, 0), (0.9238795325112867, 0.3826834323650898),
-                                 (0.7071067811865476, 0.7071067811865476), (0.3826834323650898, 0.9238795325112867)])]
+# The worked example: a still object, and one that slides along x turning 45 degrees about z
+# per keyframe (the half-angle cosines and sines of 0, 45, 90 and 135 degrees).
+_HALF_TURNS = [(1, 0), (0.9238795325112867, 0.3826834323650898), (0.7071067811865476, 0.7071067811865476),
+               (0.3826834323650898, 0.9238795325112867)]
+_EXAMPLE_KEYFRAMES = [[_rbt((0, 0, 0)), _rbt((x, 0, 0), (c, 0, 0, s))] for x, (c, s) in enumerate(_HALF_TURNS)]
 
 
 class SampleBody(Body):
@@ -140,9 +141,8 @@ Side = Annotated[int, Strict(), Field(description=f"pixels, {drawlist.MIN_SIDE} 
 
 class RenderBody(BaseModel):
     model_config = ConfigDict(extra="ignore", json_schema_extra={"examples": [{
-        "keyframes": [[_rbt((0, 0.25, 4), (1, 0, 0, 0)), _rbt((-1, 0, 0), (1, 0, 0, 0)),
-                       _rbt((1, 0, 0), (c, s, 0, 0))] for c, s in
-                      [(1, 0), (0.7071067811865476, 0.7071067811865476), (0, 1), (-0.7071067811865475, 0.7071067811865476)]],
+        "keyframes": [[_rbt((0, 0.25, 4)), _rbt((-1 + 0.5 * x, 0, 0)), _rbt((1, 0, 0), (c, s, 0, 0))]
+                      for x, (c, s) in enumerate(_HALF_TURNS)],
         "method": "catmull_rom", "ms_between": 2000, "fps": 30, "width": 320, "height": 240}]})
     keyframes: Annotated[list[Annotated[list[Rbt], Field(min_length=3, max_length=3)]],
                          Field(max_length=MAX_KEYFRAMES, description="m >= 4 keyframes of the live view's scene, "
