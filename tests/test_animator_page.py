@@ -114,11 +114,12 @@ def test_play_needs_four_keyframes_and_the_speed_is_clamped(animator):
     assert ms.inner_text() == "2000 ms"
     page.keyboard.press("-")
     assert ms.inner_text() == "2100 ms"
-    for _ in range(25):
+    for _ in range(21):
         page.keyboard.press("+")
-    assert ms.inner_text() == "100 ms"
-    for _ in range(120):
-        page.keyboard.press("-")
+    assert ms.inner_text() == "100 ms"  # 2100 - 20 x 100, then clamped
+    page.evaluate("() => window.__animator.load({frames: window.__animator.snapshot().frames, ms: 9900})")
+    page.keyboard.press("-")
+    page.keyboard.press("-")
     assert ms.inner_text() == "10000 ms"
 
 
