@@ -26,9 +26,9 @@ OPERATIONS = [
 register(OPERATIONS)
 
 # Imported after register(): grading and /batch read the registered operations.
-from . import batch, grade  # noqa: E402
+from . import batch, grade, keyframes  # noqa: E402
 
 router = APIRouter()
 add_routes(router, OPERATIONS)
-for _part in (scene, grade, batch):
+for _part in (scene, keyframes, grade, batch):
     router.include_router(_part.router)

@@ -27,7 +27,6 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 from ..errors import safe_json
 from ..pool import US_PER_CASE
 from . import gen
-from ._ops import OPS
 from .compare import grade_case
 from .models import Answers, Num
 from .pipeline import offload_reply
@@ -142,8 +141,8 @@ def cases(suite: Suite, seed: int, n: int) -> list[dict]:
 def suites_reply() -> dict:
     return {"suites": [
         {"name": s.name, "endpoint": s.endpoint, "description": s.description,
-         "input_schema": OPS[s.op].body.model_json_schema(),
-         "output_schema": TypeAdapter(OPS[s.op].reply.model_fields["result"].annotation).json_schema()}
+         "input_schema": s.entry.body.model_json_schema(),
+         "output_schema": TypeAdapter(s.entry.reply.model_fields["result"].annotation).json_schema()}
         for s in SUITES.values()]}
 
 

@@ -265,7 +265,7 @@ class ViewStream:
             level = self.budget.choose(width, height)
             width, height, msaa, fmt = level.width, level.height, level.msaa, "jpeg"
         try:
-            frame = drawlist.scene_frame(session.state, width, height)
+            frame = drawlist.scene_frame(session.state, width, height, models=session.models or None)
             job = self.renderer.submit(frame, fmt=fmt, quality=JPEG_QUALITY, msaa=msaa, client=self.client_key)
         except RenderUnavailable as e:
             install = f" (install: {e.install})" if e.install else ""
