@@ -17,7 +17,7 @@ for want in "$@"; do
     egl) have_egl || missing+=(libegl1 libegl-mesa0 libgl1-mesa-dri) ;;
     chromium) have_chromium || missing+=(chromium) ;;
     venv) have_venv || missing+=(python3-venv) ;;
-    cxx) have_cxx || missing+=(g++) ;;
+    cxx) have_cxx || missing+=(g++); [ -x /usr/bin/python3 ] || missing+=(python3) ;;  # python3: the student's, in the autograder tests
     *) echo "setup.sh: unknown requirement '$want'" >&2; exit 2 ;;
   esac
 done

@@ -35,7 +35,11 @@ SAMPLE_CPP = (GRADESCOPE / "sample_submission_cpp" / "quaternion.cpp").read_text
 EXAMPLES = ["gradescope", "prairielearn"]
 _uids = itertools.count(400000 + (os.getpid() % 5000) * 100)
 
-pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="the autograders run as root (as on Gradescope)")
+
+@pytest.fixture(autouse=True)
+def _as_root():
+    need(os.geteuid() == 0, "the autograders run as root (as on Gradescope and PrairieLearn): run the tests as root")
+    need(os.access("/usr/bin/python3", os.X_OK), "the student's Python, /usr/bin/python3, is missing (apt-get install python3)")
 
 
 def uid_processes(uid: int) -> list[int]:
