@@ -614,10 +614,14 @@ def main(args) -> int:
     except (KeyError, PermissionError, OSError) as exc:
         return fail(f"The autograder cannot isolate student code ({exc}); tell the course staff.")
     try:
-        seed = student_seed(secret, identity)
-        r = autograde(args.submission, exercises, seed, sandbox)
+        r = autograde(args.submission, exercises, student_seed(secret, identity), sandbox)
+    except OSError as exc:  # e.g. no student Python: the image's fault, not the student's
+        r = None
+        problem = exc
     finally:
         sandbox.close()  # every student process is gone before the results are written
+    if r is None:
+        return fail(f"The autograder could not run student code ({problem}); tell the course staff.")
     write_results(args.results, shape(r))
     print(f"score {r['score']} / {r['max_score']} -> {args.results}")
     return 0
