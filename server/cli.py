@@ -157,8 +157,12 @@ def build_parser() -> argparse.ArgumentParser:
     grade.add_argument("--json", action="store_true", help="print the whole JSON reply instead of the summary")
     client(grade)
     grade.set_defaults(func=_grade)
-    from .autograde import add_parser as add_autograde
-    add_autograde(sub)
+    try:
+        from .autograde import add_parser as add_autograde
+    except (ImportError, OSError):  # pwd, resource, libc: the sandbox is Linux's; serve and grade run anywhere
+        pass
+    else:
+        add_autograde(sub)
     return parser
 
 
