@@ -33,7 +33,7 @@ PRAIRIELEARN = ROOT / "examples" / "prairielearn"
 SAMPLE = (GRADESCOPE / "sample_submission" / "quaternion.py").read_text()
 SAMPLE_CPP = (GRADESCOPE / "sample_submission_cpp" / "quaternion.cpp").read_text()
 EXAMPLES = ["gradescope", "prairielearn"]
-_uids = itertools.count(400000 + (os.getpid() % 5000) * 100)
+_uids = itertools.count(400000 + (os.getpid() % 100000) * 100)  # a range of its own per test process
 
 
 @pytest.fixture(autouse=True)
