@@ -294,7 +294,11 @@ class ViewStream:
                 t = job.timings()
                 image = reply["image"]
                 image.update(bytes=len(data), render_ms=round(sum(t.values()), 3), **t)
-                self.budget.learn(image["width"], image["height"], image["msaa"], t.get("draw_ms"),
+                # The wait for the GL thread counts as this frame's cost: when viewers share
+                # it, each one's frames shrink until all of them fit (a lone viewer waits ~0).
+                draw = t.get("draw_ms")
+                self.budget.learn(image["width"], image["height"], image["msaa"],
+                                  None if draw is None else draw + t.get("queue_ms", 0.0),
                                   None if still else t.get("encode_ms"))
         await self._send_json(reply)
         if data is not None:
