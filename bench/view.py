@@ -131,14 +131,24 @@ class Server:
             self.proc.kill()
 
 
+#: The echo server also serves its page over http://127.0.0.1 (a secure context, like
+#: QuatLab's page): Chromium offers pointerrawupdate only there, and pointermove, aligned
+#: to animation frames, would add ~10 ms to the floor.
 ECHO_SERVER = """
 import asyncio, sys
+from http import HTTPStatus
 from websockets.asyncio.server import serve
+PAGE = sys.stdin.read()
 async def echo(ws):
     async for message in ws:
         await ws.send(message)
+def page(connection, request):
+    if request.headers.get("Upgrade", "").lower() != "websocket":
+        response = connection.respond(HTTPStatus.OK, PAGE)
+        response.headers["Content-Type"] = "text/html; charset=utf-8"
+        return response
 async def main():
-    async with serve(echo, "127.0.0.1", int(sys.argv[1]), compression=None):
+    async with serve(echo, "127.0.0.1", int(sys.argv[1]), compression=None, process_request=page):
         await asyncio.Future()
 asyncio.run(main())
 """
@@ -166,7 +176,9 @@ class EchoServer:
     def __enter__(self):
         self.port = free_port()
         self.proc = subprocess.Popen([sys.executable, "-c", ECHO_SERVER, str(self.port)], cwd=ROOT,
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                                     stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        self.proc.stdin.write(ECHO_PAGE.replace("PORT", str(self.port)).encode())
+        self.proc.stdin.close()
         wait_listening(self.proc, self.port)
         return self
 
@@ -256,20 +268,23 @@ def bench_page(browser, server: Server, name, window, path, view, seconds, rate)
 
 def bench_echo(browser, echo: EchoServer, seconds, rate) -> dict:
     page = browser.new_page(viewport={"width": 1280, "height": 800}, device_scale_factor=1)
-    page.set_content(ECHO_PAGE.replace("PORT", str(echo.port)))
+    page.goto(f"http://127.0.0.1:{echo.port}/")
     page.wait_for_function("() => window.__viewStats !== undefined")
+    raw = page.evaluate("'onpointerrawupdate' in window")
     page.wait_for_timeout(200)  # the WebSocket opens
     moves, elapsed = _drag(page, [0, 0, 1280, 800], seconds, rate)
     page.wait_for_timeout(200)
     stats = page.evaluate("() => ({...window.__viewStats})")
     page.close()
-    return {"name": "zero-work echo page (floor)", **_figures(stats, moves, elapsed)}
+    return {"name": "zero-work echo page (floor)", "source": "pointerrawupdate" if raw else "pointermove",
+            **_figures(stats, moves, elapsed)}
 
 
 def print_page(r: dict) -> None:
     lat = r["latency_ms"]
-    print(f"  {r['name']}" + (f" (view {r['view'][0]}x{r['view'][1]}, frames drawn"
-                               f" {'in a worker' if r['off_thread'] else 'on the main thread'})" if "view" in r else ""))
+    print(f"  {r['name']}, input from {r['source']}" + (
+        f" (view {r['view'][0]}x{r['view'][1]}, frames drawn"
+        f" {'in a worker' if r['off_thread'] else 'on the main thread'})" if "view" in r else ""))
     print(f"    event-to-frame: median {lat['median']:.1f} ms, p90 {lat['p90']:.1f}, p99 {lat['p99']:.1f},"
           f" max {lat['max']:.1f}")
     print(f"    fps {r['fps']:.1f} for {r['events_per_s']:.1f} input events/s; frames per input"
