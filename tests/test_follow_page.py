@@ -8,6 +8,8 @@ page gets the same check here.
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from .test_view_page import mouse_drag, open_view, page_state, wait_for_still_of_new_state, wait_state
@@ -123,6 +125,9 @@ def test_an_unknown_room_says_so(second, live_server):
     second.goto(live_server.url + "/?follow=AAAAAAAAAAAAAAAA")
     second.wait_for_function("() => document.querySelector('[data-testid=\"following-note\"]').textContent.includes('no room')")
     assert second.inner_text('[data-testid="take-copy"]') == "Open your own view"
+    second.click('[data-testid="take-copy"]')
+    second.wait_for_url(re.compile(re.escape(live_server.url) + r"/(#.*)?$"))
+    second.wait_for_function("() => window.__viewStats && window.__viewStats.stills >= 1 && !window.__view.following")
 
 
 def test_a_lessons_view_is_presented_and_followed_the_same_way(page, second, live_server):

@@ -12,6 +12,7 @@ import io
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -22,7 +23,7 @@ import pytest
 import segno
 from websockets.exceptions import ConnectionClosed
 
-from bench._common import RedisServer, free_port, wait_listening
+from bench._common import RedisServer, free_port
 from quat_core import scene
 from server.settings import Settings
 from server.view import rooms as rooms_module
@@ -436,29 +437,47 @@ def test_redis_going_away_is_an_error_message_never_a_1011():
         p.ws.close()
 
 
-def test_quatlab_serve_with_two_workers_and_redis():
+def test_quatlab_serve_with_two_workers_and_redis(tmp_path):
     need(shutil.which("redis-server") is not None, "redis-server is not installed (apt-get install redis-server)")
     with redis_server() as redis:
         port = free_port()
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [os.getcwd(), os.environ.get("PYTHONPATH")]))}
+        log = open(tmp_path / "serve.log", "wb")
+        # Its own process group: the workers go with it, whatever happens (no orphan holds a port).
         proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--port", str(port), "--workers", "2",
-                                 "--broadcast", redis.url], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+                                 "--broadcast", redis.url], stdout=log, stderr=log, env=env, start_new_session=True)
         try:
-            wait_listening(proc, port, timeout=60)
+            deadline = time.monotonic() + 90
+            while True:
+                try:
+                    socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+                    break
+                except OSError:
+                    assert proc.poll() is None, "quatlab serve ended: " + (tmp_path / "serve.log").read_text()[-2000:]
+                    assert time.monotonic() < deadline, "quatlab serve did not listen in 90 s"
+                    time.sleep(0.2)
             url = f"ws://127.0.0.1:{port}"
             time.sleep(1.0)  # both workers up
             p, reply = present(url)
             followers = [Follower(url, reply["room"]) for _ in range(8)]
-            followers_now(p, 8, timeout=20)
+            followers_now(p, 8, timeout=30)
             ident = p.send(type="drag", **DRAG)
-            mine = p.until(lambda r, i: r["type"] == "state" and i is not None and r["input"] == ident)
+            mine = p.until(lambda r, i: r["type"] == "state" and i is not None and r["input"] == ident, timeout=30)
             for f in followers:
-                assert f.frame(lambda r: r["input"] == ident) == mine
+                assert f.frame(lambda r: r["input"] == ident, timeout=30) == mine
                 f.ws.close()
             p.ws.close()
         finally:
-            proc.terminate()
-            proc.wait(timeout=30)
+            for sig in (signal.SIGTERM, signal.SIGKILL):
+                try:
+                    os.killpg(proc.pid, sig)
+                    proc.wait(timeout=30)
+                    break
+                except ProcessLookupError:  # the group is gone already
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
+            log.close()
 
 
 def test_serve_refuses_a_broadcast_url_it_cannot_use():

@@ -73,6 +73,7 @@ export function presentOptions() {
 export function mountPresent(view, container, options, { keys = false, say = () => {} } = {}) {
   let presenting = null; // {room, key} while this view presents
   let asked = false; // a present message is on its way (resumes are automatic)
+  let gone = false; // the followed room does not exist: the button opens an own view
   const viewElement = view.canvas.parentElement;
 
   // --- the presenter's side
@@ -142,6 +143,7 @@ export function mountPresent(view, container, options, { keys = false, say = () 
       } else if (reply.type === "error" && ["unknown_room", "wrong_key"].includes(reply.error.type) && view.following) {
         note.textContent = `${reply.error.msg}.`;
         takeCopy.textContent = "Open your own view";
+        gone = true;
         view.destroy(); // the server closes too: nothing to reconnect to
       } else if (reply.type === "error" && ["unknown_room", "wrong_key", "rooms_full"].includes(reply.error.type) && asked) {
         asked = false;
@@ -161,8 +163,8 @@ export function mountPresent(view, container, options, { keys = false, say = () 
   options.hooks.handlers = handlers;
 
   takeCopy.addEventListener("click", () => {
-    if (!view.following) { // the room is gone: an own view, from the start
-      location.href = location.pathname.startsWith("/lessons/") ? location.pathname : "/";
+    if (gone) { // nothing to copy: an own view, from the start
+      location.href = "/";
       return;
     }
     view.detach();
