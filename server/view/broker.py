@@ -7,13 +7,14 @@ that has followers of it. ``server/view/rooms.py`` does everything else
 (the local fan-out, newest wins per follower) and talks only to this
 interface, so the two implementations are interchangeable:
 
-- ``MemoryBroker``: one process, nothing to install (the default). A post is
-  handed to the local hub directly.
+- ``MemoryBroker``: one process, nothing to install (the default): it only
+  remembers what a follower joining later sees first.
 - ``RedisBroker``: ``quatlab serve --broadcast redis://HOST:PORT/DB``. Room
   records are Redis keys with a time to live; posts travel by pub/sub on one
   channel per room, and each process subscribes only to the rooms its
-  followers watch. A post is delivered to this process's own hub directly
-  (no round trip) and published for the others, which skip their own.
+  followers (or its presenter) watch. ``Rooms.publish`` hands a post to this
+  process's own followers directly (no round trip); the broker publishes it
+  for the others, which skip their own.
 
 Why one subscription per process, not per follower: a frame crosses the
 network once per process, however many of its followers watch; the fan-out
