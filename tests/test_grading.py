@@ -335,6 +335,7 @@ def test_rtol_scales_with_the_expected_value(api):
 #: these forever. A change here means the generator changed: bump gen.GENERATOR instead.
 #: A new suite is pinned by adding its line (print them with the snippet in the test).
 CASE_DIGESTS = {
+    "keyframes": "9486d922a424a973be97435517bfac70",
     "apply": "ea39f14c79aaaaf302d9c1277c275a07",
     "arcball": "3128b299a3c5337ac290af9af461dd82",
     "cn": "1a9735ad24e0e9cdfc34d72413624b63",
@@ -399,7 +400,8 @@ def test_a_hosted_grader_answers_only_its_token_holder():
                                  ("post", "/batch", {"json": {"ops": []}})]:
             for headers in ({}, {"authorization": "Bearer wrong"}, {"authorization": token}):
                 r = getattr(c, method)(V1 + path, headers=headers, **kw)
-                assert r.status_code == 401 and "grader token" in r.json()["detail"], (path, headers, r.text)
+                assert r.status_code == 401 and "grader token" in r.json()["detail"][0]["msg"], (path, headers, r.text)
+                assert r.json()["detail"][0]["type"] == "unauthorized"
                 assert r.headers["www-authenticate"] == "Bearer"
         auth = {"authorization": f"Bearer {token}"}
         assert c.post(V1 + "/quat/multiply", headers=auth,

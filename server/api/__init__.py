@@ -10,7 +10,7 @@ The other routes (grading, ``/batch`` itself, GET ``/scene/default``,
 
 from fastapi import APIRouter
 
-from . import motion, quat, rbt, scene
+from . import keyframes, motion, quat, rbt, scene
 from ._ops import register
 from .pipeline import add_routes
 
@@ -22,11 +22,12 @@ OPERATIONS = [
     rbt.do_m_to_o_wrt_a, rbt.interpolate, rbt.catmull_rom,
     motion.interpolate, motion.arcball, motion.motion,
     scene.drag, scene.key,
+    keyframes.sample,
 ]
 register(OPERATIONS)
 
 # Imported after register(): grading and /batch read the registered operations.
-from . import batch, grade, keyframes  # noqa: E402
+from . import batch, grade  # noqa: E402
 
 router = APIRouter()
 add_routes(router, OPERATIONS)

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import functools
 import hmac
-import json
 import re
 from typing import Any, Literal, Optional
 
 from fastapi import APIRouter, HTTPException, Query
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
-from ..errors import safe_json
+from ..errors import Refused, error_reply, safe_json
 from ..pool import US_PER_CASE
 from . import gen
 from .compare import grade_case
@@ -291,12 +290,10 @@ class GraderGate:
             return await self.app(scope, receive, send)
         if scope["type"] == "websocket":
             return await send({"type": "websocket.close", "code": 1008})
-        body = json.dumps({"detail": "this QuatLab server is a hosted grader: reference answers and grading "
-                                     "need its grader token (Authorization: Bearer <token>)"}).encode()
-        await send({"type": "http.response.start", "status": 401,
-                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode()),
-                                (b"www-authenticate", b"Bearer")]})
-        await send({"type": "http.response.body", "body": body})
+        refused = Refused.one(401, "this QuatLab server is a hosted grader: reference answers and grading "
+                              "need its grader token (Authorization: Bearer <token>)", "unauthorized",
+                              ("header", "authorization"), {"WWW-Authenticate": "Bearer"})
+        await error_reply(scope, refused)(scope, receive, send)  # the one error shape
 
 
 def install(app, settings) -> None:

@@ -115,8 +115,8 @@ def _check_cost(keyframes: int, times: int, rbts: int, method: str) -> None:
                               f"{MAX_SAMPLES}: split the times over several requests")
 
 
-@operation(router, "/sample", SampleBody, SampleReply, summary="the animator's frames at times t",
-           batch=False)
+@operation("/keyframes/sample", SampleBody, SampleReply, summary="the animator's frames at times t",
+           tag="keyframes", batch=False)
 def sample(body: SampleBody) -> dict:
     """Every object's RBT at each time ``t`` in ``[1, m − 2]`` (playback runs from ``k_1`` to
     ``k_{m−2}``; the first and last keyframes are control points only). At ``t = i + α``:

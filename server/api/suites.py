@@ -19,7 +19,6 @@ from quat_core import quat as Q
 from quat_core import rbt as R
 
 from . import gen
-from . import keyframes as _registers_keyframes_sample  # noqa: F401 - the keyframes suite grades it
 from ._ops import ROUTES
 
 
