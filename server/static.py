@@ -9,8 +9,14 @@ Starlette's ``StaticFiles`` does the work, and it already refuses what a
 static server must refuse: it never lists a directory (a directory without an
 ``index.html`` is a 404), and it resolves every path and serves it only if it
 lies inside ``static/`` (``/../server/app.py`` is a 404, symlinks out of the
-tree too). This module adds two things:
+tree too). This module adds three things:
 
+- the lesson pages share one frame (``static/lessons/frame.html``: the head,
+  the header, the pager, the footer). A lesson file starts with
+  ``<!--#lesson slug="05-representation" title="The representation"-->`` and
+  holds only its steps; it is served inside the frame (see ``lesson_page``).
+  No build step, no script needed to read the page, and the result is
+  cached until either file changes;
 - a WebSocket to an unknown path is closed with code 1008 ("no WebSocket
   here") instead of crashing ``StaticFiles``, which speaks only HTTP;
 - ``mount`` is called last in ``create_app``, so every API route wins over a
@@ -20,16 +26,53 @@ tree too). This module adds two things:
 
 from __future__ import annotations
 
+import os
+import re
+from functools import lru_cache
 from pathlib import Path
 
+from starlette.responses import HTMLResponse
 from starlette.staticfiles import StaticFiles
 
 #: The folder served at ``/``: the repository's ``static/``.
 STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
 
 
+#: The first line of a lesson file: its slug (module and data-lesson) and title.
+LESSON_MARK = re.compile(rb'<!--#lesson slug="([0-9a-z-]+)" title="([^"<>]+)"-->\r?\n')
+
+
+def lesson_page(path: Path | str) -> bytes | None:
+    """The lesson file at ``path`` inside the shared frame; None if it is not a lesson file."""
+    frame = Path(path).parent / "frame.html"
+    try:
+        stamps = (os.stat(path).st_mtime_ns, os.stat(frame).st_mtime_ns)
+    except OSError:
+        return None
+    return _expand(str(path), str(frame), stamps)
+
+
+@lru_cache(maxsize=64)
+def _expand(path: str, frame: str, stamps: tuple) -> bytes | None:
+    body = Path(path).read_bytes()
+    mark = LESSON_MARK.match(body)
+    if mark is None:
+        return None
+    slug, title = mark.groups()  # plain words: the pattern admits no markup
+    page = Path(frame).read_bytes().replace(b"@slug", slug).replace(b"@title", title)
+    return page.replace(b"<!--@steps-->\n", body[mark.end():])
+
+
 class Pages(StaticFiles):
-    """``StaticFiles`` in HTML mode that turns away WebSockets politely."""
+    """``StaticFiles`` in HTML mode that turns away WebSockets politely and
+    serves the lesson files inside their frame."""
+
+    def file_response(self, full_path, stat_result, scope, status_code=200):
+        if str(full_path).endswith(".html"):
+            page = lesson_page(full_path)
+            if page is not None:
+                return HTMLResponse(page, status_code=status_code)
+        return super().file_response(full_path, stat_result, scope, status_code)
 
     async def __call__(self, scope, receive, send):
         if scope["type"] == "websocket":

@@ -340,3 +340,19 @@ def test_a_bookmarked_url_restores_the_widgets(page, live_server):
     set_range(page, "alpha", 0.35)
     wait_query(page, "alpha", "0.35")
     assert same(value(page, "#slerp-power"), quat.slerp(q0, q1, 0.35))
+
+
+def test_lesson_files_hold_only_their_steps_and_are_served_in_the_shared_frame(live_server):
+    frame = (STATIC / "lessons" / "frame.html").read_text()
+    for slug in LESSONS:
+        source = (STATIC / "lessons" / f"{slug}.html").read_text()
+        assert source.startswith(f'<!--#lesson slug="{slug}" title="'), slug
+        assert "<head>" not in source and "<main>" not in source, slug
+        served = httpx.get(f"{live_server.url}/lessons/{slug}.html").text
+        title = re.search(r'title="([^"]+)"', source).group(1)
+        assert served.startswith("<!doctype html>") and f"<title>{title} — QuatLab lessons</title>" in served
+        assert f'<script type="module" src="/lessons/js/{slug}.js"></script>' in served
+        assert f'<body data-lesson="{slug}">' in served and f"<h1>{title}</h1>" in served
+        assert served.count("<main>") == 1 and served.rstrip().endswith("</html>")
+        assert "@slug" not in served and "@title" not in served and "<!--@steps-->" not in served
+    assert frame.count("<!--@steps-->") == 1

@@ -1,4 +1,6 @@
-// The scene state in the URL fragment: #s=<base64url of the state JSON>.
+// The scene state in a URL: the live view's fragment #s=<base64url of the
+// state JSON>, and (with the same encodeState/decodeState) a lesson's
+// ?scene=<base64url of the state JSON>. One codec, two places in a URL.
 //
 // The fragment carries the contract's state object itself, {"version": 1, ...},
 // so a reload or a shared link shows the same view, and the version inside
@@ -17,11 +19,21 @@ function fromBase64Url(text) {
   return atob(b64 + "=".repeat((4 - (b64.length % 4)) % 4));
 }
 
+/** A state object as URL-safe text. JSON.stringify writes each double with
+ *  the fewest digits that read back exactly, so the state survives the round
+ *  trip bit for bit. (The state's strings are ASCII names, as btoa needs.) */
+export function encodeState(state) {
+  return toBase64Url(JSON.stringify(state));
+}
+
+/** The object encodeState wrote; throws on text that is not one. */
+export function decodeState(text) {
+  return JSON.parse(fromBase64Url(text));
+}
+
 /** The fragment (with its "#") for a state object. */
 export function stateToHash(state) {
-  // JSON.stringify writes each double with the fewest digits that read back
-  // exactly, so the state survives the round trip bit for bit.
-  return "#" + PREFIX + toBase64Url(JSON.stringify(state));
+  return "#" + PREFIX + encodeState(state);
 }
 
 /**
@@ -35,7 +47,7 @@ export function stateFromHash(hash) {
   if (!part) return null;
   let state;
   try {
-    state = JSON.parse(fromBase64Url(part.slice(PREFIX.length)));
+    state = decodeState(part.slice(PREFIX.length));
   } catch {
     throw new Error("the link's scene state is not readable (is the link complete?)");
   }

@@ -3,12 +3,11 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, select, reporter } from "./controls.js";
-import { tex, texRbt, texMatrix, num } from "./fmt.js";
+import { tex, texRbt, texMatrix, num, $ } from "./fmt.js";
 import { linePlot, samples } from "./plot.js";
 import { embedView } from "./view-embed.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 const which = select("which", () => matrices());
 
 const matrices = latest(async () => {
@@ -20,14 +19,14 @@ const matrices = latest(async () => {
   const einv = (await results([["rbt.inverse", { a: E }]]))[0];
   const mvm = (await results([["rbt.multiply", { a: einv, b: O }]]))[0];
   const [m, n] = await results([["rbt.to_matrix", { a: mvm }], ["quat.to_matrix", { q: mvm.r }]]);
-  tex($id("E"), `E_{\\text{${s.eye}}} = ${texRbt(E)}`, E);
-  tex($id("O"), `O_{\\text{${which()}}} = ${texRbt(O)}`, O);
-  tex($id("mvm"), `E^{-1}O = ${texMatrix(m)}`, m);
+  tex($("#E"), `E_{\\text{${s.eye}}} = ${texRbt(E)}`, E);
+  tex($("#O"), `O_{\\text{${which()}}} = ${texRbt(O)}`, O);
+  tex($("#mvm"), `E^{-1}O = ${texMatrix(m)}`, m);
   const n3 = n.slice(0, 3).map((row) => row.slice(0, 3));
-  tex($id("nmvm"), `\\text{normal matrix} = \\left(L^{-1}\\right)^t = L = ${texMatrix(n3)}`, n3);
+  tex($("#nmvm"), `\\text{normal matrix} = \\left(L^{-1}\\right)^t = L = ${texMatrix(n3)}`, n3);
 }, reporter("view-status"));
 
-const view = embedView($id("view"), { status: $id("view-status"), onState: () => matrices() });
+const view = embedView($("#view"), { status: $("#view-status"), onState: () => matrices() });
 
 // --- lighting: plain trigonometry, no quaternions, so it is computed here --
 const light = slider("light", () => shade(), 0);
@@ -47,7 +46,7 @@ function shade() {
   const l = light(), v = viewer(), s = shine();
   const vs = samples(-90, 90, 90);
   const curve = vs.map((x) => shadeTerms(l, x, s));
-  linePlot($id("light-plot"), {
+  linePlot($("#light-plot"), {
     x: [-90, 90], y: [0, 1], ticks: { x: [-90, -45, 0, 45, 90], y: [0, 0.5, 1] }, xlabel: "viewer angle (°)", marker: v, legend: true,
     series: [
       { points: vs.map((x, i) => [x, curve[i].diffuse]), cls: "c0", label: "diffuse" },
@@ -56,6 +55,6 @@ function shade() {
     ],
   });
   const t = shadeTerms(l, v, s);
-  tex($id("light-values"), `\\cos\\theta = ${num(t.diffuse)},\\qquad \\max(0, \\vec r\\cdot\\vec v)^{${s}} = ${num(t.specular)}`, t);
+  tex($("#light-values"), `\\cos\\theta = ${num(t.diffuse)},\\qquad \\max(0, \\vec r\\cdot\\vec v)^{${s}} = ${num(t.specular)}`, t);
 }
 shade();

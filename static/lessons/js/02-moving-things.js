@@ -3,11 +3,10 @@
 import { startLesson } from "./lesson.js";
 import { get, post, results, latest } from "./api.js";
 import { slider, select, reporter } from "./controls.js";
-import { tex, texRbt } from "./fmt.js";
+import { tex, texRbt, $ } from "./fmt.js";
 import { embedView } from "./view-embed.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 const VIEWPORT = { width: 640, height: 480 };
 const FROM = [320, 240];
 
@@ -36,13 +35,13 @@ const update = latest(async () => {
   const am = (await results([["rbt.multiply", { a: motion.a, b: motion.m }]]))[0];
   const ama = (await results([["rbt.multiply", { a: am, b: ainv }]]))[0];
   const check = (await results([["rbt.multiply", { a: ama, b: target }]]))[0];
-  tex($id("O"), `O = ${texRbt(target)}`, target);
-  tex($id("E"), `E = ${texRbt(eye)}`, eye);
-  tex($id("A"), `A = ${texRbt(motion.a)}`, motion.a);
-  tex($id("M"), `M = ${texRbt(motion.m)}`, motion.m);
-  tex($id("result"), `O' = ${texRbt(motion.result)}\\quad\\text{(/motion)}`, motion.result);
-  tex($id("check"), `A\\,M\\,A^{-1}\\,O = ${texRbt(check)}\\quad\\text{(rbt.multiply, rbt.inverse)}`, check);
-  $id("drag-status").textContent = "";
+  tex($("#O"), `O = ${texRbt(target)}`, target);
+  tex($("#E"), `E = ${texRbt(eye)}`, eye);
+  tex($("#A"), `A = ${texRbt(motion.a)}`, motion.a);
+  tex($("#M"), `M = ${texRbt(motion.m)}`, motion.m);
+  tex($("#result"), `O' = ${texRbt(motion.result)}\\quad\\text{(/motion)}`, motion.result);
+  tex($("#check"), `A\\,M\\,A^{-1}\\,O = ${texRbt(check)}\\quad\\text{(rbt.multiply, rbt.inverse)}`, check);
+  $("#drag-status").textContent = "";
 }, reporter("drag-status"));
 
 // --- the live view -------------------------------------------------------
@@ -51,10 +50,10 @@ const showLive = latest(async () => {
   const reply = view.reply;
   if (!reply) return;
   const f = reply.frames;
-  tex($id("live-O"), `O_{\\text{${f.object.name}}} = ${texRbt(f.object.rbt)}`, f.object.rbt);
-  tex($id("live-E"), `E_{\\text{${f.eye.name}}} = ${texRbt(f.eye.rbt)}`, f.eye.rbt);
-  if (f.a) tex($id("live-A"), `A = ${texRbt(f.a)}`, f.a);
-  else $id("live-A").textContent = "No drag possible now (see the message).";
+  tex($("#live-O"), `O_{\\text{${f.object.name}}} = ${texRbt(f.object.rbt)}`, f.object.rbt);
+  tex($("#live-E"), `E_{\\text{${f.eye.name}}} = ${texRbt(f.eye.rbt)}`, f.eye.rbt);
+  if (f.a) tex($("#live-A"), `A = ${texRbt(f.a)}`, f.a);
+  else $("#live-A").textContent = "No drag possible now (see the message).";
   const before = previous;
   // Only a reply that moved the object is a drag (stills and key presses repeat the frames).
   if (!previous || JSON.stringify(previous.object) !== JSON.stringify(f.object) || previous.object.name !== f.object.name) previous = f;
@@ -65,12 +64,12 @@ const showLive = latest(async () => {
     const x = (await results([["rbt.multiply", { a: ainv, b: f.object.rbt }]]))[0];
     const y = (await results([["rbt.multiply", { a: x, b: oinv }]]))[0];
     const mm = (await results([["rbt.multiply", { a: y, b: before.a }]]))[0];
-    tex($id("live-M"), `M = A^{-1}O'O^{-1}A = ${texRbt(mm)}`, mm);
+    tex($("#live-M"), `M = A^{-1}O'O^{-1}A = ${texRbt(mm)}`, mm);
   }
 }, reporter("view-status"));
 
-const view = embedView($id("view"), {
-  status: $id("view-status"),
+const view = embedView($("#view"), {
+  status: $("#view-status"),
   onState(reply) {
     scene = reply.state;
     showLive();
@@ -78,7 +77,7 @@ const view = embedView($id("view"), {
   },
 });
 
-$id("apply-drag").addEventListener("click", () => {
+$("#apply-drag").addEventListener("click", () => {
   if (!lastMotion || !scene) return;
   const next = structuredClone(scene);
   if (lastMotion.m === "arcball_on_object") {

@@ -2,7 +2,7 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, select, reporter } from "./controls.js";
-import { tex, texQuat, texCol, num } from "./fmt.js";
+import { tex, texQuat, texCol, num, $ } from "./fmt.js";
 import { getStr, setState } from "./state.js";
 
 startLesson();
@@ -52,7 +52,7 @@ function pick(r, c, write = true) {
   const b = document.querySelector(`#units-table button[data-row="${r}"][data-col="${c}"]`);
   const q = JSON.parse(b.dataset.value);
   const other = document.querySelector(`#units-table button[data-row="${c}"][data-col="${r}"]`);
-  tex(document.getElementById("cell-formula"),
+  tex($("#cell-formula"),
     `${r}\\,${c} = ${texQuat(UNITS[r], 0)}${texQuat(UNITS[c], 0)} = ${texQuat(q, 0)} = ${unitName(q).replace("−", "-")}` +
     `\\qquad ${c}\\,${r} = ${other.textContent.replace("−", "-")}`, q);
   if (write) setState({ cell: `${r},${c}` });
@@ -78,13 +78,13 @@ const order = latest(async () => {
     vab: ["quat.apply", { q: ab, v: [1, 0, 0, 0] }],
     vba: ["quat.apply", { q: ba, v: [1, 0, 0, 0] }],
   });
-  tex(document.getElementById("q-a"), `A = ${texQuat(a)}`, a);
-  tex(document.getElementById("q-b"), `B = ${texQuat(b)}`, b);
-  tex(document.getElementById("q-ab"), `AB = ${texQuat(ab)}`, ab);
-  tex(document.getElementById("q-ba"), `BA = ${texQuat(ba)}`, ba);
-  tex(document.getElementById("v-ab"), `AB\\,[1,0,0] = ${texCol(vab.slice(0, 3))}`, vab);
-  tex(document.getElementById("v-ba"), `BA\\,[1,0,0] = ${texCol(vba.slice(0, 3))}`, vba);
-  document.getElementById("order-status").textContent =
+  tex($("#q-a"), `A = ${texQuat(a)}`, a);
+  tex($("#q-b"), `B = ${texQuat(b)}`, b);
+  tex($("#q-ab"), `AB = ${texQuat(ab)}`, ab);
+  tex($("#q-ba"), `BA = ${texQuat(ba)}`, ba);
+  tex($("#v-ab"), `AB\\,[1,0,0] = ${texCol(vab.slice(0, 3))}`, vab);
+  tex($("#v-ba"), `BA\\,[1,0,0] = ${texCol(vba.slice(0, 3))}`, vba);
+  $("#order-status").textContent =
     `The two orders ${ab.every((x, i) => num(x) === num(ba[i])) ? "agree here (try two different axes)" : "disagree"}.`;
 }, reporter("order-status"));
 order();

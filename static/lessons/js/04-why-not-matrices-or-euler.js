@@ -3,11 +3,10 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
-import { tex, texQuat, num } from "./fmt.js";
+import { tex, texQuat, num, $ } from "./fmt.js";
 import { keyframes } from "./keyframes.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 const METHODS = ["matrix_lerp", "euler_xyz", "slerp", "lerp"];
 const NAMES = { matrix_lerp: "matrix lerp", euler_xyz: "XYZ Euler", slerp: "slerp", lerp: "lerp" };
 
@@ -25,7 +24,7 @@ function cellTex(td, source, value) {
 const update = latest(async () => {
   const [r0, r1] = await frames();
   const res = await results(METHODS.map((method) => ["interpolate", { r0, r1, alpha: alpha(), method }]));
-  const body = $id("methods-table").querySelector("tbody");
+  const body = $("#methods-table").querySelector("tbody");
   body.replaceChildren();
   METHODS.forEach((m, i) => {
     const r = res[i];
@@ -39,7 +38,7 @@ const update = latest(async () => {
     else tr.querySelector(".q").textContent = "— (not a rotation)";
     body.appendChild(tr);
   });
-  $id("panels-status").textContent = "";
+  $("#panels-status").textContent = "";
 }, reporter("panels-status"));
 
 const draw = latest(async () => {
@@ -52,7 +51,7 @@ const draw = latest(async () => {
   // Drawn on a canvas from the fetched bytes, so no blob: image URL is
   // needed (the Content-Security-Policy allows images from 'self' only).
   const bitmap = await createImageBitmap(await res.blob());
-  const canvas = $id("panels");
+  const canvas = $("#panels");
   canvas.getContext("2d").drawImage(bitmap, 0, 0, canvas.width, canvas.height);
   canvas.dataset.alpha = String(alpha());
 }, reporter("panels-status"));
@@ -76,7 +75,7 @@ const invariance = latest(async () => {
   const invs = await results(base.map((q) => ["quat.inverse", { q }]));
   const rel = await results(changed.map((q, k) => ["quat.multiply", { a: q, b: invs[k] }]));
   const aas = await results(rel.map((q) => ["quat.to_axis_angle", { q }]));
-  const body = $id("invariance-table").querySelector("tbody");
+  const body = $("#invariance-table").querySelector("tbody");
   body.replaceChildren();
   methods.forEach((m, k) => {
     const deg = Math.min(aas[k].angle_deg, 360 - aas[k].angle_deg); // q and −q: one rotation
@@ -89,7 +88,7 @@ const invariance = latest(async () => {
     cellTex(tr.querySelector(".q1"), texQuat(changed[k]), changed[k]);
     body.appendChild(tr);
   });
-  $id("invariance-status").textContent = left() === 0 && right() === 0
+  $("#invariance-status").textContent = left() === 0 && right() === 0
     ? "Move a frame-change slider: Euler's answer moves, slerp's and lerp's stay put."
     : "";
 }, reporter("invariance-status"));

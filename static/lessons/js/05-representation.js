@@ -2,7 +2,7 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, setSlider, reporter } from "./controls.js";
-import { tex, texQuat, texCol, texMatrix, num } from "./fmt.js";
+import { tex, texQuat, texCol, texMatrix, num, $ } from "./fmt.js";
 
 startLesson();
 
@@ -26,20 +26,20 @@ const update = latest(async () => {
     m360: ["quat.to_matrix", { q: r.q360 }],
   });
   const k = r.khat.slice(1);
-  tex(document.getElementById("q"),
+  tex($("#q"),
     `\\hat k = ${texCol(k)},\\quad q = \\begin{bmatrix}\\cos ${num(t / 2, 1)}^\\circ\\\\ \\sin ${num(t / 2, 1)}^\\circ\\,\\hat k\\end{bmatrix} = ${texQuat(r.q)}`, r.q);
-  tex(document.getElementById("norm"), `|q| = ${num(more.norm, 6)}`, more.norm);
-  tex(document.getElementById("q360"), `${texQuat(r.q360)} = -q`, r.q360);
-  tex(document.getElementById("q720"), `${texQuat(r.q720)} = q`, r.q720);
+  tex($("#norm"), `|q| = ${num(more.norm, 6)}`, more.norm);
+  tex($("#q360"), `${texQuat(r.q360)} = -q`, r.q360);
+  tex($("#q720"), `${texQuat(r.q720)} = q`, r.q720);
   const m3 = (m) => m.slice(0, 3).map((row) => row.slice(0, 3));
-  tex(document.getElementById("m"), texMatrix(m3(more.m)), more.m);
-  tex(document.getElementById("m360"), texMatrix(m3(more.m360)), more.m360);
-  document.getElementById("rep-status").textContent = "";
+  tex($("#m"), texMatrix(m3(more.m)), more.m);
+  tex($("#m360"), texMatrix(m3(more.m360)), more.m360);
+  $("#rep-status").textContent = "";
 }, reporter("rep-status"));
 
-document.getElementById("identity").addEventListener("click", () => setSlider("theta", 0));
-document.getElementById("flip").addEventListener("click", () => setSlider("theta", 180));
-document.getElementById("plus360").addEventListener("click", () => {
+$("#identity").addEventListener("click", () => setSlider("theta", 0));
+$("#flip").addEventListener("click", () => setSlider("theta", 180));
+$("#plus360").addEventListener("click", () => {
   const t = theta() + 360;
   setSlider("theta", t > 720 ? t - 720 : t); // t - 360 negates too
 });

@@ -2,7 +2,7 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, select, checkbox, reporter } from "./controls.js";
-import { tex, texQuat, texCol } from "./fmt.js";
+import { tex, texQuat, texCol, $ } from "./fmt.js";
 
 startLesson();
 
@@ -15,7 +15,6 @@ const cx = slider("cx", () => update(), 1);
 const cy = slider("cy", () => update(), 1);
 const cz = slider("cz", () => update(), 1);
 const isPoint = checkbox("point", () => update());
-const $id = (id) => document.getElementById(id);
 
 const update = latest(async () => {
   const { q1, q2 } = await results({
@@ -37,17 +36,17 @@ const update = latest(async () => {
     s2: ["quat.multiply", { a: r.s1, b: r.inv }],
     s3: ["quat.apply", { q: q1, v: [...c, w] }],
   });
-  tex($id("q1"), `q_1 = ${texQuat(q1)}`, q1);
-  tex($id("q2"), `q_2 = ${texQuat(q2)}`, q2);
-  tex($id("q12"), `q_1 q_2 = ${texQuat(r.q12)}`, r.q12);
-  tex($id("compose"),
+  tex($("#q1"), `q_1 = ${texQuat(q1)}`, q1);
+  tex($("#q2"), `q_2 = ${texQuat(q2)}`, q2);
+  tex($("#q12"), `q_1 q_2 = ${texQuat(r.q12)}`, r.q12);
+  tex($("#compose"),
     `q_1 * (q_2 * c) = ${texCol(s.c21.slice(0, 3))} \\qquad (q_1 q_2) * c = ${texCol(s.c12.slice(0, 3))}`,
     { c21: s.c21, c12: s.c12 });
-  tex($id("inv"), `q_1^{-1} = ${texQuat(r.inv)},\\qquad q_1 q_1^{-1} = ${texQuat(s.id)}`, r.inv);
-  tex($id("s0"), `[0, \\hat c] = ${texQuat([0, ...c])}`, [0, ...c]);
-  tex($id("s1"), `q_1\\,[0, \\hat c] = ${texQuat(r.s1)}`, r.s1);
-  tex($id("s2"), `q_1\\,[0, \\hat c]\\,q_1^{-1} = ${texQuat(s.s2)} = \\begin{bmatrix}0\\\\ \\hat c'\\end{bmatrix}`, s.s2);
-  tex($id("s3"), `q_1 * ${texCol([...c, w])} = ${texCol(s.s3)}\\quad\\text{(the 4th coordinate copied)}`, s.s3);
-  $id("product-status").textContent = "";
+  tex($("#inv"), `q_1^{-1} = ${texQuat(r.inv)},\\qquad q_1 q_1^{-1} = ${texQuat(s.id)}`, r.inv);
+  tex($("#s0"), `[0, \\hat c] = ${texQuat([0, ...c])}`, [0, ...c]);
+  tex($("#s1"), `q_1\\,[0, \\hat c] = ${texQuat(r.s1)}`, r.s1);
+  tex($("#s2"), `q_1\\,[0, \\hat c]\\,q_1^{-1} = ${texQuat(s.s2)} = \\begin{bmatrix}0\\\\ \\hat c'\\end{bmatrix}`, s.s2);
+  tex($("#s3"), `q_1 * ${texCol([...c, w])} = ${texCol(s.s3)}\\quad\\text{(the 4th coordinate copied)}`, s.s3);
+  $("#product-status").textContent = "";
 }, reporter("product-status"));
 update();

@@ -2,11 +2,10 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, setSlider, reporter } from "./controls.js";
-import { tex, texQuat, num } from "./fmt.js";
+import { tex, texQuat, num, $ } from "./fmt.js";
 import { svgEl, linePlot, samples } from "./plot.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 const AXIS = [1, 1, 0];
 
 const theta = slider("theta", () => power(), 0);
@@ -19,15 +18,15 @@ const power = latest(async () => {
     ["quat.to_axis_angle", { q }],
   ]);
   const qaAngle = (await results([["quat.to_axis_angle", { q: qa }]]))[0];
-  tex($id("q"), `q = ${texQuat(q)}`, q);
-  tex($id("qa"), `q^{${num(alpha(), 2)}} = ${texQuat(qa)}`, qa);
-  tex($id("qa-angle"), `\\theta = ${num(a.angle_deg, 2)}^\\circ,\\quad q^{\\alpha}\\text{ turns } ${num(qaAngle.angle_deg, 2)}^\\circ`
+  tex($("#q"), `q = ${texQuat(q)}`, q);
+  tex($("#qa"), `q^{${num(alpha(), 2)}} = ${texQuat(qa)}`, qa);
+  tex($("#qa-angle"), `\\theta = ${num(a.angle_deg, 2)}^\\circ,\\quad q^{\\alpha}\\text{ turns } ${num(qaAngle.angle_deg, 2)}^\\circ`
     + (qaAngle.axis ? `\\text{ about } [${qaAngle.axis.map((x) => num(x, 3)).join(", ")}]` : ""), qaAngle);
   drawCircle(q, a.angle_deg / 2);
 }, reporter("power-status"));
 
 function drawCircle(q, phiDeg) {
-  const svg = $id("circle");
+  const svg = $("#circle");
   svg.replaceChildren();
   const cx = 160, cy = 160, R = 130;
   svgEl("path", { d: `M${cx - R},${cy} A${R},${R} 0 0 1 ${cx + R},${cy}`, class: "edge" }, svg);
@@ -38,7 +37,7 @@ function drawCircle(q, phiDeg) {
   svgEl("circle", { cx: px, cy: py, r: 5, class: "dot" }, svg);
   svgEl("text", { x: cx + R - 10, y: cy + 18, class: "label" }, svg).textContent = "w";
   svgEl("text", { x: cx + 6, y: 18, class: "label" }, svg).textContent = "|ĉ|";
-  tex($id("phi"), `(w, |\\hat c|) = (${num(q[0])}, ${num(Math.hypot(q[1], q[2], q[3]))}),\\quad \\varphi = ${num(phiDeg, 2)}^\\circ,\\quad \\theta = 2\\varphi = ${num(2 * phiDeg, 2)}^\\circ`, phiDeg);
+  tex($("#phi"), `(w, |\\hat c|) = (${num(q[0])}, ${num(Math.hypot(q[1], q[2], q[3]))}),\\quad \\varphi = ${num(phiDeg, 2)}^\\circ,\\quad \\theta = 2\\varphi = ${num(2 * phiDeg, 2)}^\\circ`, phiDeg);
 }
 
 // --- cn: the long way and the short way --------------------------------
@@ -77,7 +76,7 @@ const cycles = latest(async () => {
   const n = ALPHAS.length;
   const longA = unwrap(angles.slice(0, 2 * n).filter((_, i) => i % 2 === 0).map(aboutZ));
   const shortA = unwrap(angles.slice(0, 2 * n).filter((_, i) => i % 2 === 1).map(aboutZ));
-  linePlot($id("angle-plot"), {
+  linePlot($("#angle-plot"), {
     x: [0, 1], y: [-360, 360], ticks: { x: [0, 0.5, 1], y: [-360, -180, 0, 180, 360] },
     xlabel: "α", ylabel: "angle about z (°)", marker: beta(), legend: true,
     series: [
@@ -88,16 +87,16 @@ const cycles = latest(async () => {
   const fLong = frames[2 * n], fShort = frames[2 * n + 1];
   const aLong = aboutZ(angles[2 * n]), aShort = aboutZ(angles[2 * n + 1]);
   drawDial(aLong, aShort);
-  tex($id("transition"), `q_1 q_0^{-1} = ${texQuat(t)},\\quad \\operatorname{cn}(q_1 q_0^{-1}) = ${texQuat(tcn)}`, { t, cn: tcn });
-  tex($id("long"), `(q_1 q_0^{-1})^{\\alpha} q_0 = ${texQuat(fLong)}`, fLong);
-  tex($id("short"), `(\\operatorname{cn}(q_1 q_0^{-1}))^{\\alpha} q_0 = ${texQuat(fShort)}`, fShort);
-  $id("cn-status").textContent = t[0] < 0
+  tex($("#transition"), `q_1 q_0^{-1} = ${texQuat(t)},\\quad \\operatorname{cn}(q_1 q_0^{-1}) = ${texQuat(tcn)}`, { t, cn: tcn });
+  tex($("#long"), `(q_1 q_0^{-1})^{\\alpha} q_0 = ${texQuat(fLong)}`, fLong);
+  tex($("#short"), `(\\operatorname{cn}(q_1 q_0^{-1}))^{\\alpha} q_0 = ${texQuat(fShort)}`, fShort);
+  $("#cn-status").textContent = t[0] < 0
     ? "The transition has w < 0: without cn the power goes the long way round."
     : "The transition has w ≥ 0: cn changes nothing, both go the short way. Try q₁ more than 180° from q₀.";
 }, reporter("cn-status"));
 
 function drawDial(aLong, aShort) {
-  const svg = $id("dial");
+  const svg = $("#dial");
   svg.replaceChildren();
   const c = 120, R = 95;
   svgEl("circle", { cx: c, cy: c, r: R, class: "sphere" }, svg);
@@ -111,7 +110,7 @@ function drawDial(aLong, aShort) {
 }
 
 let playing = null;
-$id("play").addEventListener("click", () => {
+$("#play").addEventListener("click", () => {
   if (playing) return;
   let a = 0;
   playing = setInterval(() => {

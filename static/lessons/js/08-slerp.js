@@ -3,12 +3,11 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
-import { tex, texQuat, num } from "./fmt.js";
+import { tex, texQuat, num, $ } from "./fmt.js";
 import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot } from "./plot.js";
 import { keyframes } from "./keyframes.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 const ALPHAS = samples(0, 1, 40);
 const STEP = ALPHAS[1] - ALPHAS[0];
 
@@ -29,28 +28,28 @@ const update = latest(async () => {
   const t = (await results([["quat.multiply", { a: q1, b: inv0 }]]))[0];
   const tcn = (await results([["quat.cn", { q: t }]]))[0];
   const [aa, normA] = await results([["quat.to_axis_angle", { q: tcn }], ["quat.norm", { q: pw }]]);
-  tex($id("q0"), `q_0 = ${texQuat(q0)}`, q0);
-  tex($id("q1"), `q_1 = ${texQuat(q1)}`, q1);
-  tex($id("slerp-power"), `\\left(\\operatorname{cn}(q_1 q_0^{-1})\\right)^{${num(a, 2)}} q_0 = ${texQuat(pw)}`, pw);
-  tex($id("slerp-formula"), `\\text{sine formula: } ${texQuat(fm)}`, fm);
-  tex($id("omega"), `\\Omega = \\tfrac12\\,\\text{angle of } \\operatorname{cn}(q_1 q_0^{-1}) = ${num(aa.angle_deg / 2, 2)}^\\circ,\\quad |q_\\alpha| = ${num(normA, 6)}`,
+  tex($("#q0"), `q_0 = ${texQuat(q0)}`, q0);
+  tex($("#q1"), `q_1 = ${texQuat(q1)}`, q1);
+  tex($("#slerp-power"), `\\left(\\operatorname{cn}(q_1 q_0^{-1})\\right)^{${num(a, 2)}} q_0 = ${texQuat(pw)}`, pw);
+  tex($("#slerp-formula"), `\\text{sine formula: } ${texQuat(fm)}`, fm);
+  tex($("#omega"), `\\Omega = \\tfrac12\\,\\text{angle of } \\operatorname{cn}(q_1 q_0^{-1}) = ${num(aa.angle_deg / 2, 2)}^\\circ,\\quad |q_\\alpha| = ${num(normA, 6)}`,
     { omega_deg: aa.angle_deg / 2, norm: normA });
-  linePlot($id("components-plot"), {
+  linePlot($("#components-plot"), {
     x: [0, 1], y: [-1, 1], ticks: { x: [0, 0.25, 0.5, 0.75, 1], y: [-1, -0.5, 0, 0.5, 1] }, xlabel: "α", marker: a,
     series: [0, 1, 2, 3].map((c) => ({ points: ALPHAS.map((s, i) => [s, path[i][c]]), cls: `c${c}`, label: "wxyz"[c] })),
   });
   const plane = planeOf(q0, q1);
   const tenth = path.filter((_, i) => i % 4 === 0).map(plane);
-  circlePlot($id("circle-plot"), [{ points: tenth, cls: "c0" }]);
-  $id("circle-plot").dataset.value = JSON.stringify(tenth);
+  circlePlot($("#circle-plot"), [{ points: tenth, cls: "c0" }]);
+  $("#circle-plot").dataset.value = JSON.stringify(tenth);
   const speeds = path.slice(1).map((q, i) => [ALPHAS[i] + STEP / 2, rotationAngleDeg(path[i], q) / STEP]);
   const top = Math.ceil(Math.max(180, ...speeds.map((s) => s[1])) / 30) * 30;
-  linePlot($id("speed-plot"), {
+  linePlot($("#speed-plot"), {
     x: [0, 1], y: [0, top], ticks: { x: [0, 0.5, 1], y: [0, top / 2, top] }, xlabel: "α", ylabel: "degrees per unit α", marker: a,
     series: [{ points: speeds, cls: "c0", label: "slerp" }],
   });
-  $id("speed-plot").dataset.value = JSON.stringify(speeds);
-  tex($id("speed-value"), `\\text{speed} \\approx ${num(speeds[0][1], 2)}^\\circ \\text{ per unit }\\alpha\\ \\text{everywhere; the transition turns } ${num(aa.angle_deg, 2)}^\\circ`, aa.angle_deg);
-  $id("slerp-status").textContent = "";
+  $("#speed-plot").dataset.value = JSON.stringify(speeds);
+  tex($("#speed-value"), `\\text{speed} \\approx ${num(speeds[0][1], 2)}^\\circ \\text{ per unit }\\alpha\\ \\text{everywhere; the transition turns } ${num(aa.angle_deg, 2)}^\\circ`, aa.angle_deg);
+  $("#slerp-status").textContent = "";
 }, reporter("slerp-status"));
 update();

@@ -2,12 +2,11 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
-import { tex, texQuat, num } from "./fmt.js";
+import { tex, texQuat, num, $ } from "./fmt.js";
 import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot } from "./plot.js";
 import { keyframes } from "./keyframes.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 const ALPHAS = samples(0, 1, 40);
 const STEP = ALPHAS[1] - ALPHAS[0];
 
@@ -29,25 +28,25 @@ const update = latest(async () => {
   const n = ALPHAS.length;
   const lpath = out.slice(2, 2 + n);
   const spath = out.slice(2 + n);
-  tex($id("lerp-q"), `\\operatorname{lerp} = ${texQuat(lq)}`, lq);
-  tex($id("slerp-q"), `\\operatorname{slerp} = ${texQuat(sq)}`, sq);
+  tex($("#lerp-q"), `\\operatorname{lerp} = ${texQuat(lq)}`, lq);
+  tex($("#slerp-q"), `\\operatorname{slerp} = ${texQuat(sq)}`, sq);
   const gap = rotationAngleDeg(lq, sq);
-  tex($id("gap"), `\\text{lerp and slerp differ by a rotation of } ${num(gap, 2)}^\\circ`, gap);
+  tex($("#gap"), `\\text{lerp and slerp differ by a rotation of } ${num(gap, 2)}^\\circ`, gap);
   const plane = planeOf(q0, q1);
   const tenth = (p) => p.filter((_, i) => i % 4 === 0).map(plane);
-  circlePlot($id("circle-plot"), [
+  circlePlot($("#circle-plot"), [
     { points: tenth(spath), cls: "c0", r: 5 },
     { points: tenth(lpath), cls: "c1", rays: true, chord: true, r: 3.5 },
   ]);
-  $id("circle-plot").dataset.value = JSON.stringify({ slerp: tenth(spath), lerp: tenth(lpath) });
+  $("#circle-plot").dataset.value = JSON.stringify({ slerp: tenth(spath), lerp: tenth(lpath) });
   const ls = speeds(lpath), ss = speeds(spath);
   const top = Math.ceil((Math.max(...ls.map((s) => s[1]), ...ss.map((s) => s[1]), 1) * 1.1) / 30) * 30;
-  linePlot($id("speed-plot"), {
+  linePlot($("#speed-plot"), {
     x: [0, 1], y: [0, top], ticks: { x: [0, 0.5, 1], y: [0, top / 2, top] }, xlabel: "α", marker: a, legend: true,
     series: [{ points: ss, cls: "c0", label: "slerp" }, { points: ls, cls: "c1", label: "lerp" }],
   });
-  $id("speed-plot").dataset.value = JSON.stringify({ lerp: ls, slerp: ss });
-  $id("lerp-status").textContent = "";
+  $("#speed-plot").dataset.value = JSON.stringify({ lerp: ls, slerp: ss });
+  $("#lerp-status").textContent = "";
 }, reporter("lerp-status"));
 
 const w1 = slider("w1", () => blend());
@@ -55,7 +54,7 @@ const w2 = slider("w2", () => blend());
 const w3 = slider("w3", () => blend());
 
 const blend = latest(async () => {
-  $id("blend-status").textContent = "";
+  $("#blend-status").textContent = "";
   const quats = await results([
     ["quat.make_rotation", { axis: "x", angle_deg: 90 }],
     ["quat.make_rotation", { axis: "y", angle_deg: 90 }],
@@ -64,8 +63,8 @@ const blend = latest(async () => {
   const weights = [w1(), w2(), w3()];
   const b = (await results([["quat.blend", { quats, weights }]]))[0];
   const aa = (await results([["quat.to_axis_angle", { q: b }]]))[0];
-  tex($id("blend-q"), `\\operatorname{blend} = ${texQuat(b)}`, b);
-  tex($id("blend-aa"), aa.axis
+  tex($("#blend-q"), `\\operatorname{blend} = ${texQuat(b)}`, b);
+  tex($("#blend-aa"), aa.axis
     ? `${num(aa.angle_deg, 2)}^\\circ \\text{ about } [${aa.axis.map((x) => num(x)).join(", ")}]`
     : "\\text{the identity}", aa);
 }, reporter("blend-status"));

@@ -2,11 +2,10 @@
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
-import { tex, texRbt, num } from "./fmt.js";
+import { tex, texRbt, num, $ } from "./fmt.js";
 import { svgEl, samples } from "./plot.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 const ALPHAS = samples(0, 1, 20);
 const A0 = { t: [-2, 0, 0], r: [1, 0, 0, 0] };
 
@@ -50,18 +49,18 @@ const update = latest(async () => {
     ["rbt.apply", { a: now, v: [0.6, 0, 0, 1] }],
     ["rbt.apply", { a: now, v: [0, 0, 0.6, 1] }],
   ]);
-  tex($id("a-alpha"), `A_{${num(alpha(), 2)}} = ${texRbt(now)}`, now);
+  tex($("#a-alpha"), `A_{${num(alpha(), 2)}} = ${texRbt(now)}`, now);
   drawTopView(base, leftBack, rightBack, now, xEnd, zEnd);
   const gap = (path) => Math.max(...path.map((p, k) => Math.hypot(...p.t.map((c, i) => c - base[k].t[i]))));
   const gl = gap(leftBack), gr = gap(rightBack);
-  tex($id("gaps"), `\\max_\\alpha |\\text{origin} - \\text{origin}_L| = ${num(gl, 4)},\\qquad \\max_\\alpha |\\text{origin} - \\text{origin}_R| = ${num(gr, 4)}`,
+  tex($("#gaps"), `\\max_\\alpha |\\text{origin} - \\text{origin}_L| = ${num(gl, 4)},\\qquad \\max_\\alpha |\\text{origin} - \\text{origin}_R| = ${num(gr, 4)}`,
     { left: gl, right: gr });
-  $id("top-view").dataset.value = JSON.stringify({ base: base.map((a) => a.t), left: leftBack.map((a) => a.t), right: rightBack.map((a) => a.t) });
-  $id("rbt-status").textContent = "";
+  $("#top-view").dataset.value = JSON.stringify({ base: base.map((a) => a.t), left: leftBack.map((a) => a.t), right: rightBack.map((a) => a.t) });
+  $("#rbt-status").textContent = "";
 }, reporter("rbt-status"));
 
 function drawTopView(base, leftBack, rightBack, now, xEnd, zEnd) {
-  const svg = $id("top-view");
+  const svg = $("#top-view");
   svg.replaceChildren();
   const S = 45, cx = 200, cy = 150; // 45 px per unit, world origin at the centre
   const P = (t) => [cx + S * t[0], cy + S * t[2]];

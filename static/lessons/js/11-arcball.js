@@ -3,13 +3,12 @@
 import { startLesson } from "./lesson.js";
 import { post, results, latest } from "./api.js";
 import { reporter } from "./controls.js";
-import { tex, texQuat, texCol, num } from "./fmt.js";
+import { tex, texQuat, texCol, num, $ } from "./fmt.js";
 import { svgEl } from "./plot.js";
 import { getList, setState } from "./state.js";
 import { embedView } from "./view-embed.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 const SIZE = 400;
 // The eye 4 units in front of the ball's centre, looking down -z: eye
 // coordinates are world coordinates turned by nothing, so the cube's
@@ -24,7 +23,7 @@ let ball = { center_px: [SIZE / 2 - 0.5, SIZE / 2 - 0.5], radius_px: SIZE / 4 };
 let last = null;    // the last pixel whose step was applied
 let start = null;   // where this drag began, and the orientation then
 let pending = null; // the newest pixel not yet applied
-const svg = $id("ball");
+const svg = $("#ball");
 
 function arcballArgs(from, to) {
   return { viewport: { width: SIZE, height: SIZE }, eye: EYE, center: CENTER, from, to };
@@ -55,11 +54,13 @@ let dragArc = null; // [v0, v1] of the drag so far, drawn on the ball
 async function showDrag(from, to, whole, check) {
   dragArc = [whole.v0, whole.v1];
   const aa = (await results([["quat.to_axis_angle", { q: whole.result }]]))[0];
-  const arc = (Math.acos(Math.max(-1, Math.min(1, whole.v0.reduce((s, c, i) => s + c * whole.v1[i], 0)))) * 180) / Math.PI;
-  tex($id("vs"), `v_0 = ${texCol(whole.v0)},\\quad v_1 = ${texCol(whole.v1)}`, { from, to, v0: whole.v0, v1: whole.v1 });
-  tex($id("arc-q"), `\\text{/arcball: } q = ${texQuat(whole.result)}`, whole.result);
-  tex($id("product"), `[0, v_1][0, -v_0] = ${texQuat(check)}`, check);
-  tex($id("angles"), `\\text{arc } \\varphi = ${num(arc, 2)}^\\circ,\\quad \\text{rotation } ${num(aa.angle_deg, 2)}^\\circ = ${aa.angle_deg > 1e-9 ? num(aa.angle_deg / arc, 3) : "2"}\\,\\varphi`,
+  const [a, b] = [whole.v0, whole.v1];
+  const cross = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+  const arc = (Math.atan2(Math.hypot(...cross), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) * 180) / Math.PI;
+  tex($("#vs"), `v_0 = ${texCol(whole.v0)},\\quad v_1 = ${texCol(whole.v1)}`, { from, to, v0: whole.v0, v1: whole.v1 });
+  tex($("#arc-q"), `\\text{/arcball: } q = ${texQuat(whole.result)}`, whole.result);
+  tex($("#product"), `[0, v_1][0, -v_0] = ${texQuat(check)}`, check);
+  tex($("#angles"), `\\text{arc } \\varphi = ${num(arc, 2)}^\\circ,\\quad \\text{rotation } ${num(aa.angle_deg, 2)}^\\circ = ${aa.angle_deg > 1e-9 ? num(aa.angle_deg / arc, 3) : "2"}\\,\\varphi`,
     { arc_deg: arc, angle_deg: aa.angle_deg });
 }
 
@@ -136,7 +137,7 @@ const reset = latest(async () => {
   start = null;
   await drawCube();
 }, reporter("ball-status"));
-$id("reset").addEventListener("click", () => reset());
+$("#reset").addEventListener("click", () => reset());
 
 // A closed loop: 24 steps around a circle through the ball, back to the start.
 const closedLoop = latest(async () => {
@@ -165,11 +166,11 @@ const closedLoop = latest(async () => {
   const diffs = await results([["quat.multiply", { a: q, b: inv }], ["quat.multiply", { a: plain, b: inv }]]);
   const aas = await results(diffs.map((d) => ["quat.to_axis_angle", { q: d }]));
   const [deg, plainDeg] = aas.map((aa) => Math.min(aa.angle_deg, 360 - aa.angle_deg));
-  tex($id("loop-result"), `\\text{arcball: after 24 steps } ${texQuat(q)},\\ \\text{off by } ${num(deg, 6)}^\\circ`
+  tex($("#loop-result"), `\\text{arcball: after 24 steps } ${texQuat(q)},\\ \\text{off by } ${num(deg, 6)}^\\circ`
     + `\\qquad \\text{plain rule: } ${texQuat(plain)},\\ \\text{off by } ${num(plainDeg, 3)}^\\circ`,
     { before, after: q, diff_deg: deg, plain, plain_diff_deg: plainDeg });
 }, reporter("loop-status"));
-$id("run-loop").addEventListener("click", () => closedLoop());
+$("#run-loop").addEventListener("click", () => closedLoop());
 
 latest(drawCube, reporter("ball-status"))();
-embedView($id("view"), { status: $id("view-status") });
+embedView($("#view"), { status: $("#view-status") });

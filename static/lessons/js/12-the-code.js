@@ -4,10 +4,9 @@ import { startLesson } from "./lesson.js";
 import { post, latest } from "./api.js";
 import { parseNumbers } from "./exercise.js";
 import { getStr, setState } from "./state.js";
-import { list } from "./fmt.js";
+import { list, $ } from "./fmt.js";
 
 startLesson();
-const $id = (id) => document.getElementById(id);
 
 // One row per operation: the course's C++, quat_core's Python, the REST op and its body.
 const ROWS = [
@@ -26,7 +25,7 @@ function readInputs() {
   const v = {};
   const problems = [];
   for (const [k, n] of Object.entries(FIELDS)) {
-    const el = $id(`in-${k}`);
+    const el = $(`#in-${k}`);
     const nums = parseNumbers(el.value);
     if (nums.length !== n) problems.push(`${k} needs ${n} number${n > 1 ? "s" : ""}`);
     v[k] = n === 1 ? nums[0] : nums;
@@ -38,17 +37,17 @@ const fmtPy = (x) => (Array.isArray(x) ? `(${x.join(", ")})` : String(x));
 
 const run = latest(async () => {
   const { v, problems } = readInputs();
-  const status = $id("code-status");
+  const status = $("#code-status");
   status.classList.remove("error");
   if (problems.length) {
     status.textContent = problems.join("; ");
     status.classList.add("error");
     return;
   }
-  setState(Object.fromEntries(Object.keys(FIELDS).map((k) => [k, $id(`in-${k}`).value])));
+  setState(Object.fromEntries(Object.keys(FIELDS).map((k) => [k, $(`#in-${k}`).value])));
   // Raw /batch: one bad op (pow of a non-unit q1, say) must not hide the others.
   const reply = await post("/batch", { ops: ROWS.map((r) => ({ op: r.op, args: r.args(v) })) });
-  const body = $id("code-table").querySelector("tbody");
+  const body = $("#code-table").querySelector("tbody");
   body.replaceChildren();
   ROWS.forEach((r, i) => {
     const res = reply.results[i];
@@ -69,7 +68,7 @@ const run = latest(async () => {
   });
   status.textContent = "";
   const host = location.origin;
-  $id("python-code").firstChild.textContent = [
+  $("#python-code").firstChild.textContent = [
     "from quat_core import quat",
     "",
     `q1 = ${fmtPy(v.q1)}`,
@@ -79,13 +78,13 @@ const run = latest(async () => {
     "",
     ...ROWS.map((r) => `print(${r.py})`),
   ].join("\n");
-  $id("curl-code").firstChild.textContent = ROWS.map((r) =>
+  $("#curl-code").firstChild.textContent = ROWS.map((r) =>
     `curl -s -X POST ${host}/api/v1/${r.op.replace(".", "/")} \\\n  -H 'Content-Type: application/json' \\\n  -d '${JSON.stringify(r.args(v))}'`,
   ).join("\n\n") + "\n\n# all of them in one request\n" +
     `curl -s -X POST ${host}/api/v1/batch \\\n  -H 'Content-Type: application/json' \\\n  -d '${JSON.stringify({ ops: ROWS.map((r) => ({ op: r.op, args: r.args(v) })) })}'`;
-}, (e) => { $id("code-status").textContent = e.message; });
+}, (e) => { $("#code-status").textContent = e.message; });
 
-$id("grade-code").firstChild.textContent = `import json, urllib.request
+$("#grade-code").firstChild.textContent = `import json, urllib.request
 
 BASE = "${location.origin}/api/v1"
 SEED, N = 2024, 10
@@ -112,8 +111,8 @@ for case in report["cases"]:
 
 for (const b of document.querySelectorAll("button.copy")) {
   b.addEventListener("click", async () => {
-    const text = $id(b.dataset.copy).textContent;
-    const say = $id("copy-status");
+    const text = $(`#${b.dataset.copy}`).textContent;
+    const say = $("#copy-status");
     try {
       await navigator.clipboard.writeText(text);
       say.textContent = "Copied.";
@@ -121,7 +120,7 @@ for (const b of document.querySelectorAll("button.copy")) {
       // No clipboard permission (a plain http page, or a locked-down browser):
       // select the text so Ctrl+C copies it.
       const range = document.createRange();
-      range.selectNodeContents($id(b.dataset.copy));
+      range.selectNodeContents($(`#${b.dataset.copy}`));
       const sel = getSelection();
       sel.removeAllRanges();
       sel.addRange(range);
@@ -131,9 +130,9 @@ for (const b of document.querySelectorAll("button.copy")) {
 }
 
 for (const k of Object.keys(FIELDS)) {
-  const el = $id(`in-${k}`);
+  const el = $(`#in-${k}`);
   el.value = getStr(k, el.value);
   el.addEventListener("change", () => run());
 }
-$id("run").addEventListener("click", () => run());
+$("#run").addEventListener("click", () => run());
 run();

@@ -1,18 +1,20 @@
 // Display-only helpers: numbers to text and TeX. No quaternion math here —
 // the numbers come from the server.
 import katex from "/vendor/katex/katex.mjs";
+import { fmt } from "/js/view/panel.js";
 
+/** A number as text: the live view's formatter (fixed decimals, no "-0.000"),
+ *  without its alignment padding and with an ASCII minus (TeX reads it). */
 export function num(x, digits = 3) {
   if (x === null || x === undefined) return "—";
-  const s = Number(x).toFixed(digits);
-  return /^-0\.?0*$/.test(s) ? s.slice(1) : s;
+  return fmt(Number(x), digits).trim().replace("\u2212", "-");
 }
 
 export function list(v, digits = 3) {
   return `[${v.map((x) => num(x, digits)).join(", ")}]`;
 }
 
-export const texNum = (x, d = 3) => num(x, d).replace(/^-/, "-");
+export const texNum = num;
 
 /** A column vector in TeX: [w; x; y; z]. */
 export function texCol(v, d = 3) {

@@ -64,14 +64,19 @@ export function samples(lo, hi, n) {
 }
 
 /**
- * Angle in degrees between two unit quaternions as rotations: 2·acos|q·p|.
- * A display helper for the angular-speed plots (the speed is a difference of
- * neighbouring samples the server computed); tests check it against
- * quat_core.to_axis_angle(p q⁻¹).
+ * Angle in degrees between two unit quaternions as rotations: the angle of
+ * d = q⁻¹p = [w, v], 2·atan2(|v|, |w|) (the project's rule: atan2, not acos,
+ * which loses half the digits near 0). A display helper for the
+ * angular-speed plots (the speed is a difference of neighbouring samples the
+ * server computed); tests check it against quat_core.to_axis_angle(p q⁻¹).
  */
 export function rotationAngleDeg(q, p) {
-  const d = Math.min(1, Math.abs(q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] * p[3]));
-  return (2 * Math.acos(d) * 180) / Math.PI;
+  const [a, b, c, d] = q;
+  const [e, f, g, h] = p;
+  // conj(q) p: w = q·p, v = a p_v − e q_v − q_v × p_v
+  const w = a * e + b * f + c * g + d * h;
+  const v = [a * f - e * b - (c * h - d * g), a * g - e * c - (d * f - b * h), a * h - e * d - (b * g - c * f)];
+  return (2 * Math.atan2(Math.hypot(...v), Math.abs(w)) * 180) / Math.PI;
 }
 
 /**

@@ -2,16 +2,8 @@
 // scene state kept in the lesson's URL (?scene=<base64url JSON>), so a
 // bookmarked lesson shows the same scene.
 import { mountView } from "/js/view/view.js";
+import { encodeState, decodeState } from "/js/view/urlstate.js";
 import { getStr, setState } from "./state.js";
-
-function encode(state) {
-  return btoa(JSON.stringify(state)).replace(/\+/g, "-").replace(/\//g, "_").replace(/=+$/, "");
-}
-
-function decode(text) {
-  const b64 = text.replace(/-/g, "+").replace(/_/g, "/");
-  return JSON.parse(atob(b64 + "=".repeat((4 - (b64.length % 4)) % 4)));
-}
 
 /** Mount the view in `element`; `onState(reply)` gets every state reply
  *  (reply.state, reply.frames: object, eye, a, modelview). */
@@ -19,7 +11,7 @@ export function embedView(element, { status, onState, label } = {}) {
   let state;
   const raw = getStr("scene", null);
   if (raw) {
-    try { state = decode(raw); } catch { state = undefined; }
+    try { state = decodeState(raw); } catch { state = undefined; }
   }
   const say = (text, error = false) => {
     if (!status) return;
@@ -30,7 +22,7 @@ export function embedView(element, { status, onState, label } = {}) {
     state,
     label: label || "the Hello World 3D scene: drag to move the selected object; keys v, o, m, a",
     onState(reply) {
-      setState({ scene: encode(reply.state) });
+      setState({ scene: encodeState(reply.state) });
       say(reply.message || reply.mode || "");
       if (onState) onState(reply);
     },
@@ -39,4 +31,3 @@ export function embedView(element, { status, onState, label } = {}) {
   });
 }
 
-export { encode as encodeScene, decode as decodeScene };
