@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
+from quat_core import arcball as AB
 from quat_core import quat as Q
 from quat_core import rbt as R
 
@@ -88,6 +89,39 @@ def _slerp_no_cn(i):  # the long way: pow(q1 q0^-1, a) q0 without cn
     return list(Q._mul(Q._pow(Q._mul(i["q1"], Q._conj(i["q0"])), i["alpha"], "t", Q.PY), i["q0"]))
 
 
+def _arcball_with(i, shift=(0.0, 0.0), flip_y=False, fovy_deg=None):
+    # The drag's pixels moved (shift, or y read as y_gl) so that the reference
+    # computes what a student with that slip computes.
+    h = i["viewport"]["height"]
+    px = [[x + shift[0], (h - 1 - y if flip_y else y) + shift[1]] for x, y in (i["from"], i["to"])]
+    return list(AB.arcball(i["viewport"]["width"], h, _rbt(i["eye"]), i["center"], *px, fovy_deg=fovy_deg).quat)
+
+
+_ARCBALL_HINTS = (
+    (lambda i: list(Q.conjugate(_arcball_with(i))),
+     "this is the inverse rotation, [0, v0][0, −v1]: the end point v1 comes first, q = [0, v1][0, −v0]"),
+    (lambda i: _arcball_with(i, flip_y=True),
+     "the pixels' y is not flipped: the window's y grows downwards, GL's upwards, y_gl = h − 1 − y"),
+    (lambda i: _arcball_with(i, shift=(-0.5, 0.5)),
+     "half a pixel off: the window's centre is at ((w − 1)/2, (h − 1)/2), not (w/2, h/2)"),
+    (lambda i: _arcball_with(i, fovy_deg=60.0),
+     "in a portrait window (w < h) the field of view is wider than 60°: fovy = 2·atan(tan 30° · h/w)"),
+)
+
+
+def _rbt_lerp_hints():
+    def interp(i, alpha, long_way=False):
+        a0, a1 = i["a0"], i["a1"]
+        t = [(1 - alpha) * u + alpha * v for u, v in zip(a0["t"], a1["t"])]
+        r = (_slerp_no_cn({"q0": a0["r"], "q1": a1["r"], "alpha": alpha}) if long_way
+             else list(Q.slerp(a0["r"], a1["r"], alpha)))
+        return {"t": t, "r": r}
+    return ((lambda i: interp(i, i["alpha"], long_way=True),
+             "r went the long way round: slerp applies cn to the transition r1 r0⁻¹ before pow"),
+            (lambda i: interp(i, 1 - i["alpha"]),
+             "α is reversed: α = 0 gives a0 and α = 1 gives a1, t = (1 − α) t0 + α t1"))
+
+
 SUITES: dict[str, Suite] = {s.name: s for s in [
     Suite("multiply", "quat.multiply", "the quaternion product a·b",
           lambda d: {"a": d.quat(), "b": d.quat()}, "quat",
@@ -118,7 +152,11 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
     Suite("from_matrix", "quat.from_matrix", "the unit quaternion (w ≥ 0) of a 3×3 rotation matrix",
           lambda d: {"matrix": gen.rotation_matrix(d.unit_quat(digits=None))}, "quat"),
     Suite("cn", "quat.cn", "conditional negation: −q if w < 0",
-          lambda d: {"q": d.unit_quat_away_from_half_turn()}, "quat"),
+          lambda d: {"q": d.unit_quat_away_from_half_turn()}, "quat",
+          ((lambda i: list(i["q"]) if i["q"][0] < 0 else None,
+            "this is q unchanged: its w is negative, so cn negates it (−q, the same rotation, w ≥ 0)"),
+           (lambda i: [-c for c in i["q"]] if i["q"][0] >= 0 else None,
+            "cn negates only when w < 0: this q already has w ≥ 0, keep it"))),
     Suite("pow", "quat.pow", "q^α: α times the angle about the same axis",
           lambda d: {"q": d.unit_quat_away_from_half_turn(), "alpha": d.number(-2, 2)}, "quat",
           ((lambda i: list(Q.pow(Q.cn(i["q"]), i["alpha"])),
@@ -153,8 +191,9 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
             "this is A⁻¹ M A O: the motion is expressed in A, so it is A M A⁻¹ O"),)),
     Suite("rbt_interpolate", "rbt.interpolate", "lerp of t, slerp of r",
           lambda d: (lambda p: {"a0": {"t": d.vec3(), "r": p[0]}, "a1": {"t": d.vec3(), "r": p[1]},
-                                "alpha": d.number(0, 1)})(d.unit_pair()), "rbt"),
-    Suite("arcball", "arcball", "the arcball rotation [0, v1][0, −v0] of a drag", _arcball, "quat"),
+                                "alpha": d.number(0, 1)})(d.unit_pair()), "rbt", _rbt_lerp_hints()),
+    Suite("arcball", "arcball", "the arcball rotation [0, v1][0, −v0] of a drag", _arcball, "quat",
+          _ARCBALL_HINTS),
     Suite("motion", "motion", "one event of the motion callback: the moved target", _motion, "rbt"),
 ]}
 
