@@ -89,12 +89,12 @@ def _slerp_no_cn(i):  # the long way: pow(q1 q0^-1, a) q0 without cn
     return list(Q._mul(Q._pow(Q._mul(i["q1"], Q._conj(i["q0"])), i["alpha"], "t", Q.PY), i["q0"]))
 
 
-def _arcball_with(i, shift=(0.0, 0.0), flip_y=False, fovy_deg=None):
+def _arcball_with(i, shift=(0.0, 0.0), flip_y=False):
     # The drag's pixels moved (shift, or y read as y_gl) so that the reference
     # computes what a student with that slip computes.
     h = i["viewport"]["height"]
     px = [[x + shift[0], (h - 1 - y if flip_y else y) + shift[1]] for x, y in (i["from"], i["to"])]
-    return list(AB.arcball(i["viewport"]["width"], h, _rbt(i["eye"]), i["center"], *px, fovy_deg=fovy_deg).quat)
+    return list(AB.arcball(i["viewport"]["width"], h, _rbt(i["eye"]), i["center"], *px).quat)
 
 
 _ARCBALL_HINTS = (
@@ -104,22 +104,22 @@ _ARCBALL_HINTS = (
      "the pixels' y is not flipped: the window's y grows downwards, GL's upwards, y_gl = h − 1 − y"),
     (lambda i: _arcball_with(i, shift=(-0.5, 0.5)),
      "half a pixel off: the window's centre is at ((w − 1)/2, (h − 1)/2), not (w/2, h/2)"),
-    (lambda i: _arcball_with(i, fovy_deg=60.0),
-     "in a portrait window (w < h) the field of view is wider than 60°: fovy = 2·atan(tan 30° · h/w)"),
 )
 
 
-def _rbt_lerp_hints():
-    def interp(i, alpha, long_way=False):
-        a0, a1 = i["a0"], i["a1"]
-        t = [(1 - alpha) * u + alpha * v for u, v in zip(a0["t"], a1["t"])]
-        r = (_slerp_no_cn({"q0": a0["r"], "q1": a1["r"], "alpha": alpha}) if long_way
-             else list(Q.slerp(a0["r"], a1["r"], alpha)))
-        return {"t": t, "r": r}
-    return ((lambda i: interp(i, i["alpha"], long_way=True),
-             "r went the long way round: slerp applies cn to the transition r1 r0⁻¹ before pow"),
-            (lambda i: interp(i, 1 - i["alpha"]),
-             "α is reversed: α = 0 gives a0 and α = 1 gives a1, t = (1 − α) t0 + α t1"))
+def _cn_w_only(i):
+    w, x, y, z = i["q"]
+    if w >= 0:
+        raise ValueError("cn leaves this q as it is")
+    return [-w, x, y, z]
+
+
+def _rbt_interp(i, alpha, long_way=False):  # lerp of t, slerp of r (without cn: the long way)
+    a0, a1 = i["a0"], i["a1"]
+    t = [(1 - alpha) * u + alpha * v for u, v in zip(a0["t"], a1["t"])]
+    r = (_slerp_no_cn({"q0": a0["r"], "q1": a1["r"], "alpha": alpha}) if long_way
+         else list(Q.slerp(a0["r"], a1["r"], alpha)))
+    return {"t": t, "r": r}
 
 
 SUITES: dict[str, Suite] = {s.name: s for s in [
@@ -153,10 +153,7 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
           lambda d: {"matrix": gen.rotation_matrix(d.unit_quat(digits=None))}, "quat"),
     Suite("cn", "quat.cn", "conditional negation: −q if w < 0",
           lambda d: {"q": d.unit_quat_away_from_half_turn()}, "quat",
-          ((lambda i: list(i["q"]) if i["q"][0] < 0 else None,
-            "wrong sign: this is q unchanged, but its w < 0, so cn returns −q (the same rotation, w ≥ 0)"),
-           (lambda i: [-c for c in i["q"]] if i["q"][0] >= 0 else None,
-            "wrong sign: cn negates only when w < 0, and this q has w ≥ 0: keep it"))),
+          ((_cn_w_only, "cn negates the whole quaternion, w and x, y, z: −q, not [−w, x, y, z]"),)),
     Suite("pow", "quat.pow", "q^α: α times the angle about the same axis",
           lambda d: {"q": d.unit_quat_away_from_half_turn(), "alpha": d.number(-2, 2)}, "quat",
           ((lambda i: list(Q.pow(Q.cn(i["q"]), i["alpha"])),
@@ -191,7 +188,11 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
             "this is A⁻¹ M A O: the motion is expressed in A, so it is A M A⁻¹ O"),)),
     Suite("rbt_interpolate", "rbt.interpolate", "lerp of t, slerp of r",
           lambda d: (lambda p: {"a0": {"t": d.vec3(), "r": p[0]}, "a1": {"t": d.vec3(), "r": p[1]},
-                                "alpha": d.number(0, 1)})(d.unit_pair()), "rbt", _rbt_lerp_hints()),
+                                "alpha": d.number(0, 1)})(d.unit_pair()), "rbt",
+          ((lambda i: _rbt_interp(i, i["alpha"], long_way=True),
+            "r went the long way round: slerp applies cn to the transition r1 r0⁻¹ before pow"),
+           (lambda i: _rbt_interp(i, 1 - i["alpha"]),
+            "α is reversed: α = 0 gives a0 and α = 1 gives a1, t = (1 − α) t0 + α t1"))),
     Suite("arcball", "arcball", "the arcball rotation [0, v1][0, −v0] of a drag", _arcball, "quat",
           _ARCBALL_HINTS),
     Suite("motion", "motion", "one event of the motion callback: the moved target", _motion, "rbt"),
