@@ -146,8 +146,9 @@ def grade_case(suite, case_input, expected, got, compare, atol, rtol, answered=T
 
 def _explain(suite, case_input, expected, got, compare, atol, rtol, error) -> str:
     kind = suite.kind
-    # The suite's own hints first: they name the mistake (cn's "q unchanged"
-    # is also −expected, and says more than the general sign message).
+    negated = _negated(kind, expected)
+    if compare == "exact" and negated is not None and close(negated, got, atol, rtol)[0]:
+        return SIGN_MESSAGE
     for wrong, message in suite.hints:
         try:
             guess = wrong(case_input)
@@ -155,9 +156,6 @@ def _explain(suite, case_input, expected, got, compare, atol, rtol, error) -> st
             continue
         if shape_problem(expected, guess) is None and _match(kind, guess, got, compare, atol, rtol)[0]:
             return message
-    negated = _negated(kind, expected)
-    if compare == "exact" and negated is not None and close(negated, got, atol, rtol)[0]:
-        return SIGN_MESSAGE
     if kind == "quat" and _match(kind, [expected[1], expected[2], expected[3], expected[0]], got,
                                  compare, atol, rtol)[0]:
         return SCALAR_LAST
