@@ -219,14 +219,21 @@ def test_exercise_answered_right_and_wrong_with_the_graders_message(page, live_s
     fill_answer(pow_ex, as_text(by_hand))
     assert feedback(page, pow_ex).startswith("Right")
 
-    # Progress is kept in localStorage and the index shows it.
+    # Checking the same right answer again is one more try, not one more solve.
+    fill_answer(cn_ex, as_text(right))
+    assert feedback(page, cn_ex).startswith("Right")
+
+    # Progress is kept in localStorage, one solve per distinct question, and the index shows it.
     progress = json.loads(page.evaluate("localStorage.getItem('quatlab.lessons.progress')"))
-    assert progress["07-power-and-cycles"]["cn"] == {"solved": 1, "tried": 2}
+    assert progress["07-power-and-cycles"]["cn"] == {"solved": [int(cn_ex.get_attribute("data-seed"))], "tried": 3}
+    page.evaluate("""localStorage.setItem('quatlab.lessons.progress', JSON.stringify({...JSON.parse(
+        localStorage.getItem('quatlab.lessons.progress')), '03-quaternion-units': {multiply: {solved: [], tried: 1}}}))""")
     page.goto(f"{live_server.url}/lessons/")
-    done = page.locator("#lesson-list li").nth(6).locator(".done")
-    assert done.text_content().strip() == "✓ 2"
+    items = page.locator("#lesson-list li")
+    assert [items.nth(i).get_attribute("data-status") for i in (2, 5, 6)] == ["tried", "not started", "done"]
+    assert items.nth(6).locator(".status-badge").text_content().strip() == "✓ done"
     page.click("#forget")
-    assert page.locator("#lesson-list .done").count() == 0
+    assert page.locator('#lesson-list li[data-status="not started"]').count() == len(LESSONS)
     assert page.evaluate("localStorage.getItem('quatlab.lessons.progress')") is None
 
 

@@ -11,8 +11,8 @@ const VIEWPORT = { width: 640, height: 480 };
 const FROM = [320, 240];
 
 const mode = select("mode", () => update());
-const dx = slider("dx", () => update(), 0);
-const dy = slider("dy", () => update(), 0);
+const dx = slider("dx", () => { update(); compareModes(); }, 0);
+const dy = slider("dy", () => { update(); compareModes(); }, 0);
 
 let scene = null; // the live view's state, or the default scene until it answers
 let lastMotion = null;
@@ -44,6 +44,44 @@ const update = latest(async () => {
   $("#drag-status").textContent = "";
 }, reporter("drag-status"));
 
+// --- the slides' modes and the live view's, side by side ---------------------
+// The slides' column applies the slides' code with rbt.* calls; the live
+// view's column asks /motion, the live view's own callback.
+const button = select("button", () => compareModes());
+const I = { t: [0, 0, 0], r: [1, 0, 0, 0] };
+
+const compareModes = latest(async () => {
+  if (!scene) scene = (await get("/scene/default")).state;
+  const O = scene.cube1;
+  const E = scene.sky;
+  const left = button() === "left";
+  const [rx, ry] = await results([
+    ["quat.make_rotation", { axis: "x", angle_deg: -dy() }], ["quat.make_rotation", { axis: "y", angle_deg: dx() }]]);
+  const M = left ? { t: [0, 0, 0], r: (await results([["quat.multiply", { a: rx, b: ry }]]))[0] }
+    : { t: [0.01 * dx(), 0.01 * dy(), 0], r: [1, 0, 0, 0] };
+  const [minv, aObj, aWorld] = await results([
+    ["rbt.inverse", { a: M }], ["rbt.mixed_frame", { o: O, e: E }], ["rbt.mixed_frame", { o: I, e: E }]]);
+  const slides = await results({
+    object: ["rbt.do_m_to_o_wrt_a", { m: M, o: O, a: aObj }],
+    "orbit-object": ["rbt.do_m_to_o_wrt_a", { m: minv, o: E, a: aObj }],
+    "orbit-world": ["rbt.do_m_to_o_wrt_a", { m: minv, o: E, a: aWorld }],
+    ego: ["rbt.do_m_to_o_wrt_a", { m: minv, o: E, a: E }],
+  });
+  const to = [FROM[0] + dx(), FROM[1] - dy()];
+  const motion = (mode, target) => ["motion", { viewport: VIEWPORT, eye: E, target, mode, arcball: false, button: button(), from: FROM, to }];
+  const view = await results({
+    object: motion("arcball_on_object", O), "orbit-world": motion("arcball_on_world", E), ego: motion("ego", E) });
+  const who = { object: "O'", "orbit-object": "E'", "orbit-world": "E'", ego: "E'" };
+  for (const [mode, frame] of Object.entries(slides)) {
+    const row = $(`#modes-table tr[data-mode="${mode}"]`);
+    tex($("td.slide", row), `${who[mode]} = ${texRbt(frame)}`, frame);
+    if (view[mode]) tex($("td.view", row), `${who[mode]} = ${texRbt(view[mode])}`, view[mode]);
+  }
+  $("#modes-status").textContent = left
+    ? "A rotation: the slides and the live view agree wherever both have the mode."
+    : "A translation: ego motion differs (the slides invert it, the live view does not).";
+}, reporter("modes-status"));
+
 // --- the live view -------------------------------------------------------
 let previous = null;
 const showLive = latest(async () => {
@@ -74,6 +112,7 @@ const view = embedView($("#view"), {
     scene = reply.state;
     showLive();
     update();
+    compareModes();
   },
 });
 
@@ -90,3 +129,4 @@ $("#apply-drag").addEventListener("click", () => {
 });
 
 update();
+compareModes();

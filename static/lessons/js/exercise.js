@@ -1,29 +1,49 @@
-// Graded exercises. Each <div class="exercise" data-suite="pow"
-// data-shape="quat"> gets one seeded case from the grading API, a field
-// for the answer, and the grader's own feedback. The seed lives in the
-// URL (ex-<suite>=S), so "new question" is bookmarkable too; progress is
-// kept in localStorage.
+// Graded exercises, each with a tutor. Each <div class="exercise"
+// data-suite="pow" data-shape="quat" data-formula="power"> gets one seeded
+// case from the grading API, a field for the answer, and the grader's own
+// feedback. After a wrong answer the grader's hint for that mistake comes
+// with a link to the step that holds the formula (data-formula: its id);
+// after three wrong tries, or on "Show me", the worked solution with its
+// intermediate values. The seed lives in the URL (ex-<suite>=S), so "new
+// question" is bookmarkable too; progress is kept in localStorage.
 import { get, post } from "./api.js";
 import { getNum, setState } from "./state.js";
-import { $, $$ } from "./fmt.js";
+import { $, $$, tex, texNum, texRow, texRbt, texMatrix } from "./fmt.js";
+import { SOLUTIONS } from "./solutions.js";
 
 export const PROGRESS_KEY = "quatlab.lessons.progress";
 
+/** {slug: {suite: {solved: [seed, ...], tried: n}}}: each question (seed)
+ *  counts once however often its right answer is checked. */
 export function loadProgress() {
   try {
-    return JSON.parse(localStorage.getItem(PROGRESS_KEY) || "{}") || {};
+    const p = JSON.parse(localStorage.getItem(PROGRESS_KEY) || "{}");
+    return p && typeof p === "object" ? p : {};
   } catch {
     return {};
   }
 }
 
-function saveProgress(slug, suite, passed) {
+function suiteProgress(p, slug, suite) {
+  const s = (p[slug] || {})[suite] || {};
+  return { solved: Array.isArray(s.solved) ? s.solved : [], tried: Number(s.tried) || 0 };
+}
+
+/** "done" (every exercise solved once), "tried" or "not started", for a lesson's suites. */
+export function lessonStatus(progress, slug, suites) {
+  const each = suites.map((suite) => suiteProgress(progress, slug, suite));
+  if (each.length && each.every((s) => s.solved.length)) return "done";
+  return each.some((s) => s.tried) ? "tried" : "not started";
+}
+
+function saveProgress(slug, suite, seed, passed) {
   const p = loadProgress();
-  p[slug] = p[slug] || {};
-  const prev = p[slug][suite] || { solved: 0, tried: 0 };
-  p[slug][suite] = { solved: prev.solved + (passed ? 1 : 0), tried: prev.tried + 1 };
+  const s = suiteProgress(p, slug, suite);
+  if (passed && !s.solved.includes(seed)) s.solved.push(seed);
+  s.tried += 1;
+  p[slug] = { ...(p[slug] || {}), [suite]: s };
   localStorage.setItem(PROGRESS_KEY, JSON.stringify(p));
-  return p[slug][suite];
+  return s;
 }
 
 // What an answer looks like, per shape: the fields to fill and how to
@@ -83,9 +103,12 @@ function mountOne(el, slug, idx) {
         <label>${label} <input type="text" name="f${k}" autocomplete="off" spellcheck="false"
           inputmode="decimal" aria-label="answer ${label}" placeholder="${n} number${n > 1 ? "s" : ""}"></label>`).join("")}
       <button type="submit" class="check">Check</button>
+      <button type="button" class="show-me">Show me</button>
       <button type="button" class="new-question">New question</button>
     </form>
     <p class="feedback" role="status" aria-live="polite"></p>
+    <p class="tutor-link" hidden></p>
+    <div class="solution" data-testid="solution" hidden></div>
     <p class="meta">suite <code>${suite}</code>, compare <code>${compare}</code>, tolerance <code>${atol}</code>,
       seed <code class="seed"></code> — <span class="progress"></span></p>`);
   const form = $("form", el);
@@ -94,15 +117,27 @@ function mountOne(el, slug, idx) {
   let seed = getNum(key, null, 0, 2 ** 53);
   if (seed === null) seed = (hashSlug(slug) + idx) % 1000;
 
+  const tutorLink = $(".tutor-link", el);
+  const solution = $(".solution", el);
+  let wrongTries = 0; // on this question
+  let shown = false; // the worked solution of this question is on screen
+
   const progress = () => {
-    const p = (loadProgress()[slug] || {})[suite];
-    $(".progress", el).textContent = p ? `solved ${p.solved} of ${p.tried} tries` : "not tried yet";
+    const p = suiteProgress(loadProgress(), slug, suite);
+    $(".progress", el).textContent = p.tried
+      ? `solved ${p.solved.length} question${p.solved.length === 1 ? "" : "s"} in ${p.tried} tr${p.tried === 1 ? "y" : "ies"}`
+      : "not tried yet";
   };
 
   async function load() {
     el.dataset.ready = "0";
     feedback.textContent = "";
     feedback.className = "feedback";
+    tutorLink.hidden = true;
+    solution.hidden = true;
+    solution.replaceChildren();
+    wrongTries = 0;
+    shown = false;
     try {
       const data = await get(`/grade/${suite}/cases?seed=${seed}&n=1`);
       current = data.cases[0];
@@ -117,6 +152,29 @@ function mountOne(el, slug, idx) {
       feedback.textContent = `Could not load a question: ${e.message}`;
       feedback.className = "feedback error";
     }
+  }
+
+  async function showSolution(why) {
+    if (shown || !current) return;
+    shown = true;
+    const rows = await SOLUTIONS[suite](current.input);
+    solution.replaceChildren();
+    const h = document.createElement("h4");
+    h.textContent = `Worked solution (${why})`;
+    solution.append(h);
+    for (const [label, v] of rows) {
+      const row = document.createElement("div");
+      row.className = "value";
+      tex(row, `${label} = ${texValue(v)}`, v);
+      solution.append(row);
+    }
+    const last = rows[rows.length - 1][1];
+    const copy = document.createElement("p");
+    copy.className = "caption";
+    copy.textContent = `As an answer: ${answerText(last)} (a question whose solution you saw is not counted as solved; try a new one).`;
+    solution.append(copy);
+    solution.hidden = false;
+    el.dataset.solution = "1";
   }
 
   form.addEventListener("submit", async (ev) => {
@@ -142,21 +200,50 @@ function mountOne(el, slug, idx) {
       feedback.textContent = c.passed ? `Right!${extra}` : `Not yet: ${c.message || "that is not the answer"}`;
       feedback.className = `feedback ${c.passed ? "right" : "wrong"}`;
       el.dataset.passed = c.passed ? "1" : "0";
-      saveProgress(slug, suite, c.passed);
+      saveProgress(slug, suite, seed, c.passed && !shown);
       progress();
+      tutorLink.hidden = c.passed;
+      if (!c.passed) {
+        wrongTries += 1;
+        el.dataset.wrongTries = String(wrongTries);
+        if (wrongTries >= 3) await showSolution("after three tries");
+      }
     } catch (e) {
       feedback.textContent = `Could not grade: ${e.message}`;
       feedback.className = "feedback error";
     }
   });
+  $(".show-me", el).addEventListener("click", () => showSolution("you asked"));
   $(".new-question", el).addEventListener("click", () => {
     seed = randomSeed();
     setState({ [key]: seed });
     delete el.dataset.passed;
+    delete el.dataset.solution;
     load();
   });
+  // The step that holds the formula, as a link the lesson's pager follows.
+  const steps = $$("main section.step");
+  const at = steps.findIndex((sec) => sec.id === el.dataset.formula);
+  if (at >= 0) {
+    tutorLink.innerHTML = `The formula is in <a href="#step-${at + 1}">step ${at + 1}: </a>.`;
+    $("a", tutorLink).insertAdjacentHTML("beforeend", steps[at].querySelector("h2").innerHTML);
+  }
   progress();
   load();
+}
+
+function texValue(v) {
+  if (typeof v === "number") return texNum(v, 4);
+  if (isVector(v)) return texRow(v, 4);
+  if (Array.isArray(v) && v.every(isVector)) return v[0].length > 2 ? texMatrix(v, 4) : v.map((p) => texRow(p, 4)).join(",\ ");
+  return texRbt(v, 4);
+}
+
+/** The answer as it is typed into the fields. */
+function answerText(v) {
+  const r = (x) => +x.toPrecision(6);
+  if (v && v.t) return `t = [${v.t.map(r).join(", ")}], r = [${v.r.map(r).join(", ")}]`;
+  return `[${v.flat().map(r).join(", ")}]`;
 }
 
 function hashSlug(s) {

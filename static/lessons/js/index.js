@@ -1,7 +1,8 @@
-// The lesson list, with each lesson's summary and the exercises you solved.
+// The lesson list, with each lesson's summary and your progress: done (each
+// exercise solved once), tried, or not started.
 import { LESSONS, lessonUrl } from "./catalog.js";
 import { carriedQuery, getStr } from "./state.js";
-import { loadProgress, PROGRESS_KEY } from "./exercise.js";
+import { lessonStatus, loadProgress, PROGRESS_KEY } from "./exercise.js";
 
 if (getStr("mode", "") === "projector") {
   document.documentElement.classList.add("projector");
@@ -13,10 +14,11 @@ function render() {
   const progress = loadProgress();
   list.replaceChildren();
   for (const l of LESSONS) {
-    const solved = Object.values(progress[l.slug] || {}).filter((p) => p.solved > 0).length;
+    const status = lessonStatus(progress, l.slug, l.exercises);
     const li = document.createElement("li");
+    li.dataset.status = status;
     li.innerHTML = `<a href="${lessonUrl(l, carriedQuery())}">${l.title}</a>
-      ${solved ? `<span class="done" title="exercises solved">✓ ${solved}</span>` : ""}
+      <span class="status-badge ${status.replace(" ", "-")}">${status === "done" ? "✓ done" : status}</span>
       <br><span class="summary"></span>`;
     li.querySelector(".summary").textContent = l.summary;
     list.appendChild(li);

@@ -64,6 +64,8 @@ export function startLesson() {
   if (n) n.textContent = `Lesson ${i + 1} of ${LESSONS.length}`;
   typesetAll();
   showStep(currentStep(), location.hash !== "");
+  // A link to a step (the tutor's "the formula is in step N") shows that step.
+  window.addEventListener("hashchange", () => showStep(currentStep()));
   steps().forEach((s, k) => s.addEventListener("focusin", () => {
     if (currentStep() !== k) showStep(k, false);
   }));
