@@ -363,3 +363,94 @@ def test_lesson_files_hold_only_their_steps_and_are_served_in_the_shared_frame(l
         assert served.count("<main>") == 1 and served.rstrip().endswith("</html>")
         assert "@slug" not in served and "@title" not in served and "<!--@steps-->" not in served
     assert frame.count("<!--@steps-->") == 1
+
+
+# --- every exercise is solvable from its lesson; the tutor ----------------------
+
+def test_an_instructors_solutions_from_the_lessons_formulas_pass_for_many_seeds(page, live_server):
+    """tests/instructor.py solves each exercise with the formulas its lesson gives (plain numpy).
+    In the page for the question shown, then through the grader with the page's own settings
+    (compare, tolerance) for 40 seeds each; the arcball's include portrait and landscape windows."""
+    from tests.instructor import as_fields, solve
+
+    windows = set()
+    for slug in LESSONS:
+        open_lesson(page, live_server, slug)
+        exercises = page.locator(".exercise[data-suite]")
+        for k in range(exercises.count()):
+            ex = exercises.nth(k)
+            suite, shape = ex.get_attribute("data-suite"), ex.get_attribute("data-shape")
+            _, compare, atol, _ = [c.text_content() for c in ex.locator(".meta code").all()]
+            case = json.loads(ex.get_attribute("data-case"))
+            fill_answer(ex, *as_fields(shape, solve(suite, case["input"])))
+            assert feedback(page, ex).startswith("Right"), (slug, suite, feedback(page, ex))
+            cases = httpx.get(f"{live_server.url}/api/v1/grade/{suite}/cases", params={"seed": 77, "n": 40}).json()["cases"]
+            if suite == "arcball":
+                windows |= {c["input"]["viewport"]["width"] < c["input"]["viewport"]["height"] for c in cases}
+            answers = [{"id": c["id"], "output": solve(suite, c["input"])} for c in cases]
+            graded = httpx.post(f"{live_server.url}/api/v1/grade/{suite}", json={
+                "seed": 77, "n": 40, "compare": compare, "atol": float(atol), "rtol": 0, "answers": answers}).json()
+            failed = [(c["id"], c["message"]) for c in graded["cases"] if not c["passed"]]
+            assert failed == [], (slug, suite, failed)
+    assert windows == {True, False}, "the arcball's cases include portrait and landscape windows"
+
+
+def test_the_tutor_hints_links_the_formula_and_solves_after_three_wrong_tries(page, live_server):
+    open_lesson(page, live_server, "06-operations")
+    ex = page.locator('.exercise[data-suite="apply"]')
+    case = json.loads(ex.get_attribute("data-case"))
+    q, v = case["input"]["q"], case["input"]["v"]
+    by_inverse = list(quat.apply(quat.conjugate(q), v))
+    solution = ex.locator('[data-testid="solution"]')
+    assert not solution.is_visible()
+
+    fill_answer(ex, as_text(by_inverse))  # the classic mistake: q⁻¹ [0, c] q
+    assert "rotation by q⁻¹" in feedback(page, ex), "the grader's hint for that mistake"
+    link = ex.locator(".tutor-link a")
+    assert link.is_visible() and link.get_attribute("href") == "#step-3"
+    link.click()
+    wait_js(page, "() => document.body.dataset.step === '3'")
+    assert page.locator("section.step.current").get_attribute("id") == "sandwich"
+    assert not solution.is_visible()
+
+    fill_answer(ex, "1, 2, 3, 4")
+    feedback(page, ex)
+    fill_answer(ex, "0, 0, 0, 0")
+    feedback(page, ex)
+    wait_js(page, "() => document.querySelector('.exercise[data-suite=apply]').dataset.solution === '1'")
+    assert solution.is_visible() and "after three tries" in solution.text_content()
+    rows = [json.loads(r.get_attribute("data-value")) for r in solution.locator(".value").all()]
+    assert same(rows[0], quat.inverse(q)), "the intermediate r⁻¹ ..."
+    assert same(rows[2][1:], quat.apply(q, v)[:3]), "... then q [0, c] q⁻¹"
+    assert same(rows[-1], quat.apply(q, v)), "and the answer"
+    # Typing the solution in is right, but a question whose solution was shown does not count as solved.
+    fill_answer(ex, as_text(rows[-1]))
+    assert feedback(page, ex).startswith("Right")
+    progress = json.loads(page.evaluate("localStorage.getItem('quatlab.lessons.progress')"))
+    assert progress["06-operations"]["apply"] == {"solved": [], "tried": 4}
+    # A new question starts afresh: no solution, no link.
+    ex.locator("button.new-question").click()
+    wait_js(page, "() => document.querySelector('.exercise[data-suite=apply]').dataset.ready === '1'")
+    assert not solution.is_visible() and not ex.locator(".tutor-link").is_visible()
+
+
+@pytest.mark.parametrize("slug", LESSONS)
+def test_show_me_gives_the_worked_solution_that_the_grader_expects(page, live_server, slug):
+    open_lesson(page, live_server, slug)
+    exercises = page.locator(".exercise[data-suite]")
+    for k in range(exercises.count()):
+        ex = exercises.nth(k)
+        suite = ex.get_attribute("data-suite")
+        ex.locator("button.show-me").click()
+        wait_js(page, "(s) => document.querySelector(`.exercise[data-suite='${s}']`).dataset.solution === '1'", suite)
+        rows = ex.locator('[data-testid="solution"] .value')
+        assert rows.count() >= 2, f"{suite}: the solution shows intermediate values"
+        case = json.loads(ex.get_attribute("data-case"))
+        expected = httpx.post(f"{live_server.url}/api/v1/grade/{suite}", json={
+            "seed": int(ex.get_attribute("data-seed")), "n": 1,
+            "answers": [{"id": case["id"], "output": None}]}).json()["cases"][0]["expected"]
+        last = json.loads(rows.last.get_attribute("data-value"))
+        if isinstance(expected, dict):
+            assert same(last["t"], expected["t"]) and same(last["r"], expected["r"]), suite
+        else:
+            assert same(last, expected), suite
