@@ -108,7 +108,7 @@ function mountOne(el, slug, idx) {
     </form>
     <p class="feedback" role="status" aria-live="polite"></p>
     <p class="tutor-link" hidden></p>
-    <div class="solution" data-testid="solution" hidden></div>
+    <div class="solution" data-testid="solution" role="region" aria-label="worked solution" tabindex="0" hidden></div>
     <p class="meta">suite <code>${suite}</code>, compare <code>${compare}</code>, tolerance <code>${atol}</code>,
       seed <code class="seed"></code> — <span class="progress"></span></p>`);
   const form = $("form", el);

@@ -1,0 +1,83 @@
+"""WCAG 2.1 AA: axe-core's WCAG 2.0/2.1 A and AA rules over every page, in real Chromium.
+
+axe-core is vendored in tests/vendor/axe-core (see its README); it is injected
+as an init script through the DevTools protocol, so the pages keep their
+Content-Security-Policy. Every page is audited settled (its widgets answered,
+its exercises loaded), and again with the controls a reader opens: the
+tutor's feedback, link and worked solution, the projector mode.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.test_lessons import LESSONS, fill_answer, feedback, open_lesson, wait_js
+
+AXE = Path(__file__).resolve().parent / "vendor" / "axe-core" / "axe.min.js"
+TAGS = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]
+
+
+def violations(page) -> list[str]:
+    """One line per violated rule: its id, how many elements, and the first few of them."""
+    found = page.evaluate(
+        """async (tags) => (await axe.run(document, {runOnly: {type: 'tag', values: tags}, resultTypes: ['violations']}))
+             .violations.map((v) => `${v.id} (${v.nodes.length}): ${v.help} — ` +
+                 v.nodes.slice(0, 4).map((n) => n.target.join(' ')).join(' | '))""", TAGS)
+    return found
+
+
+@pytest.fixture()
+def audited(page):
+    page.context.add_init_script(path=str(AXE))
+    return page
+
+
+def test_axe_is_vendored_with_its_licence():
+    assert AXE.stat().st_size > 100_000
+    assert "Mozilla Public License" in (AXE.parent / "LICENSE").read_text()
+
+
+@pytest.mark.parametrize("query", ["", "?mode=projector"])
+def test_live_view_has_no_violations(audited, live_server, query):
+    audited.goto(f"{live_server.url}/{query}")
+    wait_js(audited, "() => !!document.querySelector('canvas, img') && typeof axe === 'object'")
+    audited.wait_for_timeout(500)  # the first frame and the panel's numbers
+    assert violations(audited) == []
+
+
+@pytest.mark.parametrize("query", ["", "?mode=projector"])
+def test_lessons_index_has_no_violations(audited, live_server, query):
+    audited.goto(f"{live_server.url}/lessons/{query}")
+    wait_js(audited, "() => document.querySelectorAll('#lesson-list li').length > 0")
+    assert violations(audited) == []
+
+
+@pytest.mark.parametrize("slug", LESSONS)
+def test_every_lesson_has_no_violations_with_its_tutor_open(audited, live_server, slug):
+    # Every other lesson in projector mode (where only the current step shows, so the
+    # exercise step is shown for the tutor's part).
+    projector = LESSONS.index(slug) % 2 == 1
+    open_lesson(audited, live_server, slug, "?mode=projector" if projector else "")
+    assert violations(audited) == [], "the lesson as loaded"
+    if projector:
+        audited.goto(f"{live_server.url}/lessons/{slug}.html?mode=projector#step-last")
+        open_lesson(audited, live_server, slug, "?mode=projector#step-last")
+    ex = audited.locator(".exercise[data-suite]").first
+    fill_answer(ex, *["0"] * ex.locator("form.answer input[type=text]").count())
+    feedback(audited, ex)
+    ex.locator("button.show-me").click()
+    wait_js(audited, "() => document.querySelector('.exercise[data-suite]').dataset.solution === '1'")
+    assert violations(audited) == [], "with the tutor's feedback, link and solution"
+
+
+def test_api_docs_have_no_violations(audited, live_server):
+    audited.goto(f"{live_server.url}/docs")
+    audited.wait_for_selector('[data-path="/api/v1/quat/slerp"]', timeout=15000)
+    assert violations(audited) == [], "the operations collapsed"
+    # An operation opened, with its parameters, schemas and "Try it out".
+    audited.locator('[data-path="/api/v1/quat/slerp"]').first.click()
+    audited.wait_for_selector(".opblock.is-open .opblock-body", timeout=5000)
+    audited.locator(".models-control, .models h4").first.click()
+    assert violations(audited) == [], "an operation and the schemas opened"
