@@ -8,6 +8,7 @@ from fastapi import FastAPI
 
 from . import __version__, api_docs, errors, middleware, security, static
 from .api import router as api_router
+from .render import lesson_views
 from .render.routes import router as render_router
 from .render.service import RenderService
 from .settings import Settings
@@ -44,6 +45,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     security.install(app, settings)  # outermost: headers on every answer, WebSocket guard
     app.include_router(api_router, prefix="/api/v1")
     app.include_router(render_router, prefix="/api/v1")
+    app.include_router(lesson_views.router, prefix="/api/v1")  # the lessons' pictures
     app.include_router(view_router, prefix="/api/v1")
     api_docs.install(app)
     static.mount(app)  # last: the catch-all for the pages

@@ -437,3 +437,55 @@ def test_code_lesson_copy_button_copies_the_script(page, live_server):
     wait_js(page, "() => document.getElementById('copy-status').textContent.length > 0", timeout=5)
     assert page.locator("#copy-status").text_content() == "Copied."
     assert page.evaluate("navigator.clipboard.readText()") == page.locator("#grade-code").text_content()
+
+
+# --- lessons 5 to 10: a server-rendered picture of each formula ---------------------------
+
+PICTURES = [  # (lesson, canvas, slider moved, its new value)
+    ("05-representation", "rep-view", "theta", 250),
+    ("06-operations", "product-view", "q1-deg", 120),
+    ("06-operations", "sandwich-view", "cx", -2),
+    ("07-power-and-cycles", "power-view", "alpha", 0.3),
+    ("07-power-and-cycles", "cycles-view", "beta", 0.8),
+    ("08-slerp", "slerp-view", "alpha", 0.9),
+    ("09-lerp", "lerp-view", "alpha", 0.2),
+    ("10-rigid-body-transforms", "rbt-view", "alpha", 0.9),
+]
+
+
+def drawn(page, canvas: str) -> tuple:
+    """(times drawn, the panels sent, the pixels) of a lesson picture."""
+    return page.evaluate("""(id) => { const c = document.getElementById(id);
+        return [Number(c.dataset.drawn || 0), c.dataset.panels || "", c.toDataURL()]; }""", canvas)
+
+
+@pytest.mark.parametrize("slug,canvas,slider_id,v", PICTURES)
+def test_lesson_pictures_are_server_rendered_and_follow_their_sliders(page, live_server, slug, canvas, slider_id, v):
+    open_lesson(page, live_server, slug, exercises=False)
+    wait_js(page, "(id) => Number(document.getElementById(id).dataset.drawn || 0) > 0", canvas)
+    n0, panels0, pixels0 = drawn(page, canvas)
+    panels = json.loads(panels0)
+    assert panels and all(p["cubes"] for p in panels)
+    assert any(c.get("style", "solid") == "solid" for p in panels for c in p["cubes"]), "the cube itself"
+    assert len(pixels0) > 5000, "an image, not a blank canvas"
+    set_range(page, slider_id, v)
+    wait_js(page, "([id, n]) => Number(document.getElementById(id).dataset.drawn) > n", [canvas, n0])
+    settle(page)
+    _, panels1, pixels1 = drawn(page, canvas)
+    assert panels1 != panels0 and pixels1 != pixels0, "the picture changed with the slider"
+
+
+def test_lesson_pictures_show_the_axis_angle_keyframes_and_both_ways(page, live_server):
+    open_lesson(page, live_server, "05-representation", "?kx=1&ky=0&kz=0&theta=90", exercises=False)
+    wait_js(page, "() => Number(document.getElementById('rep-view').dataset.drawn || 0) > 0")
+    [p] = json.loads(drawn(page, "rep-view")[1])
+    assert same(p["axis"], [1, 0, 0]) and p["angle_deg"] == 90
+    assert same(p["cubes"][-1]["r"], quat.from_axis_angle([1, 0, 0], 90))
+    open_lesson(page, live_server, "07-power-and-cycles", "?z0=0&z1=300&beta=0.5", exercises=False)
+    wait_js(page, "() => Number(document.getElementById('cycles-view').dataset.drawn || 0) > 0")
+    long_way, short_way = json.loads(drawn(page, "cycles-view")[1])
+    assert "long" in long_way["label"] and "short" in short_way["label"]
+    assert long_way["angle_deg"] == pytest.approx(150) and short_way["angle_deg"] == pytest.approx(-30)
+    for p in (long_way, short_way):
+        styles = [c.get("style", "solid") for c in p["cubes"]]
+        assert styles.count("keyframe") == 2 and styles.count("ghost") == 7 and styles[-1] == "solid"

@@ -255,3 +255,112 @@ def interpolation_labels(frame: Frame, methods, results) -> list:
         det = f"{r.det:.2f}" if abs(r.det) < 1000 else f"{r.det:.3g}"
         labels.append((view.viewport[0] + 4, 3, f"{method}\ndet {det}, {verdict}", view.viewport[2] - 8))
     return labels
+
+
+# --- lesson pictures: the cube, the axis k̂ as an arrow, the angle as an arc, -------------
+# ghosted keyframes and in-betweens (POST /render/lesson, server/render/lesson_views.py)
+
+#: Styles of a lesson cube: the lit, face-coloured cube; a keyframe's dark wire
+#: cube; an in-between's light wire cube (ghosts: seen through, never hiding the cube).
+LESSON_CUBE_STYLES = {"solid": ("face_cube", None), "keyframe": ("cube_edges", (0.1, 0.1, 0.12)),
+                      "ghost": ("cube_edges", (0.45, 0.47, 0.52))}
+LESSON_CUBE_SIZE = 1.0
+#: The axis arrow's length and colour, the arc's radius and colour (orange: the lessons' c1).
+AXIS_LENGTH = 1.5
+AXIS_COLOUR = (0.85, 0.35, 0.05)
+ARC_RADIUS = 1.05
+#: Colours of extra vectors (a vector c and its image q c q⁻¹): blue, then purple.
+VECTOR_COLOURS = ((0.05, 0.36, 0.68), (0.5, 0.13, 0.8), (0.08, 0.5, 0.2), (0.2, 0.2, 0.2))
+#: One arc dot per this many degrees (an angle of 720° is 96 dots, a spiral of two turns).
+ARC_STEP_DEG = 7.5
+
+
+def _basis_along(k) -> np.ndarray:
+    """A rotation matrix whose third column is the unit vector ``k`` (the other two complete it)."""
+    k = np.asarray(k, dtype=float)
+    helper = np.array([0.0, 1.0, 0.0]) if abs(k[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(helper, k)
+    u /= np.linalg.norm(u)
+    return np.column_stack([u, np.cross(k, u), k])
+
+
+def _box(centre, rotation, sizes) -> np.ndarray:
+    """The model matrix of a unit cube scaled by ``sizes`` (along the columns of ``rotation``) at ``centre``."""
+    m = np.eye(4)
+    m[:3, :3] = rotation @ np.diag(sizes)
+    m[:3, 3] = centre
+    return m
+
+
+def _arrow(eye_inv, v, length, colour) -> list:
+    """An arrow from the origin along ``v`` (a shaft and a head, both thin boxes)."""
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        return []
+    k = np.asarray(v, dtype=float) / n
+    rot = _basis_along(k)
+    return [_draw("cube", eye_inv, _box(k * length / 2, rot, (0.04, 0.04, length)), colour),
+            _draw("cube", eye_inv, _box(k * (length + 0.06), rot, (0.13, 0.13, 0.18)), colour)]
+
+
+def _arc(eye_inv, axis, angle_deg) -> list:
+    """The angle as dots on a circle about ``axis`` (right-handed), from a fixed start; past a
+    whole turn the circle widens into a spiral, so 720° reads as two turns, not as none."""
+    k = np.asarray(axis, dtype=float)
+    k = k / np.linalg.norm(k)
+    rot = _basis_along(k)
+    u, w = rot[:, 0], rot[:, 1]
+    steps = max(1, int(math.ceil(abs(angle_deg) / ARC_STEP_DEG)))
+    draws = [_draw("cube", eye_inv, _box(u * ARC_RADIUS, rot, (0.07, 0.07, 0.07)), EDGE_COLOUR, "solid")]
+    for i in range(1, steps + 1):
+        s = math.radians(angle_deg) * i / steps
+        r = ARC_RADIUS + 0.1 * abs(s) / (2 * math.pi)
+        size = 0.09 if i == steps else 0.05
+        draws.append(_draw("cube", eye_inv, _box(r * (math.cos(s) * u + math.sin(s) * w), rot,
+                                                 (size, size, size)), AXIS_COLOUR, "solid"))
+    return draws
+
+
+def _lesson_eye(panels) -> tuple:
+    """The panels' camera: PANEL_EYE_POSITION's direction, far enough back for every cube and vector."""
+    reach = max([float(np.linalg.norm(c["t"])) for p in panels for c in p["cubes"]]
+                + [float(np.linalg.norm(v)) - 1.0 for p in panels for v in p.get("vectors", ())], default=0.0)
+    direction = np.array(PANEL_EYE_POSITION) / np.linalg.norm(PANEL_EYE_POSITION)
+    distance = max(float(np.linalg.norm(PANEL_EYE_POSITION)),
+                   (reach + 1.5) / math.tan(math.radians(PANEL_FOVY_DEG) / 2))
+    eye = look_at(tuple(direction * distance))
+    return eye, _matrix(rbt.inverse(eye))
+
+
+def lesson_frame(panels, width: int, height: int) -> Frame:
+    """One view per panel, side by side. A panel is a dict: ``cubes`` (each ``{"r": unit
+    quaternion, "t": 3-vector, "style": "solid" | "keyframe" | "ghost"}``), optional ``axis``
+    (drawn as an arrow) and ``angle_deg`` (an arc about it), ``vectors`` (arrows from the
+    origin). Quaternions are normalized here (a zero one is an error of the request)."""
+    with np.errstate(all="ignore"):
+        eye, eye_inv = _lesson_eye(panels)
+        lights = _eye_lights(eye_inv, PANEL_LIGHTS)
+        views = []
+        for (x, w), p in zip(panel_layout(width, len(panels)), panels):
+            draws = []
+            for c in p["cubes"]:
+                mesh, colour = LESSON_CUBE_STYLES[c["style"]]
+                model = _matrix(rbt.RigTForm(tuple(map(float, c["t"])), tuple(Q.normalize(c["r"]))))
+                draws.append(_draw(mesh, eye_inv, model @ _scale(LESSON_CUBE_SIZE * (1.004 if colour else 1.0)),
+                                   colour or (1.0, 1.0, 1.0), "solid" if colour else "lit"))
+            axis = p.get("axis")
+            if axis is not None and np.linalg.norm(axis) > 1e-9:
+                draws += _arrow(eye_inv, axis, AXIS_LENGTH, AXIS_COLOUR)
+                if p.get("angle_deg"):
+                    draws += _arc(eye_inv, axis, float(p["angle_deg"]))
+            for v, colour in zip(p.get("vectors", ()), VECTOR_COLOURS):
+                draws += _arrow(eye_inv, v, float(np.linalg.norm(v)), colour)
+            projection = np.array(make_projection(panel_fovy(w, height), w / height), dtype=float)
+            views.append(View((x, 0, w, height), projection, lights, _drawable(*draws)))
+        return Frame(width, height, tuple(views), clear_colour=PANEL_CLEAR_COLOUR)
+
+
+def lesson_labels(frame: Frame, panels) -> list:
+    """``(x, y, text, max_width)`` per labelled panel, at its top left."""
+    return [(v.viewport[0] + 4, 3, p["label"], v.viewport[2] - 8)
+            for v, p in zip(frame.views, panels) if p.get("label")]

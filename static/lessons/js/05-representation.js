@@ -3,6 +3,7 @@ import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, setSlider, reporter } from "./controls.js";
 import { tex, texQuat, texCol, texMatrix, num, $ } from "./fmt.js";
+import { picture } from "./picture.js";
 
 startLesson();
 
@@ -10,6 +11,7 @@ const kx = slider("kx", () => update());
 const ky = slider("ky", () => update());
 const kz = slider("kz", () => update());
 const theta = slider("theta", () => update(), 0);
+const view = picture("rep-view", "rep-status");
 
 const update = latest(async () => {
   const axis = [kx(), ky(), kz()];
@@ -35,6 +37,7 @@ const update = latest(async () => {
   tex($("#m"), texMatrix(m3(more.m)), more.m);
   tex($("#m360"), texMatrix(m3(more.m360)), more.m360);
   $("#rep-status").textContent = "";
+  view([{ label: `θ = ${num(t, 0)}° about the axis`, cubes: [{ r: [1, 0, 0, 0], style: "keyframe" }, { r: r.q }], axis: k, angle_deg: t }]);
 }, reporter("rep-status"));
 
 $("#identity").addEventListener("click", () => setSlider("theta", 0));

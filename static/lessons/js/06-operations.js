@@ -3,6 +3,7 @@ import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, select, checkbox, reporter } from "./controls.js";
 import { tex, texQuat, texCol, $ } from "./fmt.js";
+import { picture } from "./picture.js";
 
 startLesson();
 
@@ -15,6 +16,9 @@ const cx = slider("cx", () => update(), 1);
 const cy = slider("cy", () => update(), 1);
 const cz = slider("cz", () => update(), 1);
 const isPoint = checkbox("point", () => update());
+const productView = picture("product-view", "product-status");
+const sandwichView = picture("sandwich-view", "sandwich-status");
+const AXES = { x: [1, 0, 0], y: [0, 1, 0], z: [0, 0, 1] };
 
 const update = latest(async () => {
   const { q1, q2 } = await results({
@@ -48,5 +52,11 @@ const update = latest(async () => {
   tex($("#s2"), `q_1\\,[0, \\hat c]\\,q_1^{-1} = ${texQuat(s.s2)} = \\begin{bmatrix}0\\\\ \\hat c'\\end{bmatrix}`, s.s2);
   tex($("#s3"), `q_1 * ${texCol([...c, w])} = ${texCol(s.s3)}\\quad\\text{(the 4th coordinate copied)}`, s.s3);
   $("#product-status").textContent = "";
+  const I = [1, 0, 0, 0];
+  productView([
+    { label: `q2: ${deg2()}° about ${ax2()}`, cubes: [{ r: I, style: "keyframe" }, { r: q2 }], axis: AXES[ax2()], angle_deg: deg2() },
+    { label: `then q1: ${deg1()}° about ${ax1()}, q1 q2`, cubes: [{ r: q2, style: "ghost" }, { r: r.q12 }], axis: AXES[ax1()], angle_deg: deg1() },
+  ]);
+  sandwichView([{ label: "c (blue) and q1 c q1^-1 (purple)", cubes: [{ r: q1 }], axis: AXES[ax1()], angle_deg: deg1(), vectors: [c, s.s2.slice(1)] }]);
 }, reporter("product-status"));
 update();

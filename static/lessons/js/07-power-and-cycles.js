@@ -4,12 +4,16 @@ import { results, latest } from "./api.js";
 import { slider, setSlider, reporter } from "./controls.js";
 import { tex, texQuat, num, $ } from "./fmt.js";
 import { svgEl, linePlot, samples } from "./plot.js";
+import { picture, between } from "./picture.js";
 
 startLesson();
 const AXIS = [1, 1, 0];
 
 const theta = slider("theta", () => power(), 0);
 const alpha = slider("alpha", () => power());
+const powerView = picture("power-view", "power-status");
+const cyclesView = picture("cycles-view", "cn-status");
+const I = [1, 0, 0, 0];
 
 const power = latest(async () => {
   const q = (await results([["quat.from_axis_angle", { axis: AXIS, angle_deg: theta() }]]))[0];
@@ -23,6 +27,8 @@ const power = latest(async () => {
   tex($("#qa-angle"), `\\theta = ${num(a.angle_deg, 2)}^\\circ,\\quad q^{\\alpha}\\text{ turns } ${num(qaAngle.angle_deg, 2)}^\\circ`
     + (qaAngle.axis ? `\\text{ about } [${qaAngle.axis.map((x) => num(x, 3)).join(", ")}]` : ""), qaAngle);
   drawCircle(q, a.angle_deg / 2);
+  powerView([{ label: `q^${num(alpha(), 2)}: ${num(alpha() * a.angle_deg, 1)}°`,
+    cubes: [{ r: I, style: "keyframe" }, { r: q, style: "ghost" }, { r: qa }], axis: AXIS, angle_deg: alpha() * a.angle_deg }]);
 }, reporter("power-status"));
 
 function drawCircle(q, phiDeg) {
@@ -87,6 +93,15 @@ const cycles = latest(async () => {
   const fLong = frames[2 * n], fShort = frames[2 * n + 1];
   const aLong = aboutZ(angles[2 * n]), aShort = aboutZ(angles[2 * n + 1]);
   drawDial(aLong, aShort);
+  // The in-betweens at α = 1/8 ... 7/8 are samples 5, 10, ... 35 of the 41 above.
+  const ghosts = (k) => between(8).map((_, i) => ({ r: frames[2 * 5 * (i + 1) + k], style: "ghost" }));
+  const keys = [{ r: q0, style: "keyframe" }, { r: q1, style: "keyframe" }];
+  // The angle turned at β: β times the transition's signed angle about z (more than 180° the long way).
+  const [aaT, aaCn] = await results([["quat.to_axis_angle", { q: t }], ["quat.to_axis_angle", { q: tcn }]]);
+  cyclesView([
+    { label: "without cn: the long way", cubes: [...keys, ...ghosts(0), { r: fLong }], axis: [0, 0, 1], angle_deg: beta() * aboutZ(aaT) },
+    { label: "with cn: the short way", cubes: [...keys, ...ghosts(1), { r: fShort }], axis: [0, 0, 1], angle_deg: beta() * aboutZ(aaCn) },
+  ]);
   tex($("#transition"), `q_1 q_0^{-1} = ${texQuat(t)},\\quad \\operatorname{cn}(q_1 q_0^{-1}) = ${texQuat(tcn)}`, { t, cn: tcn });
   tex($("#long"), `(q_1 q_0^{-1})^{\\alpha} q_0 = ${texQuat(fLong)}`, fLong);
   tex($("#short"), `(\\operatorname{cn}(q_1 q_0^{-1}))^{\\alpha} q_0 = ${texQuat(fShort)}`, fShort);

@@ -4,8 +4,9 @@ import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
 import { tex, texQuat, num, $ } from "./fmt.js";
-import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot } from "./plot.js";
+import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot, greatCircle, stereoFrom, stereoPlot } from "./plot.js";
 import { keyframes } from "./keyframes.js";
+import { picture } from "./picture.js";
 
 startLesson();
 const ALPHAS = samples(0, 1, 40);
@@ -13,6 +14,7 @@ const STEP = ALPHAS[1] - ALPHAS[0];
 
 const frames = keyframes(() => update());
 const alpha = slider("alpha", () => update());
+const view = picture("slerp-view", "slerp-status");
 
 const update = latest(async () => {
   const [q0, q1] = await frames();
@@ -51,5 +53,19 @@ const update = latest(async () => {
   $("#speed-plot").dataset.value = JSON.stringify(speeds);
   tex($("#speed-value"), `\\text{speed} \\approx ${num(speeds[0][1], 2)}^\\circ \\text{ per unit }\\alpha\\ \\text{everywhere; the transition turns } ${num(aa.angle_deg, 2)}^\\circ`, aa.angle_deg);
   $("#slerp-status").textContent = "";
+  // path holds α = 0, 1/40, ... 1: the in-betweens 1/8 ... 7/8 are every fifth sample.
+  view([{ label: `slerp at α = ${num(a, 2)}`, cubes: [
+    { r: q0, style: "keyframe" }, { r: q1, style: "keyframe" },
+    ...path.filter((_, i) => i % 5 === 0 && i % 40 !== 0).map((r) => ({ r, style: "ghost" })), { r: pw }],
+  axis: aa.axis, angle_deg: a * aa.angle_deg }]);
+  const neg = (q) => q.map((x) => -x);
+  stereoPlot($("#s3-plot"), stereoFrom(q0, q1), [
+    { quats: greatCircle(q0, q1, 120), line: true, cls: "dashed c3" },
+    { quats: path, line: true, cls: "c0 thick" },
+    { quats: [q0, q1], r: 5, label: ["q₀", "q₁"] },
+    { quats: [neg(q0), neg(q1)], cls: "c1", r: 5, label: ["−q₀", "−q₁"] },
+    { quats: [pw], cls: "c2", r: 4, label: ["qα"] },
+    { quats: [[1, 0, 0, 0], [-1, 0, 0, 0]], cls: "c3", r: 3, label: ["1", "−1"], below: true },
+  ]);
 }, reporter("slerp-status"));
 update();

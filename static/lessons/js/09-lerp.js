@@ -5,6 +5,7 @@ import { slider, reporter } from "./controls.js";
 import { tex, texQuat, num, $ } from "./fmt.js";
 import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot } from "./plot.js";
 import { keyframes } from "./keyframes.js";
+import { picture } from "./picture.js";
 
 startLesson();
 const ALPHAS = samples(0, 1, 40);
@@ -12,6 +13,7 @@ const STEP = ALPHAS[1] - ALPHAS[0];
 
 const frames = keyframes(() => update());
 const alpha = slider("alpha", () => update());
+const view = picture("lerp-view", "lerp-status");
 
 const speeds = (path) => path.slice(1).map((q, i) => [ALPHAS[i] + STEP / 2, rotationAngleDeg(path[i], q) / STEP]);
 
@@ -47,6 +49,12 @@ const update = latest(async () => {
   });
   $("#speed-plot").dataset.value = JSON.stringify({ lerp: ls, slerp: ss });
   $("#lerp-status").textContent = "";
+  const keys = [{ r: q0, style: "keyframe" }, { r: q1, style: "keyframe" }];
+  const ghosts = (path) => path.filter((_, i) => i % 5 === 0 && i % 40 !== 0).map((r) => ({ r, style: "ghost" }));
+  view([
+    { label: `lerp, normalized, α = ${num(a, 2)}`, cubes: [...keys, ...ghosts(lpath), { r: lq }] },
+    { label: `slerp, α = ${num(a, 2)}`, cubes: [...keys, ...ghosts(spath), { r: sq }] },
+  ]);
 }, reporter("lerp-status"));
 
 const w1 = slider("w1", () => blend());

@@ -4,6 +4,7 @@ import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
 import { tex, texRbt, num, $ } from "./fmt.js";
 import { svgEl, samples } from "./plot.js";
+import { picture } from "./picture.js";
 
 startLesson();
 const ALPHAS = samples(0, 1, 20);
@@ -17,15 +18,18 @@ const alpha = slider("alpha", redraw);
 const left = slider("left", redraw, 0);
 const lz = slider("lz", redraw, 1);
 const rho = slider("rho", redraw, 1);
+const sigma = slider("sigma", redraw, 0);
+const view = picture("rbt-view", "rbt-status");
 
 const update = latest(async () => {
-  const [r1, rl] = await results([
+  const [r1, rl, rs] = await results([
     ["quat.make_rotation", { axis: "y", angle_deg: turn() }],
     ["quat.make_rotation", { axis: "y", angle_deg: left() }],
+    ["quat.make_rotation", { axis: "x", angle_deg: sigma() }],
   ]);
   const A1 = { t: [tx(), 0, tz()], r: r1 };
   const L = { t: [0, 0, lz()], r: rl };
-  const R = { t: [rho(), 0, 0], r: [1, 0, 0, 0] };
+  const R = { t: [rho(), 0, 0], r: rs };
   const f = await results({
     LA0: ["rbt.multiply", { a: L, b: A0 }], LA1: ["rbt.multiply", { a: L, b: A1 }],
     A0R: ["rbt.multiply", { a: A0, b: R }], A1R: ["rbt.multiply", { a: A1, b: R }],
@@ -57,6 +61,12 @@ const update = latest(async () => {
     { left: gl, right: gr });
   $("#top-view").dataset.value = JSON.stringify({ base: base.map((a) => a.t), left: leftBack.map((a) => a.t), right: rightBack.map((a) => a.t) });
   $("#rbt-status").textContent = "";
+  // base holds α = 0, 0.05, ... 1 (and the slider's α last): in-betweens at 0.2, 0.4, 0.6, 0.8.
+  const turned = (await results([["quat.to_axis_angle", { q: now.r }]]))[0];
+  view([{ label: `A at α = ${num(alpha(), 2)}`, cubes: [
+    { ...A0, style: "keyframe" }, { ...A1, style: "keyframe" },
+    ...[4, 8, 12, 16].map((i) => ({ ...base[i], style: "ghost" })), { t: now.t, r: now.r }],
+  axis: turned.axis, angle_deg: turned.angle_deg }]);
 }, reporter("rbt-status"));
 
 function drawTopView(base, leftBack, rightBack, now, xEnd, zEnd) {

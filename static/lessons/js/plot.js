@@ -115,3 +115,83 @@ export function circlePlot(svg, sets) {
     }
   }
 }
+
+/**
+ * The great circle of S³ through q0 and q1 (taken the short way), `n` + 1 points
+ * around it in R⁴. Display only, like planeOf: the slerp samples themselves
+ * come from the server.
+ */
+export function greatCircle(q0, q1, n = 96) {
+  const dot = (a, b) => a.reduce((s, x, i) => s + x * b[i], 0);
+  const p = dot(q0, q1) < 0 ? q1.map((x) => -x) : q1;
+  const perp = p.map((x, i) => x - dot(q0, p) * q0[i]);
+  const len = Math.hypot(...perp);
+  if (len < 1e-12) return [];
+  const e2 = perp.map((x) => x / len);
+  return Array.from({ length: n + 1 }, (_, k) => {
+    const s = (2 * Math.PI * k) / n;
+    return q0.map((x, i) => Math.cos(s) * x + Math.sin(s) * e2[i]);
+  });
+}
+
+/**
+ * A stereographic projection of the unit quaternions S³ into R³ that keeps the
+ * great circle through q0 and q1 in view: project from a pole p perpendicular
+ * to both, q ↦ (q·e1, q·e2, q·e3) / (1 − q·p), with e1 = q0, e2 the unit part of
+ * q1 perpendicular to q0, and e3, p completing the basis of R⁴. That great
+ * circle lands on the unit circle of the (e1, e2) plane (the sphere's equator),
+ * every quaternion perpendicular to p on the unit sphere, and −q at −f(q)/|f(q)|²:
+ * q and −q on one line through the centre, on either side of the sphere (on
+ * it, diametrically opposite). Then an oblique view of R³ for the page.
+ * Display only: the quaternions drawn come from the server.
+ */
+export function stereoFrom(q0, q1) {
+  const dot = (a, b) => a.reduce((t, x, i) => t + x * b[i], 0);
+  const basis = [q0];
+  const near = dot(q0, q1) < 0 ? q1.map((x) => -x) : q1;
+  for (const v of [near, [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]) {
+    if (basis.length === 4) break;
+    const r = basis.reduce((u, e) => u.map((x, i) => x - dot(v, e) * e[i]), v);
+    const n = Math.hypot(...r);
+    if (n > 1e-6) basis.push(r.map((x) => x / n));
+  }
+  const [e1, e2, e3, pole] = basis;
+  const tilt = 1.1; // the equator seen from above it, as an ellipse
+  return (q) => {
+    const d = 1 - dot(q, pole);
+    if (d < 1e-6) return null; // the pole itself, at infinity
+    const [x, y, z] = [dot(q, e1) / d, dot(q, e2) / d, dot(q, e3) / d];
+    return [x, Math.cos(tilt) * y + Math.sin(tilt) * z, Math.hypot(x, y, z)];
+  };
+}
+
+/** Draw the stereographic picture (see stereoFrom): the unit sphere, circles
+ *  (polylines of quaternions) and labelled points; sets: [{quats, cls, line, r, label, below}]. */
+export function stereoPlot(svg, stereo, sets, scale = 110) {
+  svg.replaceChildren();
+  const W = svg.viewBox.baseVal.width || 360, H = svg.viewBox.baseVal.height || 360;
+  const cx = W / 2, cy = H / 2, far = 3.2;
+  const P = ([x, y]) => [cx + scale * x, cy - scale * y];
+  svgEl("circle", { cx, cy, r: scale, class: "sphere" }, svg);
+  for (const s of sets) {
+    const pts = s.quats.map(stereo);
+    if (s.line) {
+      let d = "", pen = false;
+      for (const p of pts) {
+        if (!p || p[2] > far) { pen = false; continue; }
+        const [x, y] = P(p);
+        d += `${pen ? "L" : "M"}${x.toFixed(1)},${y.toFixed(1)}`;
+        pen = true;
+      }
+      svgEl("path", { d, class: `series ${s.cls || ""}` }, svg);
+      continue;
+    }
+    pts.forEach((p, i) => {
+      if (!p || p[2] > far) return;
+      const [x, y] = P(p);
+      svgEl("circle", { cx: x, cy: y, r: s.r || 4, class: `pt ${s.cls || ""}` }, svg);
+      const label = Array.isArray(s.label) ? s.label[i] : s.label;
+      if (label) svgEl("text", { x: x + 6, y: s.below ? y + 14 : y - 6, class: "label" }, svg).textContent = label;
+    });
+  }
+}
