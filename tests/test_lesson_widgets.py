@@ -184,15 +184,16 @@ def test_why_not_panels_numbers_and_invariance(page, live_server):
 
     set_range(page, "left", 50)
     set_range(page, "right", -30)
-    L, R = quat.make_rotation("y", 50), quat.make_rotation("x", -30)
+    L, S = quat.make_rotation("y", 50), quat.make_rotation("x", -30)
     moved = {}
     for m in ("euler_xyz", "slerp", "lerp"):
         row = json.loads(page.locator(f'#invariance-table tr[data-method="{m}"]').get_attribute("data-value"))
-        ref = interpolation.interpolate(r0, r1, 0.8, m, left=L, right=R)
-        assert same(row["changed"], ref.quat)
-        moved[m] = row["moved_deg"]
-    assert moved["euler_xyz"] > 1, "Euler interpolation depends on the frames"
-    assert moved["slerp"] < 1e-5 and moved["lerp"] < 1e-5, "slerp and lerp do not"
+        # Each change on its own, so the table says which invariance fails.
+        assert same(row["left"], interpolation.interpolate(r0, r1, 0.8, m, left=L).quat)
+        assert same(row["right"], interpolation.interpolate(r0, r1, 0.8, m, right=S).quat)
+        moved[m] = (row["moved_left_deg"], row["moved_right_deg"])
+    assert min(moved["euler_xyz"]) > 1, "Euler interpolation depends on the world frame and on the object frame"
+    assert max(moved["slerp"] + moved["lerp"]) < 1e-5, "slerp and lerp are left and right invariant"
 
 
 # --- 5, 6, 7: representation, operations, power ------------------------------

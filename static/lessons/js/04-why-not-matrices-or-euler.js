@@ -58,34 +58,39 @@ const draw = latest(async () => {
 
 const invariance = latest(async () => {
   const [r0, r1] = await frames();
-  const [L, R] = await results([
+  const [L, S] = await results([
     ["quat.make_rotation", { axis: "y", angle_deg: left() }],
     ["quat.make_rotation", { axis: "x", angle_deg: right() }],
   ]);
   const a = alpha();
-  const ops = METHODS.filter((m) => m !== "matrix_lerp").flatMap((method) => [
-    ["interpolate", { r0, r1, alpha: a, method }],
-    ["interpolate", { r0, r1, alpha: a, method, left: L, right: R }],
-  ]);
-  const res = await results(ops);
+  // Each change on its own: none, the world frame by L, the object frame by S.
   const methods = METHODS.filter((m) => m !== "matrix_lerp");
-  const base = methods.map((_, k) => res[2 * k].quat);
-  const changed = methods.map((_, k) => res[2 * k + 1].quat);
-  // How far the answer moved: the angle of (changed · unchanged⁻¹).
+  const res = await results(methods.flatMap((method) => [
+    ["interpolate", { r0, r1, alpha: a, method }],
+    ["interpolate", { r0, r1, alpha: a, method, left: L }],
+    ["interpolate", { r0, r1, alpha: a, method, right: S }],
+  ]));
+  const base = methods.map((_, k) => res[3 * k].quat);
+  const withL = methods.map((_, k) => res[3 * k + 1].quat);
+  const withS = methods.map((_, k) => res[3 * k + 2].quat);
+  // How far an answer moved: the angle of (changed · unchanged⁻¹), q and −q being one rotation.
   const invs = await results(base.map((q) => ["quat.inverse", { q }]));
-  const rel = await results(changed.map((q, k) => ["quat.multiply", { a: q, b: invs[k] }]));
+  const rel = await results([...withL, ...withS].map((q, k) => ["quat.multiply", { a: q, b: invs[k % methods.length] }]));
   const aas = await results(rel.map((q) => ["quat.to_axis_angle", { q }]));
+  const moved = aas.map((aa) => Math.min(aa.angle_deg, 360 - aa.angle_deg));
   const body = $("#invariance-table").querySelector("tbody");
   body.replaceChildren();
   methods.forEach((m, k) => {
-    const deg = Math.min(aas[k].angle_deg, 360 - aas[k].angle_deg); // q and −q: one rotation
+    const [dl, ds] = [moved[k], moved[methods.length + k]];
     const tr = document.createElement("tr");
     tr.dataset.method = m;
-    tr.dataset.value = JSON.stringify({ base: base[k], changed: changed[k], moved_deg: deg });
-    tr.innerHTML = `<th scope="row">${NAMES[m]}</th><td class="q0"></td><td class="q1"></td>
-      <td class="moved ${deg > 1e-6 ? "bad" : "good"}">${num(deg, 3)}°</td>`;
+    tr.dataset.value = JSON.stringify({ base: base[k], left: withL[k], right: withS[k], moved_left_deg: dl, moved_right_deg: ds });
+    tr.innerHTML = `<th scope="row">${NAMES[m]}</th><td class="q0"></td><td class="ql"></td>
+      <td class="moved-left ${dl > 1e-6 ? "bad" : "good"}">${num(dl, 3)}°</td><td class="qs"></td>
+      <td class="moved-right ${ds > 1e-6 ? "bad" : "good"}">${num(ds, 3)}°</td>`;
     cellTex(tr.querySelector(".q0"), texQuat(base[k]), base[k]);
-    cellTex(tr.querySelector(".q1"), texQuat(changed[k]), changed[k]);
+    cellTex(tr.querySelector(".ql"), texQuat(withL[k]), withL[k]);
+    cellTex(tr.querySelector(".qs"), texQuat(withS[k]), withS[k]);
     body.appendChild(tr);
   });
   $("#invariance-status").textContent = left() === 0 && right() === 0
