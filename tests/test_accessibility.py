@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.test_lessons import LESSONS, fill_answer, feedback, open_lesson, wait_js
+from tests.test_lessons import LESSONS, feedback, fill_answer, open_lesson, settle, wait_js
 
 AXE = Path(__file__).resolve().parent / "vendor" / "axe-core" / "axe.min.js"
 TAGS = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]
@@ -56,20 +56,31 @@ def test_lessons_index_has_no_violations(audited, live_server, query):
 
 @pytest.mark.parametrize("slug", LESSONS)
 def test_every_lesson_has_no_violations_with_its_tutor_open(audited, live_server, slug):
-    # Every other lesson in projector mode (where only the current step shows, so the
-    # exercise step is shown for the tutor's part).
-    projector = LESSONS.index(slug) % 2 == 1
-    open_lesson(audited, live_server, slug, "?mode=projector" if projector else "")
+    open_lesson(audited, live_server, slug)  # every step shown, every picture drawn
     assert violations(audited) == [], "the lesson as loaded"
-    if projector:
-        audited.goto(f"{live_server.url}/lessons/{slug}.html?mode=projector#step-last")
-        open_lesson(audited, live_server, slug, "?mode=projector#step-last")
+    for k in range(audited.locator(".exercise[data-suite]").count()):
+        ex = audited.locator(".exercise[data-suite]").nth(k)
+        fill_answer(ex, *["0"] * ex.locator("form.answer input[type=text]").count())
+        feedback(audited, ex)
+        ex.locator("button.show-me").click()
+        wait_js(audited, "(k) => document.querySelectorAll('.exercise[data-suite]')[k].dataset.solution === '1'", k)
+    assert violations(audited) == [], "with the tutor's feedback, link and solution"
+
+
+@pytest.mark.parametrize("slug", ["05-representation", "08-slerp", "11-arcball"])
+def test_projector_mode_has_no_violations(audited, live_server, slug):
+    """Projector mode shows one step at a time: audit each of them, the exercise's with its tutor open."""
+    open_lesson(audited, live_server, slug, "?mode=projector")
+    steps = audited.locator("main section.step").count()
+    for k in range(steps):
+        audited.keyboard.press("PageDown") if k else None
+        wait_js(audited, "(n) => document.body.dataset.step === String(n)", k + 1)
+        settle(audited)
+        assert violations(audited) == [], f"step {k + 1}"
     ex = audited.locator(".exercise[data-suite]").first
-    fill_answer(ex, *["0"] * ex.locator("form.answer input[type=text]").count())
-    feedback(audited, ex)
     ex.locator("button.show-me").click()
     wait_js(audited, "() => document.querySelector('.exercise[data-suite]').dataset.solution === '1'")
-    assert violations(audited) == [], "with the tutor's feedback, link and solution"
+    assert violations(audited) == [], "the exercise with its solution"
 
 
 def test_api_docs_have_no_violations(audited, live_server):

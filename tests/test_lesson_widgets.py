@@ -95,6 +95,35 @@ def test_hello_world_lighting_terms(page, live_server):
         abs(value(page, "#light-values")["diffuse"]) < 1e-12
 
 
+def test_moving_things_the_slides_modes_beside_the_live_views(page, live_server):
+    """The slides' code (object, eye about the object, eye about the world, ego with inv(M)) computed
+    with rbt.*, beside /motion's live view: they agree for a rotation; for a translation the ego rows
+    differ (the slides invert M, the live view only its rotation)."""
+    open_lesson(page, live_server, "02-moving-things", "?dx=25&dy=-15")
+    eye, cube = rbt.RigTForm((0.0, 0.25, 4.0), (1.0, 0, 0, 0)), rbt.RigTForm((-1.0, 0, 0), (1.0, 0, 0, 0))
+    cell = lambda mode, col: page.locator(f'#modes-table tr[data-mode="{mode}"] td.{col}-col')  # noqa: E731
+    for button, m in (("left", rbt.RigTForm((0, 0, 0), quat.multiply(quat.make_x_rotation(15), quat.make_y_rotation(25)))),
+                      ("right", rbt.RigTForm((0.25, -0.15, 0), (1.0, 0, 0, 0)))):
+        set_select(page, "button", button)
+        a_obj, a_world = rbt.mixed_frame(cube, eye), rbt.mixed_frame(rbt.RigTForm((0, 0, 0), (1.0, 0, 0, 0)), eye)
+        slides = {"object": rbt.do_m_to_o_wrt_a(m, cube, a_obj),
+                  "orbit-object": rbt.do_m_to_o_wrt_a(rbt.inverse(m), eye, a_obj),
+                  "orbit-world": rbt.do_m_to_o_wrt_a(rbt.inverse(m), eye, a_world),
+                  "ego": rbt.do_m_to_o_wrt_a(rbt.inverse(m), eye, eye)}
+        for mode, ref in slides.items():
+            got = as_rbt(json.loads(cell(mode, "slides").get_attribute("data-value")))
+            assert same(got.t, ref.t) and same(got.r, ref.r), (button, mode)
+        assert cell("orbit-object", "view").text_content() == "(no such mode)"
+        for mode, name, target in (("object", "arcball_on_object", cube), ("orbit-world", "arcball_on_world", eye),
+                                   ("ego", "ego", eye)):
+            ref = motion.motion(640, 480, eye, target, name, button, (320, 240), (345, 255), arcball=False).result
+            got = as_rbt(json.loads(cell(mode, "view").get_attribute("data-value")))
+            assert same(got.t, ref.t) and same(got.r, ref.r), (button, mode)
+        ego_slide = json.loads(cell("ego", "slides").get_attribute("data-value"))
+        ego_view = json.loads(cell("ego", "view").get_attribute("data-value"))
+        assert same(ego_slide["t"], ego_view["t"]) == (button == "left"), "ego differs only for a translation"
+
+
 def test_moving_things_one_drag_is_a_m_a_inverse_o(page, live_server):
     open_lesson(page, live_server, "02-moving-things", "?dx=25&dy=-15")
     default = {"eye": rbt.RigTForm((0.0, 0.25, 4.0), (1.0, 0, 0, 0)), "cube1": rbt.RigTForm((-1.0, 0, 0), (1.0, 0, 0, 0))}

@@ -74,8 +74,8 @@ const compareModes = latest(async () => {
   const who = { object: "O'", "orbit-object": "E'", "orbit-world": "E'", ego: "E'" };
   for (const [mode, frame] of Object.entries(slides)) {
     const row = $(`#modes-table tr[data-mode="${mode}"]`);
-    tex($("td.slide", row), `${who[mode]} = ${texRbt(frame)}`, frame);
-    if (view[mode]) tex($("td.view", row), `${who[mode]} = ${texRbt(view[mode])}`, view[mode]);
+    tex($("td.slides-col", row), `${who[mode]} = ${texRbt(frame)}`, frame);
+    if (view[mode]) tex($("td.view-col", row), `${who[mode]} = ${texRbt(view[mode])}`, view[mode]);
   }
   $("#modes-status").textContent = left
     ? "A rotation: the slides and the live view agree wherever both have the mode."

@@ -42,6 +42,14 @@ export function texRow(v, d = 3) {
 export function tex(el, source, value, display = true) {
   katex.render(source, el, { displayMode: display, throwOnError: false });
   if (value !== undefined) el.dataset.value = JSON.stringify(value);
+  scrollableByKeyboard(el);
+}
+
+/** A box whose formula is wider than the box scrolls; then it takes the focus
+ *  too, so a keyboard can scroll it (WCAG 2.1.1). */
+export function scrollableByKeyboard(el) {
+  if (el.scrollWidth > el.clientWidth + 1) el.tabIndex = 0;
+  else el.removeAttribute("tabindex");
 }
 
 /** Plain text with the exact value alongside. */
@@ -55,6 +63,7 @@ export function typesetAll(root = document) {
     const src = el.textContent;
     katex.render(src, el, { displayMode: el.classList.contains("display"), throwOnError: false });
     el.dataset.typeset = "1";
+    if (el.classList.contains("display")) scrollableByKeyboard(el);
   }
 }
 

@@ -4,7 +4,7 @@
 // wires its widgets.
 import { LESSONS, lessonIndex, lessonUrl } from "./catalog.js";
 import { carriedQuery, getStr } from "./state.js";
-import { typesetAll, $$ } from "./fmt.js";
+import { typesetAll, scrollableByKeyboard, $$ } from "./fmt.js";
 import { mountExercises } from "./exercise.js";
 
 function steps() {
@@ -27,6 +27,8 @@ function showStep(i, scroll = true) {
   const marker = document.getElementById("step-marker");
   if (marker) marker.textContent = `step ${i + 1} of ${all.length} · PageDown / PageUp (or → / ←) for the next / previous step`;
   document.body.dataset.step = String(i + 1);
+  // Formulas typeset while their step was hidden (projector mode) get their width now.
+  if (all[i]) for (const el of all[i].querySelectorAll(".value, .tex.display")) scrollableByKeyboard(el);
   history.replaceState(history.state, "", `${location.pathname}${location.search}#step-${i + 1}`);
   if (scroll && all[i]) all[i].scrollIntoView({ block: "start" });
 }
@@ -64,6 +66,9 @@ export function startLesson() {
   if (n) n.textContent = `Lesson ${i + 1} of ${LESSONS.length}`;
   typesetAll();
   showStep(currentStep(), location.hash !== "");
+  window.addEventListener("resize", () => {
+    for (const el of $$(".value, .tex.display")) scrollableByKeyboard(el);
+  });
   // A link to a step (the tutor's "the formula is in step N") shows that step.
   window.addEventListener("hashchange", () => showStep(currentStep()));
   steps().forEach((s, k) => s.addEventListener("focusin", () => {
