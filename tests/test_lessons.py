@@ -454,3 +454,23 @@ def test_show_me_gives_the_worked_solution_that_the_grader_expects(page, live_se
             assert same(last["t"], expected["t"]) and same(last["r"], expected["r"]), suite
         else:
             assert same(last, expected), suite
+
+
+@pytest.mark.parametrize("slug", LESSONS)
+def test_phones_read_every_lesson_without_a_sideways_scroll(browser, live_server, slug):
+    """At a phone's 390 px, with the tutor's solution open: nothing is wider than the screen
+    (a wide formula or table scrolls inside its own box), and the pictures fit."""
+    context = browser.new_context(viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True)
+    page = context.new_page()
+    try:
+        open_lesson(page, live_server, slug)
+        for ex in page.locator(".exercise[data-suite]").all():
+            ex.locator("button.show-me").click()
+        wait_js(page, "() => [...document.querySelectorAll('.exercise[data-suite]')].every(e => e.dataset.solution === '1')")
+        settle(page)
+        assert page.evaluate("document.documentElement.scrollWidth") <= 390, "the page scrolls sideways"
+        wide = page.evaluate("""[...document.querySelectorAll('canvas, svg.plot')]
+            .filter((e) => e.getBoundingClientRect().right > 391).map((e) => e.id)""")
+        assert wide == [], f"pictures wider than the phone: {wide}"
+    finally:
+        context.close()
