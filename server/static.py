@@ -11,7 +11,7 @@ static server must refuse: it never lists a directory (a directory without an
 lies inside ``static/`` (``/../server/app.py`` is a 404, symlinks out of the
 tree too). This module adds three things:
 
-- the lesson pages share one frame (``static/lessons/frame.html``: the head,
+- the lesson pages share one frame (``static/lessons/frame.tmpl``: the head,
   the header, the pager, the footer). A lesson file starts with
   ``<!--#lesson slug="05-representation" title="The representation"-->`` and
   holds only its steps; it is served inside the frame (see ``lesson_page``).
@@ -44,7 +44,7 @@ LESSON_MARK = re.compile(rb'<!--#lesson slug="([0-9a-z-]+)" title="([^"<>]+)"-->
 
 def lesson_page(path: Path | str) -> bytes | None:
     """The lesson file at ``path`` inside the shared frame; None if it is not a lesson file."""
-    frame = Path(path).parent / "frame.html"
+    frame = Path(path).parent / "frame.tmpl"
     try:
         stamps = (os.stat(path).st_mtime_ns, os.stat(frame).st_mtime_ns)
     except OSError:

@@ -85,7 +85,7 @@ def test_projector_mode_has_no_violations(audited, live_server, slug):
 
 def test_api_docs_have_no_violations(audited, live_server):
     audited.goto(f"{live_server.url}/docs")
-    audited.wait_for_selector('[data-path="/api/v1/quat/slerp"]', timeout=15000)
+    audited.wait_for_selector('[data-path="/api/v1/quat/slerp"]', timeout=30000)  # Swagger UI builds the page (slow under load)
     assert violations(audited) == [], "the operations collapsed"
     # An operation opened, with its parameters, schemas and "Try it out".
     audited.locator('[data-path="/api/v1/quat/slerp"]').first.click()

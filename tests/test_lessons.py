@@ -350,7 +350,7 @@ def test_a_bookmarked_url_restores_the_widgets(page, live_server):
 
 
 def test_lesson_files_hold_only_their_steps_and_are_served_in_the_shared_frame(live_server):
-    frame = (STATIC / "lessons" / "frame.html").read_text()
+    frame = (STATIC / "lessons" / "frame.tmpl").read_text()
     for slug in LESSONS:
         source = (STATIC / "lessons" / f"{slug}.html").read_text()
         assert source.startswith(f'<!--#lesson slug="{slug}" title="'), slug
@@ -474,3 +474,26 @@ def test_phones_read_every_lesson_without_a_sideways_scroll(browser, live_server
         assert wide == [], f"pictures wider than the phone: {wide}"
     finally:
         context.close()
+
+
+def test_one_url_state_codec_reads_the_live_views_link_and_the_lessons_alike(page, live_server):
+    """The live view's #s=<text> and a lesson's ?scene=<text> are one codec (/js/view/urlstate.js):
+    the same text opens the same scene in both."""
+    import base64
+
+    embed = (STATIC / "lessons" / "js" / "view-embed.js").read_text()
+    assert 'from "/js/view/urlstate.js"' in embed and "btoa" not in embed and "atob" not in embed
+    state = httpx.get(f"{live_server.url}/api/v1/scene/default").json()["state"]
+    state["cube1"] = {"t": [-1.0, 0.5, 0.25], "r": list(quat.make_rotation("y", 40))}
+    text = base64.urlsafe_b64encode(json.dumps(state).encode()).decode().rstrip("=")
+    moved = rbt.to_matrix(rbt.multiply(rbt.inverse(as_rbt(state["sky"])), as_rbt(state["cube1"])))
+
+    open_lesson(page, live_server, "01-hello-world-3d", f"?scene={text}")
+    # The modelview may first show the default scene, until the view's first reply (the linked scene).
+    deadline = time.monotonic() + 15
+    while not (page.locator("#mvm").get_attribute("data-value") and same(value(page, "#mvm"), moved, 1e-12)):
+        assert time.monotonic() < deadline, f"the lesson shows {page.locator('#mvm').get_attribute('data-value')}"
+        time.sleep(0.05)
+    page.goto(f"{live_server.url}/#s={text}")
+    wait_js(page, "() => !!document.querySelector('[data-testid=frame-object]') && "
+                  "document.querySelector('[data-testid=frame-object]').textContent.includes('0.250')")

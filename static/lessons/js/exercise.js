@@ -157,7 +157,15 @@ function mountOne(el, slug, idx) {
   async function showSolution(why) {
     if (shown || !current) return;
     shown = true;
-    const rows = await SOLUTIONS[suite](current.input);
+    let rows;
+    try {
+      rows = SOLUTIONS[suite] ? await SOLUTIONS[suite](current.input) : await answerOnly();
+    } catch (e) {
+      shown = false;
+      feedback.textContent = `Could not work out the solution: ${e.message}`;
+      feedback.className = "feedback error";
+      return;
+    }
     solution.replaceChildren();
     const h = document.createElement("h4");
     h.textContent = `Worked solution (${why})`;
@@ -175,6 +183,12 @@ function mountOne(el, slug, idx) {
     solution.append(copy);
     solution.hidden = false;
     el.dataset.solution = "1";
+  }
+
+  /** A suite without a worked recipe still gets the grader's expected answer. */
+  async function answerOnly() {
+    const res = await post(`/grade/${suite}`, { seed, n: 1, answers: [{ id: current.id, output: null }] });
+    return [["\\text{the answer}", res.cases[0].expected]];
   }
 
   form.addEventListener("submit", async (ev) => {
