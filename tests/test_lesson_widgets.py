@@ -95,6 +95,35 @@ def test_hello_world_lighting_terms(page, live_server):
         abs(value(page, "#light-values")["diffuse"]) < 1e-12
 
 
+def test_moving_things_the_slides_modes_beside_the_live_views(page, live_server):
+    """The slides' code (object, eye about the object, eye about the world, ego with inv(M)) computed
+    with rbt.*, beside /motion's live view: they agree for a rotation; for a translation the ego rows
+    differ (the slides invert M, the live view only its rotation)."""
+    open_lesson(page, live_server, "02-moving-things", "?dx=25&dy=-15")
+    eye, cube = rbt.RigTForm((0.0, 0.25, 4.0), (1.0, 0, 0, 0)), rbt.RigTForm((-1.0, 0, 0), (1.0, 0, 0, 0))
+    cell = lambda mode, col: page.locator(f'#modes-table tr[data-mode="{mode}"] td.{col}-col')  # noqa: E731
+    for button, m in (("left", rbt.RigTForm((0, 0, 0), quat.multiply(quat.make_x_rotation(15), quat.make_y_rotation(25)))),
+                      ("right", rbt.RigTForm((0.25, -0.15, 0), (1.0, 0, 0, 0)))):
+        set_select(page, "button", button)
+        a_obj, a_world = rbt.mixed_frame(cube, eye), rbt.mixed_frame(rbt.RigTForm((0, 0, 0), (1.0, 0, 0, 0)), eye)
+        slides = {"object": rbt.do_m_to_o_wrt_a(m, cube, a_obj),
+                  "orbit-object": rbt.do_m_to_o_wrt_a(rbt.inverse(m), eye, a_obj),
+                  "orbit-world": rbt.do_m_to_o_wrt_a(rbt.inverse(m), eye, a_world),
+                  "ego": rbt.do_m_to_o_wrt_a(rbt.inverse(m), eye, eye)}
+        for mode, ref in slides.items():
+            got = as_rbt(json.loads(cell(mode, "slides").get_attribute("data-value")))
+            assert same(got.t, ref.t) and same(got.r, ref.r), (button, mode)
+        assert cell("orbit-object", "view").text_content() == "(no such mode)"
+        for mode, name, target in (("object", "arcball_on_object", cube), ("orbit-world", "arcball_on_world", eye),
+                                   ("ego", "ego", eye)):
+            ref = motion.motion(640, 480, eye, target, name, button, (320, 240), (345, 255), arcball=False).result
+            got = as_rbt(json.loads(cell(mode, "view").get_attribute("data-value")))
+            assert same(got.t, ref.t) and same(got.r, ref.r), (button, mode)
+        ego_slide = json.loads(cell("ego", "slides").get_attribute("data-value"))
+        ego_view = json.loads(cell("ego", "view").get_attribute("data-value"))
+        assert same(ego_slide["t"], ego_view["t"]) == (button == "left"), "ego differs only for a translation"
+
+
 def test_moving_things_one_drag_is_a_m_a_inverse_o(page, live_server):
     open_lesson(page, live_server, "02-moving-things", "?dx=25&dy=-15")
     default = {"eye": rbt.RigTForm((0.0, 0.25, 4.0), (1.0, 0, 0, 0)), "cube1": rbt.RigTForm((-1.0, 0, 0), (1.0, 0, 0, 0))}
@@ -184,15 +213,16 @@ def test_why_not_panels_numbers_and_invariance(page, live_server):
 
     set_range(page, "left", 50)
     set_range(page, "right", -30)
-    L, R = quat.make_rotation("y", 50), quat.make_rotation("x", -30)
+    L, S = quat.make_rotation("y", 50), quat.make_rotation("x", -30)
     moved = {}
     for m in ("euler_xyz", "slerp", "lerp"):
         row = json.loads(page.locator(f'#invariance-table tr[data-method="{m}"]').get_attribute("data-value"))
-        ref = interpolation.interpolate(r0, r1, 0.8, m, left=L, right=R)
-        assert same(row["changed"], ref.quat)
-        moved[m] = row["moved_deg"]
-    assert moved["euler_xyz"] > 1, "Euler interpolation depends on the frames"
-    assert moved["slerp"] < 1e-5 and moved["lerp"] < 1e-5, "slerp and lerp do not"
+        # Each change on its own, so the table says which invariance fails.
+        assert same(row["left"], interpolation.interpolate(r0, r1, 0.8, m, left=L).quat)
+        assert same(row["right"], interpolation.interpolate(r0, r1, 0.8, m, right=S).quat)
+        moved[m] = (row["moved_left_deg"], row["moved_right_deg"])
+    assert min(moved["euler_xyz"]) > 1, "Euler interpolation depends on the world frame and on the object frame"
+    assert max(moved["slerp"] + moved["lerp"]) < 1e-5, "slerp and lerp are left and right invariant"
 
 
 # --- 5, 6, 7: representation, operations, power ------------------------------
@@ -437,3 +467,55 @@ def test_code_lesson_copy_button_copies_the_script(page, live_server):
     wait_js(page, "() => document.getElementById('copy-status').textContent.length > 0", timeout=5)
     assert page.locator("#copy-status").text_content() == "Copied."
     assert page.evaluate("navigator.clipboard.readText()") == page.locator("#grade-code").text_content()
+
+
+# --- lessons 5 to 10: a server-rendered picture of each formula ---------------------------
+
+PICTURES = [  # (lesson, canvas, slider moved, its new value)
+    ("05-representation", "rep-view", "theta", 250),
+    ("06-operations", "product-view", "q1-deg", 120),
+    ("06-operations", "sandwich-view", "cx", -2),
+    ("07-power-and-cycles", "power-view", "alpha", 0.3),
+    ("07-power-and-cycles", "cycles-view", "beta", 0.8),
+    ("08-slerp", "slerp-view", "alpha", 0.9),
+    ("09-lerp", "lerp-view", "alpha", 0.2),
+    ("10-rigid-body-transforms", "rbt-view", "alpha", 0.9),
+]
+
+
+def drawn(page, canvas: str) -> tuple:
+    """(times drawn, the panels sent, the pixels) of a lesson picture."""
+    return page.evaluate("""(id) => { const c = document.getElementById(id);
+        return [Number(c.dataset.drawn || 0), c.dataset.panels || "", c.toDataURL()]; }""", canvas)
+
+
+@pytest.mark.parametrize("slug,canvas,slider_id,v", PICTURES)
+def test_lesson_pictures_are_server_rendered_and_follow_their_sliders(page, live_server, slug, canvas, slider_id, v):
+    open_lesson(page, live_server, slug, exercises=False)
+    wait_js(page, "(id) => Number(document.getElementById(id).dataset.drawn || 0) > 0", canvas)
+    n0, panels0, pixels0 = drawn(page, canvas)
+    panels = json.loads(panels0)
+    assert panels and all(p["cubes"] for p in panels)
+    assert any(c.get("style", "solid") == "solid" for p in panels for c in p["cubes"]), "the cube itself"
+    assert len(pixels0) > 5000, "an image, not a blank canvas"
+    set_range(page, slider_id, v)
+    wait_js(page, "([id, n]) => Number(document.getElementById(id).dataset.drawn) > n", [canvas, n0])
+    settle(page)
+    _, panels1, pixels1 = drawn(page, canvas)
+    assert panels1 != panels0 and pixels1 != pixels0, "the picture changed with the slider"
+
+
+def test_lesson_pictures_show_the_axis_angle_keyframes_and_both_ways(page, live_server):
+    open_lesson(page, live_server, "05-representation", "?kx=1&ky=0&kz=0&theta=90", exercises=False)
+    wait_js(page, "() => Number(document.getElementById('rep-view').dataset.drawn || 0) > 0")
+    [p] = json.loads(drawn(page, "rep-view")[1])
+    assert same(p["axis"], [1, 0, 0]) and p["angle_deg"] == 90
+    assert same(p["cubes"][-1]["r"], quat.from_axis_angle([1, 0, 0], 90))
+    open_lesson(page, live_server, "07-power-and-cycles", "?z0=0&z1=300&beta=0.5", exercises=False)
+    wait_js(page, "() => Number(document.getElementById('cycles-view').dataset.drawn || 0) > 0")
+    long_way, short_way = json.loads(drawn(page, "cycles-view")[1])
+    assert "long" in long_way["label"] and "short" in short_way["label"]
+    assert long_way["angle_deg"] == pytest.approx(150) and short_way["angle_deg"] == pytest.approx(-30)
+    for p in (long_way, short_way):
+        styles = [c.get("style", "solid") for c in p["cubes"]]
+        assert styles.count("keyframe") == 2 and styles.count("ghost") == 7 and styles[-1] == "solid"

@@ -219,14 +219,21 @@ def test_exercise_answered_right_and_wrong_with_the_graders_message(page, live_s
     fill_answer(pow_ex, as_text(by_hand))
     assert feedback(page, pow_ex).startswith("Right")
 
-    # Progress is kept in localStorage and the index shows it.
+    # Checking the same right answer again is one more try, not one more solve.
+    fill_answer(cn_ex, as_text(right))
+    assert feedback(page, cn_ex).startswith("Right")
+
+    # Progress is kept in localStorage, one solve per distinct question, and the index shows it.
     progress = json.loads(page.evaluate("localStorage.getItem('quatlab.lessons.progress')"))
-    assert progress["07-power-and-cycles"]["cn"] == {"solved": 1, "tried": 2}
+    assert progress["07-power-and-cycles"]["cn"] == {"solved": [int(cn_ex.get_attribute("data-seed"))], "tried": 3}
+    page.evaluate("""localStorage.setItem('quatlab.lessons.progress', JSON.stringify({...JSON.parse(
+        localStorage.getItem('quatlab.lessons.progress')), '03-quaternion-units': {multiply: {solved: [], tried: 1}}}))""")
     page.goto(f"{live_server.url}/lessons/")
-    done = page.locator("#lesson-list li").nth(6).locator(".done")
-    assert done.text_content().strip() == "✓ 2"
+    items = page.locator("#lesson-list li")
+    assert [items.nth(i).get_attribute("data-status") for i in (2, 5, 6)] == ["tried", "not started", "done"]
+    assert items.nth(6).locator(".status-badge").text_content().strip() == "✓ done"
     page.click("#forget")
-    assert page.locator("#lesson-list .done").count() == 0
+    assert page.locator('#lesson-list li[data-status="not started"]').count() == len(LESSONS)
     assert page.evaluate("localStorage.getItem('quatlab.lessons.progress')") is None
 
 
@@ -340,3 +347,153 @@ def test_a_bookmarked_url_restores_the_widgets(page, live_server):
     set_range(page, "alpha", 0.35)
     wait_query(page, "alpha", "0.35")
     assert same(value(page, "#slerp-power"), quat.slerp(q0, q1, 0.35))
+
+
+def test_lesson_files_hold_only_their_steps_and_are_served_in_the_shared_frame(live_server):
+    frame = (STATIC / "lessons" / "frame.tmpl").read_text()
+    for slug in LESSONS:
+        source = (STATIC / "lessons" / f"{slug}.html").read_text()
+        assert source.startswith(f'<!--#lesson slug="{slug}" title="'), slug
+        assert "<head>" not in source and "<main>" not in source, slug
+        served = httpx.get(f"{live_server.url}/lessons/{slug}.html").text
+        title = re.search(r'title="([^"]+)"', source).group(1)
+        assert served.startswith("<!doctype html>") and f"<title>{title} — QuatLab lessons</title>" in served
+        assert f'<script type="module" src="/lessons/js/{slug}.js"></script>' in served
+        assert f'<body data-lesson="{slug}">' in served and f"<h1>{title}</h1>" in served
+        assert served.count("<main>") == 1 and served.rstrip().endswith("</html>")
+        assert "@slug" not in served and "@title" not in served and "<!--@steps-->" not in served
+    assert frame.count("<!--@steps-->") == 1
+
+
+# --- every exercise is solvable from its lesson; the tutor ----------------------
+
+def test_an_instructors_solutions_from_the_lessons_formulas_pass_for_many_seeds(page, live_server):
+    """tests/instructor.py solves each exercise with the formulas its lesson gives (plain numpy).
+    In the page for the question shown, then through the grader with the page's own settings
+    (compare, tolerance) for 40 seeds each; the arcball's include portrait and landscape windows."""
+    from tests.instructor import as_fields, solve
+
+    windows = set()
+    for slug in LESSONS:
+        open_lesson(page, live_server, slug)
+        exercises = page.locator(".exercise[data-suite]")
+        for k in range(exercises.count()):
+            ex = exercises.nth(k)
+            suite, shape = ex.get_attribute("data-suite"), ex.get_attribute("data-shape")
+            _, compare, atol, _ = [c.text_content() for c in ex.locator(".meta code").all()]
+            case = json.loads(ex.get_attribute("data-case"))
+            fill_answer(ex, *as_fields(shape, solve(suite, case["input"])))
+            assert feedback(page, ex).startswith("Right"), (slug, suite, feedback(page, ex))
+            cases = httpx.get(f"{live_server.url}/api/v1/grade/{suite}/cases", params={"seed": 77, "n": 40}).json()["cases"]
+            if suite == "arcball":
+                windows |= {c["input"]["viewport"]["width"] < c["input"]["viewport"]["height"] for c in cases}
+            answers = [{"id": c["id"], "output": solve(suite, c["input"])} for c in cases]
+            graded = httpx.post(f"{live_server.url}/api/v1/grade/{suite}", json={
+                "seed": 77, "n": 40, "compare": compare, "atol": float(atol), "rtol": 0, "answers": answers}).json()
+            failed = [(c["id"], c["message"]) for c in graded["cases"] if not c["passed"]]
+            assert failed == [], (slug, suite, failed)
+    assert windows == {True, False}, "the arcball's cases include portrait and landscape windows"
+
+
+def test_the_tutor_hints_links_the_formula_and_solves_after_three_wrong_tries(page, live_server):
+    open_lesson(page, live_server, "06-operations")
+    ex = page.locator('.exercise[data-suite="apply"]')
+    case = json.loads(ex.get_attribute("data-case"))
+    q, v = case["input"]["q"], case["input"]["v"]
+    by_inverse = list(quat.apply(quat.conjugate(q), v))
+    solution = ex.locator('[data-testid="solution"]')
+    assert not solution.is_visible()
+
+    fill_answer(ex, as_text(by_inverse))  # the classic mistake: q⁻¹ [0, c] q
+    assert "rotation by q⁻¹" in feedback(page, ex), "the grader's hint for that mistake"
+    link = ex.locator(".tutor-link a")
+    assert link.is_visible() and link.get_attribute("href") == "#step-3"
+    link.click()
+    wait_js(page, "() => document.body.dataset.step === '3'")
+    assert page.locator("section.step.current").get_attribute("id") == "sandwich"
+    assert not solution.is_visible()
+
+    fill_answer(ex, "1, 2, 3, 4")
+    feedback(page, ex)
+    fill_answer(ex, "0, 0, 0, 0")
+    feedback(page, ex)
+    wait_js(page, "() => document.querySelector('.exercise[data-suite=apply]').dataset.solution === '1'")
+    assert solution.is_visible() and "after three tries" in solution.text_content()
+    rows = [json.loads(r.get_attribute("data-value")) for r in solution.locator(".value").all()]
+    assert same(rows[0], quat.inverse(q)), "the intermediate r⁻¹ ..."
+    assert same(rows[2][1:], quat.apply(q, v)[:3]), "... then q [0, c] q⁻¹"
+    assert same(rows[-1], quat.apply(q, v)), "and the answer"
+    # Typing the solution in is right, but a question whose solution was shown does not count as solved.
+    fill_answer(ex, as_text(rows[-1]))
+    assert feedback(page, ex).startswith("Right")
+    progress = json.loads(page.evaluate("localStorage.getItem('quatlab.lessons.progress')"))
+    assert progress["06-operations"]["apply"] == {"solved": [], "tried": 4}
+    # A new question starts afresh: no solution, no link.
+    ex.locator("button.new-question").click()
+    wait_js(page, "() => document.querySelector('.exercise[data-suite=apply]').dataset.ready === '1'")
+    assert not solution.is_visible() and not ex.locator(".tutor-link").is_visible()
+
+
+@pytest.mark.parametrize("slug", LESSONS)
+def test_show_me_gives_the_worked_solution_that_the_grader_expects(page, live_server, slug):
+    open_lesson(page, live_server, slug)
+    exercises = page.locator(".exercise[data-suite]")
+    for k in range(exercises.count()):
+        ex = exercises.nth(k)
+        suite = ex.get_attribute("data-suite")
+        ex.locator("button.show-me").click()
+        wait_js(page, "(s) => document.querySelector(`.exercise[data-suite='${s}']`).dataset.solution === '1'", suite)
+        rows = ex.locator('[data-testid="solution"] .value')
+        assert rows.count() >= 2, f"{suite}: the solution shows intermediate values"
+        case = json.loads(ex.get_attribute("data-case"))
+        expected = httpx.post(f"{live_server.url}/api/v1/grade/{suite}", json={
+            "seed": int(ex.get_attribute("data-seed")), "n": 1,
+            "answers": [{"id": case["id"], "output": None}]}).json()["cases"][0]["expected"]
+        last = json.loads(rows.last.get_attribute("data-value"))
+        if isinstance(expected, dict):
+            assert same(last["t"], expected["t"]) and same(last["r"], expected["r"]), suite
+        else:
+            assert same(last, expected), suite
+
+
+@pytest.mark.parametrize("slug", LESSONS)
+def test_phones_read_every_lesson_without_a_sideways_scroll(browser, live_server, slug):
+    """At a phone's 390 px, with the tutor's solution open: nothing is wider than the screen
+    (a wide formula or table scrolls inside its own box), and the pictures fit."""
+    context = browser.new_context(viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True)
+    page = context.new_page()
+    try:
+        open_lesson(page, live_server, slug)
+        for ex in page.locator(".exercise[data-suite]").all():
+            ex.locator("button.show-me").click()
+        wait_js(page, "() => [...document.querySelectorAll('.exercise[data-suite]')].every(e => e.dataset.solution === '1')")
+        settle(page)
+        assert page.evaluate("document.documentElement.scrollWidth") <= 390, "the page scrolls sideways"
+        wide = page.evaluate("""[...document.querySelectorAll('canvas, svg.plot')]
+            .filter((e) => e.getBoundingClientRect().right > 391).map((e) => e.id)""")
+        assert wide == [], f"pictures wider than the phone: {wide}"
+    finally:
+        context.close()
+
+
+def test_one_url_state_codec_reads_the_live_views_link_and_the_lessons_alike(page, live_server):
+    """The live view's #s=<text> and a lesson's ?scene=<text> are one codec (/js/view/urlstate.js):
+    the same text opens the same scene in both."""
+    import base64
+
+    embed = (STATIC / "lessons" / "js" / "view-embed.js").read_text()
+    assert 'from "/js/view/urlstate.js"' in embed and "btoa" not in embed and "atob" not in embed
+    state = httpx.get(f"{live_server.url}/api/v1/scene/default").json()["state"]
+    state["cube1"] = {"t": [-1.0, 0.5, 0.25], "r": list(quat.make_rotation("y", 40))}
+    text = base64.urlsafe_b64encode(json.dumps(state).encode()).decode().rstrip("=")
+    moved = rbt.to_matrix(rbt.multiply(rbt.inverse(as_rbt(state["sky"])), as_rbt(state["cube1"])))
+
+    open_lesson(page, live_server, "01-hello-world-3d", f"?scene={text}")
+    # The modelview may first show the default scene, until the view's first reply (the linked scene).
+    deadline = time.monotonic() + 15
+    while not (page.locator("#mvm").get_attribute("data-value") and same(value(page, "#mvm"), moved, 1e-12)):
+        assert time.monotonic() < deadline, f"the lesson shows {page.locator('#mvm').get_attribute('data-value')}"
+        time.sleep(0.05)
+    page.goto(f"{live_server.url}/#s={text}")
+    wait_js(page, "() => !!document.querySelector('[data-testid=frame-object]') && "
+                  "document.querySelector('[data-testid=frame-object]').textContent.includes('0.250')")

@@ -1,18 +1,20 @@
 // Display-only helpers: numbers to text and TeX. No quaternion math here —
 // the numbers come from the server.
 import katex from "/vendor/katex/katex.mjs";
+import { fmt } from "/js/view/panel.js";
 
+/** A number as text: the live view's formatter (fixed decimals, no "-0.000"),
+ *  without its alignment padding and with an ASCII minus (TeX reads it). */
 export function num(x, digits = 3) {
   if (x === null || x === undefined) return "—";
-  const s = Number(x).toFixed(digits);
-  return /^-0\.?0*$/.test(s) ? s.slice(1) : s;
+  return fmt(Number(x), digits).trim().replace("\u2212", "-");
 }
 
 export function list(v, digits = 3) {
   return `[${v.map((x) => num(x, digits)).join(", ")}]`;
 }
 
-export const texNum = (x, d = 3) => num(x, d).replace(/^-/, "-");
+export const texNum = num;
 
 /** A column vector in TeX: [w; x; y; z]. */
 export function texCol(v, d = 3) {
@@ -40,6 +42,14 @@ export function texRow(v, d = 3) {
 export function tex(el, source, value, display = true) {
   katex.render(source, el, { displayMode: display, throwOnError: false });
   if (value !== undefined) el.dataset.value = JSON.stringify(value);
+  scrollableByKeyboard(el);
+}
+
+/** A box whose formula is wider than the box scrolls; then it takes the focus
+ *  too, so a keyboard can scroll it (WCAG 2.1.1). */
+export function scrollableByKeyboard(el) {
+  if (el.scrollWidth > el.clientWidth + 1) el.tabIndex = 0;
+  else el.removeAttribute("tabindex");
 }
 
 /** Plain text with the exact value alongside. */
@@ -53,6 +63,7 @@ export function typesetAll(root = document) {
     const src = el.textContent;
     katex.render(src, el, { displayMode: el.classList.contains("display"), throwOnError: false });
     el.dataset.typeset = "1";
+    if (el.classList.contains("display")) scrollableByKeyboard(el);
   }
 }
 
