@@ -92,3 +92,24 @@ def test_api_docs_have_no_violations(audited, live_server):
     audited.wait_for_selector(".opblock.is-open .opblock-body", timeout=5000)
     audited.locator(".models-control, .models h4").first.click()
     assert violations(audited) == [], "an operation and the schemas opened"
+
+
+def test_presenting_following_and_the_animator_have_no_violations(audited, live_server):
+    """The controls of the lecture: the Present box with its link and QR code, four keyframes
+    in the animator's panel while it plays, and a follower's page with its badge and Take a copy."""
+    audited.goto(f"{live_server.url}/")
+    wait_js(audited, "() => !!document.querySelector('canvas, img') && typeof axe === 'object'")
+    audited.locator('[data-testid="present"]').click()
+    wait_js(audited, "() => !!document.querySelector('[data-testid=\"follow-link\"]').href")
+    for _ in range(4):
+        audited.evaluate("() => window.__animator.handleKey(new KeyboardEvent('keydown', {key: 'n'}))")
+    wait_js(audited, "() => document.querySelector('[data-testid=\"keyframes\"]').dataset.count === '4'")
+    audited.evaluate("() => window.__animator.handleKey(new KeyboardEvent('keydown', {key: 'y'}))")
+    wait_js(audited, "() => document.querySelector('[data-testid=\"keyframes\"]').dataset.playing === 'true'")
+    assert violations(audited) == [], "presenting, with the animator playing"
+    follow = audited.locator('[data-testid="follow-link"]').get_attribute("href")
+    other = audited.context.new_page()
+    other.goto(follow)
+    wait_js(other, "() => !!document.querySelector('[data-testid=\"following\"]') && typeof axe === 'object'")
+    other.wait_for_timeout(300)
+    assert violations(other) == [], "following"
