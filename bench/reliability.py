@@ -148,8 +148,13 @@ def _hostile_process(port: int, ws_url: str, seconds: float, views: int, queue) 
 
     async def main():
         statuses: dict = {}
-        await asyncio.gather(*hostile_clients(port, ws_url, asyncio.get_running_loop().time() + seconds,
-                                              statuses, views))
+        clients = [asyncio.ensure_future(c) for c in
+                   hostile_clients(port, ws_url, asyncio.get_running_loop().time() + seconds, statuses, views)]
+        _, late = await asyncio.wait(clients, timeout=seconds + 10)
+        for task in late:  # still waiting for an answer 10 s after the end: counted, then dropped
+            task.cancel()
+        if late:
+            statuses["unanswered 10 s after the end"] = len(late)
         return statuses
 
     queue.put(asyncio.run(main()))
