@@ -269,7 +269,9 @@ def test_a_body_that_trickles_in_is_cut_with_408():
             s.sendall(b"POST /api/v1/quat/norm HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
                       b"Content-Length: 100\r\n\r\n{\"q\": [")
             t0 = time.monotonic()
-            reply = s.recv(65536)
+            reply = b""
+            while not reply.endswith(b"}"):  # the whole reply (its body is a JSON object)
+                reply += s.recv(65536)
             waited = time.monotonic() - t0
     assert reply.startswith(b"HTTP/1.1 408") and b'"type":"timeout"' in reply and b"nosniff" in reply
     assert 0.3 < waited < 3

@@ -98,11 +98,13 @@ def test_over_http_the_pool_answers_503_with_retry_after_and_the_one_error_shape
     settings = Settings(work_processes=1, work_queue=1)
     body = {"n": 1000, "answers": []}  # ~1.2 s of grading each on an idle machine: they overlap
     with LiveServer(settings) as server:
+        pool = server.server.config.app.state.pool
+        asyncio.run(pool.warm())  # the worker process started: only the grading takes time now
         with ThreadPoolExecutor(8) as threads:  # 1 runs, 1 waits, the others are refused
             replies = list(threads.map(
                 lambda _: httpx.post(server.url + "/api/v1/grade/motion", json=body, timeout=300), range(8)))
         statuses = sorted(r.status_code for r in replies)
-        assert set(statuses) <= {200, 503} and 200 in statuses and 503 in statuses, statuses
+        assert set(statuses) <= {200, 503} and 200 in statuses and 503 in statuses, (statuses, pool._executor)
         for r in replies:
             if r.status_code == 503:
                 assert r.headers["retry-after"] == "1"
