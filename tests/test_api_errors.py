@@ -188,7 +188,8 @@ def _doc_paths(api, method):
 def test_every_get_answers_head_with_the_gets_status_and_no_body(api):
     for path in _doc_paths(api, "get"):
         get, head = api.get(path), api.head(path)
-        assert head.status_code == get.status_code == 200, path
+        # a room that does not exist is a 404 either way (the QR code of a follow link)
+        assert head.status_code == get.status_code == (404 if "{room}" in path else 200), path
         assert head.content == b"" and head.headers["content-type"] == get.headers["content-type"], path
 
 
@@ -197,7 +198,13 @@ def _allow_is_correct(api, path, r):
     allowed = r.headers["allow"].split(", ")
     assert r.request.method not in allowed
     for method in allowed:
-        assert api.request(method, path, json={}).status_code not in (404, 405), (path, method)
+        # served: not 405, and not the router's 404 (a room that does not exist is the route's own
+        # 404, whose HEAD has no body to tell it by: HEAD answers as GET does)
+        r = api.request("GET" if method == "HEAD" else method, path, json={})
+        assert r.status_code != 405 and not (r.status_code == 404 and detail(r, 404)[0]["type"] == "not_found"), \
+            (path, method)
+        if method == "HEAD":
+            assert api.head(path).status_code == r.status_code, path
     return allowed
 
 

@@ -25,7 +25,7 @@ import io
 from typing import Annotated, Literal, Optional
 
 from fastapi import APIRouter, Request
-from fastapi.responses import JSONResponse, Response
+from fastapi.responses import Response
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from quat_core import keyframes as K
@@ -33,6 +33,7 @@ from quat_core import rbt as R
 from quat_core import scene as S
 from quat_core.errors import OutOfRangeError, QuatError
 
+from ..errors import Refused
 from ..render import drawlist
 from ..render.service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
 from ._ops import operation
@@ -156,12 +157,12 @@ class RenderBody(BaseModel):
     format: Literal["webp", "gif"] = "webp"
 
 
-def _too_large(msg: str) -> JSONResponse:
-    return JSONResponse({"detail": [{"loc": ["body"], "msg": msg, "type": "too_large"}]}, status_code=413)
+def _too_large(msg: str) -> Refused:
+    return Refused.one(413, msg, "too_large", ("body",))
 
 
-def _error(status: int, msg: str, type_: str, headers=None) -> JSONResponse:
-    return JSONResponse({"detail": [{"loc": [], "msg": msg, "type": type_}]}, status_code=status, headers=headers)
+def _error(status: int, msg: str, type_: str, headers=None) -> Refused:
+    return Refused.one(status, msg, type_, ("body",), headers)
 
 
 def _scene_states(body: RenderBody, times):
@@ -206,29 +207,29 @@ async def render(body: RenderBody, request: Request):
     Limits: at most 900 frames, 50 million pixels over all frames (413), two renders at once (503)."""
     m = len(body.keyframes)
     if m < K.MIN_KEYFRAMES:
-        return _error(422, f"an animation needs at least {K.MIN_KEYFRAMES} keyframes (the first and last are "
+        raise _error(422, f"an animation needs at least {K.MIN_KEYFRAMES} keyframes (the first and last are "
                            f"control points only), got {m}", "out_of_range")
     max_side = min(MAX_ANIMATION_SIDE, request.app.state.settings.max_image_side)
     for name, v in (("width", body.width), ("height", body.height)):
         if v < drawlist.MIN_SIDE:
-            return _error(422, f"{name} must be at least {drawlist.MIN_SIDE} pixels, got {v}", "out_of_range")
+            raise _error(422, f"{name} must be at least {drawlist.MIN_SIDE} pixels, got {v}", "out_of_range")
         if v > max_side:
-            return _too_large(f"an animation is at most {max_side} pixels a side; asked for {body.width}x{body.height}")
+            raise _too_large(f"an animation is at most {max_side} pixels a side; asked for {body.width}x{body.height}")
     times = K.playback_times(m, body.ms_between, body.fps)
     pixels = len(times) * body.width * body.height
     if len(times) > MAX_FRAMES or pixels > MAX_ANIMATION_PIXELS:
-        return _too_large(f"this playback has {len(times)} frames of {body.width}x{body.height} "
+        raise _too_large(f"this playback has {len(times)} frames of {body.width}x{body.height} "
                           f"({pixels:,} pixels); the limits are {MAX_FRAMES} frames and {MAX_ANIMATION_PIXELS:,} "
                           f"pixels: use fewer keyframes, a lower fps, a shorter ms_between or a smaller size")
     slots = _slots(request.app)
     if slots.locked():
-        return _error(503, f"{MAX_RENDERS} animations are being rendered; retry in {RETRY_AFTER_S} s",
+        raise _error(503, f"{MAX_RENDERS} animations are being rendered; retry in {RETRY_AFTER_S} s",
                       "busy", {"Retry-After": str(RETRY_AFTER_S)})
     async with slots:
         try:
             states, models = await asyncio.to_thread(_scene_states, body, times)
         except QuatError as exc:
-            return _error(422, str(exc), exc.type)
+            raise _error(422, str(exc), exc.type)
         renderer = request.app.state.renderer
         client = ("http", request.client.host if request.client else None)
         frames: list = []
@@ -239,9 +240,9 @@ async def render(body: RenderBody, request: Request):
                     drawlist.scene_frame(states[i], body.width, body.height, None, models and models[i]),
                     fmt="rgb", client=client, backlog=HTTP_BACKLOG) for i in window))
         except RenderUnavailable as exc:
-            return _error(503, exc.reason, "render_unavailable")
+            raise _error(503, exc.reason, "render_unavailable")
         except RenderBusy as exc:
-            return _error(503, f"{exc.reason}; retry in {exc.retry_after} s", "busy",
+            raise _error(503, f"{exc.reason}; retry in {exc.retry_after} s", "busy",
                           {"Retry-After": str(exc.retry_after)})
         data = await asyncio.to_thread(_encode, frames, body.width, body.height, body.fps, body.format)
     return Response(data, media_type=_MEDIA[body.format],

@@ -9,35 +9,17 @@ which Python's ``json`` would otherwise let through.
 
 from __future__ import annotations
 
-import sys
 from typing import Annotated, Any, Optional
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict
+from pydantic import BaseModel, ConfigDict, Field, Strict
 
 #: A finite JSON number (ints are accepted; NaN, Infinity, strings and booleans are not).
 Num = Annotated[float, Strict(), Field(allow_inf_nan=False)]
-#: The largest integer a double can hold (about 1.8e308); a JSON integer beyond it has no float.
-MAX_DOUBLE = sys.float_info.max
 
 
-def readable(value):
-    """A graded answer as the grader reads it: every integer too large for a double becomes
-    an infinity, which the grader reports as unreadable ("NaN or infinite") instead of
-    failing on it (``float(10**400)`` raises OverflowError). The one parsing hook of
-    graded answers; everywhere else such an integer is a 422 from ``Num``."""
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, int):
-        return value if abs(value) <= MAX_DOUBLE else (float("inf") if value > 0 else float("-inf"))
-    if isinstance(value, list):
-        return [readable(v) for v in value]
-    if isinstance(value, dict):
-        return {k: readable(v) for k, v in value.items()}
-    return value
-
-
-#: Graded answers, read with :func:`readable` (JSON nests at most a few hundred deep: pydantic's limit).
-Answers = Annotated[list[Any], AfterValidator(readable)]
+#: Graded answers: any JSON (server/api/compare.py reads them; an integer beyond a double's range
+#: is an unreadable answer there, never a 500).
+Answers = list[Any]
 #: A whole number of pixels.
 Pixels = Annotated[int, Strict(), Field(ge=1, le=1_000_000)]
 

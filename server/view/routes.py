@@ -17,8 +17,9 @@ from __future__ import annotations
 import itertools
 
 from fastapi import APIRouter, Request, WebSocket
-from fastapi.responses import JSONResponse, Response
+from fastapi.responses import Response
 
+from ..errors import Refused
 from .budget import MessageBudget
 from .follow import FollowStream, QrBusy, follow_qr_svg
 from .stream import ViewStream
@@ -54,7 +55,7 @@ async def view(websocket: WebSocket) -> None:
         share.leave()
 
 
-@router.api_route("/view/rooms/{room}/qr.svg", methods=["GET", "HEAD"], tags=["view"],
+@router.get("/view/rooms/{room}/qr.svg", tags=["view"],  # HEAD too: server/middleware.HeadAsGet
                   response_class=Response, summary="The QR code of a room's follow link",
                   responses={200: {"content": {"image/svg+xml": {}}, "description": "an SVG image"},
                              404: {"description": "no such room"},
@@ -65,9 +66,7 @@ async def follow_qr(room: str, request: Request) -> Response:
     try:
         svg = await follow_qr_svg(request.app.state.rooms, room, link)
     except QrBusy:
-        return JSONResponse({"detail": [{"loc": ["path", "room"], "msg": "busy making another QR code; retry",
-                                         "type": "busy"}]}, status_code=503, headers={"Retry-After": "1"})
+        raise Refused.one(503, "busy making another QR code; retry", "busy", ("path", "room"), {"Retry-After": "1"})
     if svg is None:
-        return JSONResponse({"detail": [{"loc": ["path", "room"], "msg": f"there is no room {room[:40]!r}",
-                                         "type": "unknown_room"}]}, status_code=404)
+        raise Refused.one(404, f"there is no room {room[:40]!r}", "unknown_room", ("path", "room"))
     return Response(svg, media_type="image/svg+xml", headers={"Cache-Control": "private, max-age=3600"})
