@@ -289,12 +289,15 @@ def test_pagedown_and_pageup_walk_the_steps_then_the_lessons(page, live_server):
     page.keyboard.press("PageUp")
     assert current_step(page) == n - 1
     page.keyboard.press("PageDown")
-    with page.expect_navigation():
+    # Wait for the next lesson by its URL: a bare expect_navigation() also takes a
+    # same-document navigation (the replaceState of "#step-4" just before, whose
+    # event can reach Playwright late) and returns while the page is still on lesson 5.
+    with page.expect_navigation(url="**/lessons/06-operations.html*"):
         page.keyboard.press("PageDown")
     assert page.url.startswith(f"{live_server.url}/lessons/06-operations.html")
     settle(page)
     assert current_step(page) == 1
-    with page.expect_navigation():
+    with page.expect_navigation(url="**/lessons/05-representation.html*"):
         page.keyboard.press("PageUp")
     assert "/lessons/05-representation.html" in page.url
     settle(page)
@@ -305,7 +308,7 @@ def test_index_pagedown_starts_the_first_lesson_and_keeps_projector_mode(page, l
     page.goto(f"{live_server.url}/lessons/?mode=projector")
     assert page.evaluate("document.documentElement.classList.contains('projector')")
     assert page.locator("#lesson-list li").first.is_visible(), "projector mode shows the lesson list"
-    with page.expect_navigation():
+    with page.expect_navigation(url=f"**/lessons/{LESSONS[0]}.html*"):
         page.keyboard.press("PageDown")
     assert page.url.startswith(f"{live_server.url}/lessons/{LESSONS[0]}.html?mode=projector")
     settle(page)
