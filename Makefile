@@ -3,7 +3,10 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-STAMP  := $(VENV)/.installed-stamp
+# Two stamps: serving installs only the run-time dependencies; the test extra
+# (pytest, Playwright, scipy, schemathesis...) comes with `make test` and the benches.
+SERVE_STAMP := $(VENV)/.serve-stamp
+TEST_STAMP  := $(VENV)/.test-stamp
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 # pytest-xdist workers; CI machines here have 2 cores.
@@ -11,25 +14,31 @@ JOBS   ?= 2
 
 .PHONY: serve test install bench bench-reliability golden clean
 
-$(STAMP): pyproject.toml
+$(BIN)/python:
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "QuatLab needs Python >= 3.10")'
 	@scripts/setup.sh venv
-	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
+
+$(SERVE_STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -q -e .
+	@touch $@
+
+$(TEST_STAMP): $(SERVE_STAMP)
 	$(BIN)/python -m pip install -q -e '.[test]'
 	@touch $@
 
-install: $(STAMP)
+install: $(SERVE_STAMP)
 
-serve: $(STAMP)
+serve: $(SERVE_STAMP)
 	@scripts/setup.sh egl
 	$(BIN)/quatlab serve --host $(HOST) --port $(PORT)
 
-test: $(STAMP)
+test: $(TEST_STAMP)
 	@scripts/setup.sh egl chromium cxx
 	$(BIN)/python -m pytest -n $(JOBS) -q $(PYTEST_ARGS)
 
-bench: $(STAMP)
+bench: $(TEST_STAMP)
 	@scripts/setup.sh egl chromium
 	$(BIN)/python bench/core.py
 	$(BIN)/python bench/api.py
@@ -37,12 +46,12 @@ bench: $(STAMP)
 	$(BIN)/python bench/view.py
 
 # Load, soak, faults and scale-out (about 8 minutes; see docs/reliability.md).
-bench-reliability: $(STAMP)
+bench-reliability: $(TEST_STAMP)
 	@scripts/setup.sh egl
 	$(BIN)/python bench/reliability.py
 
 # Regenerate the golden images of the renderer tests (see tests/golden/README.md).
-golden: $(STAMP)
+golden: $(TEST_STAMP)
 	$(BIN)/python -m tests.golden.regenerate
 
 clean:

@@ -29,7 +29,7 @@ import math
 from typing import NamedTuple, Optional, Tuple
 
 from . import rbt as R
-from ._num import PY, components
+from ._num import PY
 from .errors import ZeroNormError
 from .projection import (EYE_EPS, _viewport_size, check_fovy, course_fovy, from_gl,
                          make_projection, screen_space_coord, to_gl)
@@ -54,8 +54,8 @@ def sphere_point(p_gl, center_gl, radius_px):
     silhouette ``(dx, dy, 0)``; either is then normalized (the course's
     ``getArcballDirection``).
     """
-    px, py = components(p_gl, 2, "p_gl", PY)
-    cx, cy = components(center_gl, 2, "center_gl", PY)
+    px, py = PY.vec(p_gl, 2, "p_gl")
+    cx, cy = PY.vec(center_gl, 2, "center_gl")
     r = float(radius_px)
     if not r > 0.0 or not math.isfinite(r):
         raise ZeroNormError(f"radius_px must be a positive number of pixels, got {radius_px!r}")
@@ -72,8 +72,8 @@ def arcball_quat(v0, v1):
     For unit v0, v1 at angle ``theta`` this is a unit quaternion turning by
     ``2 theta`` about ``v0 x v1``; ``v0 = v1`` gives the identity.
     """
-    a = components(v0, 3, "v0", PY)
-    b = components(v1, 3, "v1", PY)
+    a = PY.vec(v0, 3, "v0")
+    b = PY.vec(v1, 3, "v1")
     # [0, b][0, -a] = [b . a, b x (-a)] = [a . b, a x b]
     return (a[0] * b[0] + a[1] * b[1] + a[2] * b[2],
             a[1] * b[2] - a[2] * b[1],
@@ -99,14 +99,13 @@ class ArcballResult(NamedTuple):
 
 def as_rbt(a, name: str) -> R.RigTForm:
     """A validated single RBT of float tuples (``r`` unit within 1e-6)."""
-    t, r = R._parts(a, name, PY)
-    return R.RigTForm(tuple(float(c) for c in t), tuple(float(c) for c in r))
+    return R.checked(a, name)
 
 
 def center_in_eye(eye, center_world):
     """The world point ``center_world`` in eye coordinates: ``E^-1 [c, 1]``."""
     e = as_rbt(eye, "eye")
-    c = components(center_world, 3, "center", PY)
+    c = PY.vec(center_world, 3, "center")
     return R.apply(R.inverse(e), (c[0], c[1], c[2], 1.0))[:3]
 
 

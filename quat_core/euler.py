@@ -42,11 +42,13 @@ with ``quat.slerp``.
 
 from __future__ import annotations
 
-from . import quat as Q
-from ._num import backend, components, scalar
+from . import formulas as F
+from ._num import backend
 
 #: ``cos b`` below this counts as gimbal lock (then ``c = 0``).
 GIMBAL_TOL = 1e-9
+#: An interpolated angle beyond this many radians is refused (it is held to 8e-6 there).
+EULER_LIMIT = 2.0 ** 36
 
 
 def _wrap(deg):
@@ -55,8 +57,8 @@ def _wrap(deg):
     return out + 360.0 * (out <= -180.0)  # % can round up to 360 for a tiny negative
 
 
-def _euler(q, xp):
-    """(a, b, c) in degrees of a unit quaternion, by half-angle sums (see the module doc)."""
+def _euler(xp, q):
+    """(a, b, c) in degrees of a quaternion, by half-angle sums (see the module doc)."""
     w, x, y, z = q
     # With A, B, C the half angles:  w + y = cos(A + C)(cB + sB),  x + z = sin(A + C)(cB + sB),
     #                                w - y = cos(A - C)(cB - sB),  x - z = sin(A - C)(cB - sB).
@@ -74,14 +76,14 @@ def _euler(q, xp):
     return _wrap(xp.degrees(a)), xp.degrees(b), _wrap(xp.degrees(c))
 
 
-def _quat(a, b, c, xp):
+def _quat(xp, a, b, c):
     """Rx(a) Ry(b) Rz(c) as a quaternion product, angles in degrees."""
-    ha, hb, hc = xp.radians(a) * 0.5, xp.radians(b) * 0.5, xp.radians(c) * 0.5
+    ha, hb, hc = F.half_angle(xp, a), F.half_angle(xp, b), F.half_angle(xp, c)
     z = 0.0 * (ha + hb + hc)
     qx = (xp.cos(ha) + z, xp.sin(ha) + z, z, z)
     qy = (xp.cos(hb) + z, z, xp.sin(hb) + z, z)
     qz = (xp.cos(hc) + z, z, z, xp.sin(hc) + z)
-    return Q._mul(Q._mul(qx, qy), qz)
+    return F.mul(xp, F.mul(xp, qx, qy), qz)
 
 
 def to_euler_xyz(q):
@@ -96,9 +98,12 @@ def to_euler_xyz(q):
     (0.0, 90.0, 0.0)
     """
     xp = backend(q)
-    q = components(q, 4, "q", xp)
-    Q._check_unit(q, "q", xp)
-    return _euler(q, xp)
+    return xp.unstack(xp.run(_to_euler, xp.vec(q, 4, "q")))
+
+
+def _to_euler(xp, q):
+    F.check_unit(xp, q, "q")
+    return _euler(xp, q)
 
 
 def from_euler_xyz(a, b, c):
@@ -111,8 +116,7 @@ def from_euler_xyz(a, b, c):
     [0.707106781187, 0.707106781187, 0.0, 0.0]
     """
     xp = backend(a, b, c)
-    a, b, c = scalar(a, "a", xp), scalar(b, "b", xp), scalar(c, "c", xp)
-    return xp.join(_quat(a, b, c, xp))
+    return xp.run(_quat, xp.number(a, "a"), xp.number(b, "b"), xp.number(c, "c"))
 
 
 def euler_lerp(q0, q1, alpha):
@@ -130,12 +134,14 @@ def euler_lerp(q0, q1, alpha):
     45.0
     """
     xp = backend(q0, q1, alpha)
-    a0 = components(q0, 4, "q0", xp)
-    a1 = components(q1, 4, "q1", xp)
-    s = scalar(alpha, "alpha", xp)
-    Q._check_unit(a0, "q0", xp)
-    Q._check_unit(a1, "q1", xp)
-    e0, e1 = _euler(a0, xp), _euler(a1, xp)
-    a, b, c = ((1.0 - s) * u + s * v for u, v in zip(e0, e1))
-    return xp.join(_quat(a, b, c, xp))
+    return xp.run(_euler_lerp, xp.vec(q0, 4, "q0"), xp.vec(q1, 4, "q1"), xp.number(alpha, "alpha"))
 
+
+def _euler_lerp(xp, q0, q1, s):
+    F.check_unit(xp, q0, "q0")
+    F.check_unit(xp, q1, "q1")
+    e0, e1 = _euler(xp, q0), _euler(xp, q1)
+    angles = tuple((1.0 - s) * u + s * v for u, v in zip(e0, e1))
+    for a in angles:  # (an Euler angle only moves the picture: a looser limit than pow's)
+        F.check_angle(xp, xp.radians(a), "alpha: an interpolated Euler angle", EULER_LIMIT)
+    return _quat(xp, *angles)

@@ -37,8 +37,9 @@ from __future__ import annotations
 from typing import NamedTuple, Optional
 
 from . import euler as E
+from . import formulas as F
 from . import quat as Q
-from ._num import PY, backend, components, matrix_cells, scalar
+from ._num import PY, backend
 from .errors import OutOfRangeError
 
 #: The methods :func:`interpolate` knows, bad ones first.
@@ -57,8 +58,8 @@ class InterpolationResult(NamedTuple):
     quat: Optional[tuple]  #: from_matrix(matrix) (w >= 0), or None when not a rotation
 
 
-def _matrix_rows(m, name, xp):
-    rows, n = matrix_cells(m, name, xp, sizes=(3,))
+def _matrix3(xp, value, name):
+    rows, _ = xp.matrix(value, name, sizes=(3,))
     return rows
 
 
@@ -77,24 +78,52 @@ def matrix_lerp(r0, r1, alpha):
     (0.0, 1.0)
     """
     xp = backend(r0, r1, alpha)
-    m0, m1 = _matrix_rows(r0, "r0", xp), _matrix_rows(r1, "r1", xp)
-    s = scalar(alpha, "alpha", xp)
-    return xp.join_matrix(tuple(tuple((1.0 - s) * u + s * v for u, v in zip(a, b))
-                                for a, b in zip(m0, m1)))
+    return xp.run(_matrix_lerp, _matrix3(xp, r0, "r0"), _matrix3(xp, r1, "r1"),
+                  xp.number(alpha, "alpha"))
+
+
+def _matrix_lerp(xp, m0, m1, s):
+    return tuple(tuple((1.0 - s) * u + s * v for u, v in zip(a, b)) for a, b in zip(m0, m1))
 
 
 def orthogonality_error(m):
-    """``max |M^T M - I|`` over the 9 entries: 0 exactly when the columns are orthonormal."""
+    """``max |M^T M - I|`` over the 9 entries: 0 exactly when the columns are orthonormal.
+
+    Parameters
+    ----------
+    m : 3x3 nested sequence, or array_like of shape (..., 3, 3)
+
+    Returns
+    -------
+    float, or ndarray of shape (...)
+
+    Examples
+    --------
+    >>> orthogonality_error([[2, 0, 0], [0, 1, 0], [0, 0, 1]])    # |column 0|^2 - 1
+    3.0
+    """
     xp = backend(m)
-    err, _ = Q.rotation_error(_matrix_rows(m, "matrix", xp), xp)
-    return err
+    return xp.run(lambda xp, rows: F.rotation_error(xp, rows)[0], _matrix3(xp, m, "matrix"))
 
 
 def determinant(m):
-    """The determinant of a 3x3 matrix: +1 for a rotation, -1 for a reflection."""
+    """The determinant of a 3x3 matrix: +1 for a rotation, -1 for a reflection.
+
+    Parameters
+    ----------
+    m : 3x3 nested sequence, or array_like of shape (..., 3, 3)
+
+    Returns
+    -------
+    float, or ndarray of shape (...)
+
+    Examples
+    --------
+    >>> determinant([[1, 0, 0], [0, 1, 0], [0, 0, -1]])
+    -1.0
+    """
     xp = backend(m)
-    _, det = Q.rotation_error(_matrix_rows(m, "matrix", xp), xp)
-    return det
+    return xp.run(lambda xp, rows: F.rotation_error(xp, rows)[1], _matrix3(xp, m, "matrix"))
 
 
 def change_frames(q, left=None, right=None):
@@ -108,21 +137,34 @@ def change_frames(q, left=None, right=None):
     (0.7071..., 0.7071..., 0.0, 0.0)
     """
     xp = backend(q, left, right)
-    out = components(q, 4, "q", xp)
+    args = [xp.vec(q, 4, "q")] + [None if f is None else xp.vec(f, 4, name)
+                                  for f, name in ((left, "left"), (right, "right"))]
+    return xp.run(_change_frames, *args)
+
+
+def _change_frames(xp, q, left, right):
     if left is not None:
-        lq = components(left, 4, "left", xp)
-        Q._check_unit(lq, "left", xp)
-        out = Q._mul(lq, out)
+        F.check_unit(xp, left, "left")
+        q = F.mul(xp, left, q)
     if right is not None:
-        rq = components(right, 4, "right", xp)
-        Q._check_unit(rq, "right", xp)
-        out = Q._mul(out, rq)
-    return xp.join(out)
+        F.check_unit(xp, right, "right")
+        q = F.mul(xp, q, right)
+    return q
 
 
 def _mat_mul(a, b):
     return tuple(tuple(sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3))
                  for i in range(3))
+
+
+def _method(xp, method, q0, q1, s):
+    """The 3x3 matrix one method gives at s between unit q0 and q1."""
+    if method == "matrix_lerp":
+        return matrix_lerp(F.matrix3(xp, q0), F.matrix3(xp, q1), s)
+    if method == "slerp":
+        return F.matrix3(xp, xp.run(F.slerp_power, q0, q1, s))
+    q = Q.lerp(q0, q1, s) if method == "lerp" else E.euler_lerp(q0, q1, s)
+    return F.matrix3(xp, q)
 
 
 def interpolate(r0, r1, alpha, method, left=None, right=None) -> InterpolationResult:
@@ -147,33 +189,26 @@ def interpolate(r0, r1, alpha, method, left=None, right=None) -> InterpolationRe
     if method not in METHODS:
         raise OutOfRangeError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
     xp = PY
-    a0 = components(r0, 4, "r0", xp)
-    a1 = components(r1, 4, "r1", xp)
-    s = scalar(alpha, "alpha", xp)
-    Q._check_unit(a0, "r0", xp)
-    Q._check_unit(a1, "r1", xp)
+    a0, a1 = xp.vec(r0, 4, "r0"), xp.vec(r1, 4, "r1")
+    s = xp.number(alpha, "alpha")
+    F.check_unit(xp, a0, "r0")
+    F.check_unit(xp, a1, "r1")
     # Each input may be off unit by up to 1e-6; their product by three times that, so
     # it is normalized before a method that checks for unit input sees it.
-    q0 = Q._normalize(change_frames(a0, left, right), "left r0 right", xp)
-    q1 = Q._normalize(change_frames(a1, left, right), "left r1 right", xp)
-    if method == "matrix_lerp":
-        m = matrix_lerp(Q._matrix3(q0), Q._matrix3(q1), s)
-    else:
-        if method == "slerp":
-            q = Q._slerp_power(q0, q1, s, xp)
-        elif method == "lerp":
-            q = Q.lerp(q0, q1, s)
-        else:
-            q = E.euler_lerp(q0, q1, s)
-        m = Q._matrix3(q)
+    q0 = F.normalize(xp, change_frames(a0, left, right), "left r0 right")
+    q1 = F.normalize(xp, change_frames(a1, left, right), "left r1 right")
     # Back to the original frames: R = L^-1 R' R^-1. The matrix of conj(q) is exactly the
     # inverse rotation of the matrix of q, even for a q a little off unit length.
-    if left is not None:
-        m = _mat_mul(Q._matrix3(Q._conj(left)), m)
-    if right is not None:
-        m = _mat_mul(m, Q._matrix3(Q._conj(right)))
-    m = PY.join_matrix(m)
-    err, det = Q.rotation_error(m, xp)
-    is_rot = err <= Q.ROTATION_TOL and det > 0
-    return InterpolationResult(m, bool(is_rot), float(det), float(err),
-                               Q.from_matrix(m) if is_rot else None)
+    back_left = None if left is None else F.matrix3(xp, F.conj(xp, xp.vec(left, 4, "left")))
+    back_right = None if right is None else F.matrix3(xp, F.conj(xp, xp.vec(right, 4, "right")))
+    try:  # r0 and r1 are rotations: only alpha can be out of range here
+        m = _method(xp, method, q0, q1, s)
+        if back_left is not None:
+            m = _mat_mul(back_left, m)
+        if back_right is not None:
+            m = _mat_mul(m, back_right)
+        err, det = xp.run(F.rotation_error, m)
+    except OutOfRangeError as exc:
+        raise OutOfRangeError(f"alpha = {s:g} is too large for {method}: {exc}") from None
+    is_rot = err <= F.ROTATION_TOL and det > 0
+    return InterpolationResult(m, bool(is_rot), det, err, Q.from_matrix(m) if is_rot else None)

@@ -30,7 +30,7 @@ from typing import Callable, NamedTuple, Optional
 
 from . import quat as Q
 from . import rbt as R
-from ._num import PY, scalar
+from ._num import PY
 from .arcball import ArcballResult, arcball as _arcball, as_rbt, center_in_eye
 from .errors import OutOfRangeError
 from .projection import EYE_EPS, _viewport_size, check_fovy, course_fovy, screen_to_eye_scale, to_gl
@@ -190,7 +190,7 @@ def motion(width, height, eye, target, mode, button, from_px, to_px,
             ball = _arcball(w, h, e, center, from_px, to_px, fovy)
             scale = screen_to_eye_scale(z, fovy, h)
     if translation_scale is not None:
-        scale = scalar(translation_scale, "translation_scale", PY)
+        scale = PY.number(translation_scale, "translation_scale")
 
     if button == "left":
         if ball is not None:

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import numbers
 
-from ._num import PY, components, scalar
+from ._num import PY
 from .errors import OutOfRangeError, ShapeError
 
 #: A point is in front of the eye when its eye-space ``z < -EYE_EPS`` (the course's CS175_EPS).
@@ -53,7 +53,7 @@ def _viewport_size(value, name: str) -> int:
 
 def check_fovy(fovy_deg) -> float:
     """A vertical field of view in degrees, strictly between 0 and 180."""
-    f = scalar(fovy_deg, "fovy_deg", PY)
+    f = PY.number(fovy_deg, "fovy_deg")
     if not 0.0 < f < 180.0:
         raise OutOfRangeError(
             f"fovy_deg must lie strictly between 0 and 180 degrees, got {f:g}; "
@@ -98,9 +98,9 @@ def make_projection(fovy_deg, aspect, z_near=Z_NEAR, z_far=Z_FAR):
     ``w_clip = -z``; dividing by it is the perspective divide.
     """
     fovy = check_fovy(fovy_deg)
-    a = scalar(aspect, "aspect", PY)
-    n = scalar(z_near, "z_near", PY)
-    far = scalar(z_far, "z_far", PY)
+    a = PY.number(aspect, "aspect")
+    n = PY.number(z_near, "z_near")
+    far = PY.number(z_far, "z_far")
     if a <= 0.0:
         raise OutOfRangeError(f"aspect (width / height) must be positive, got {a:g}")
     if abs(far - n) <= EYE_EPS:
@@ -134,12 +134,12 @@ def screen_space_coord(p_eye, projection, width, height):
     has no screen position: OutOfRangeError (the course printed a warning and
     returned the centre instead).
     """
-    p = components(p_eye, 3, "p_eye", PY)
+    p = PY.vec(p_eye, 3, "p_eye")
     w = _viewport_size(width, "width")
     h = _viewport_size(height, "height")
     _in_front(p[2], "the point")
     try:
-        rows = [components(r, 4, f"projection row {i}", PY) for i, r in enumerate(projection)]
+        rows = [PY.vec(r, 4, f"projection row {i}") for i, r in enumerate(projection)]
     except TypeError:
         rows = []
     if len(rows) != 4:
@@ -161,7 +161,7 @@ def screen_to_eye_scale(z_eye, fovy_deg, height) -> float:
     that translates by this scale keeps the object under the mouse.
     Raises OutOfRangeError unless ``z_eye < -1e-8``.
     """
-    z = scalar(z_eye, "z_eye", PY)
+    z = PY.number(z_eye, "z_eye")
     fovy = check_fovy(fovy_deg)
     h = _viewport_size(height, "height")
     _in_front(z, "the depth")
@@ -170,7 +170,7 @@ def screen_to_eye_scale(z_eye, fovy_deg, height) -> float:
 
 def to_gl(px, height):
     """Top-left pixel ``(x, y)`` (y down, as a browser gives it) to GL ``(x, height - 1 - y)``."""
-    x, y = components(px, 2, "pixel", PY)
+    x, y = PY.vec(px, 2, "pixel")
     h = _viewport_size(height, "height")
     return (float(x), float(h - 1 - y))
 

@@ -122,7 +122,7 @@ def state_from_dict(d) -> SceneState:
             f"the scene state has unknown fields {unknown}; the fields are {list(_FIELDS)}")
     missing = [k for k in _FIELDS if k not in d and k != "arcball"]
     if missing:
-        raise ShapeError(f"the scene state is missing {missing}; GET /scene/default gives a complete one")
+        raise ShapeError(f"the scene state is missing {missing}; a state has the fields {list(_FIELDS)}")
     version = d["version"]
     if isinstance(version, bool) or version != VERSION:
         raise OutOfRangeError(f"state.version must be {VERSION} (the only version there is), got {version!r}")

@@ -12,12 +12,19 @@ import socket
 import threading
 import time
 
+import hypothesis
 import pytest
 
 from server.app import create_app
 from server.settings import Settings, uvicorn_options
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+# One Hypothesis profile for the whole suite: no per-example deadline, since a loaded
+# CI machine (2 cores, a browser and servers running beside) must not turn a slow
+# example into a failure. Tests that need fewer examples still say so with @settings.
+hypothesis.settings.register_profile("quatlab", deadline=None)
+hypothesis.settings.load_profile("quatlab")
 
 CHROMIUM_ARGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",

@@ -98,8 +98,10 @@ def test_ragged_matrix_is_422(api):
 def test_overflowing_result_is_422_out_of_range(api):
     d = detail(api.post(V1 + "/quat/multiply", json={"a": [1e300, 0, 0, 0], "b": [1e300, 0, 0, 0]}))
     assert d[0]["type"] == "out_of_range"
-    d = detail(api.post(V1 + "/quat/norm", json={"q": [1e200, 1e200, 0, 0]}))
-    assert d[0]["type"] == "out_of_range"
+    # A norm whose squares overflow is still a finite number: scaled first, it is the
+    # right answer (tests/test_big_numbers.py has the rest).
+    r = api.post(V1 + "/quat/norm", json={"q": [1e200, 1e200, 0, 0]})
+    assert r.status_code == 200 and r.json()["result"] == pytest.approx(2 ** 0.5 * 1e200)
 
 
 def test_unknown_path_and_suite_are_404(api):

@@ -625,8 +625,8 @@ def test_docstring_examples_run():
     import doctest
 
     import quat_core
-    from quat_core import euler, interpolation, quat, rbt
+    from quat_core import euler, formulas, interpolation, quat, rbt
 
-    for module in (quat_core, quat, rbt, euler, interpolation):
+    for module in (quat_core, quat, formulas, rbt, euler, interpolation):
         result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
         assert result.failed == 0, module.__name__

@@ -85,7 +85,7 @@ def _arcball(d: gen.Draws) -> dict:
 
 
 def _slerp_no_cn(i):  # the long way: pow(q1 q0^-1, a) q0 without cn
-    return list(Q._mul(Q._pow(Q._mul(i["q1"], Q._conj(i["q0"])), i["alpha"], "t", Q.PY), i["q0"]))
+    return list(Q.multiply(Q.pow(Q.multiply(i["q1"], Q.conjugate(i["q0"])), i["alpha"]), i["q0"]))
 
 
 SUITES: dict[str, Suite] = {s.name: s for s in [
