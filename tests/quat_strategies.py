@@ -53,6 +53,11 @@ def same_rotation(p, q, tol=1e-9) -> bool:
     return bool(np.allclose(p, q, atol=tol, rtol=0) or np.allclose(p, -q, atol=tol, rtol=0))
 
 
+def same_rbt(a, b, tol=1e-9) -> bool:
+    """Two RBTs (t, r) alike: t within tol (absolute and relative), r the same rotation."""
+    return close(a.t, b.t, tol) and same_rotation(a.r, b.r, tol)
+
+
 def angle_between(p, q) -> float:
     """The angle (radians, in [0, pi]) of the rotation that takes unit p to unit q.
 

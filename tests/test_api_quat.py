@@ -20,6 +20,7 @@ from quat_core import quat as Q
 from server.app import create_app
 from server.settings import Settings
 from tests.api_helpers import FUZZ, any_quat, post, unit_quat, vec3
+from tests.quat_strategies import same_rotation
 
 @pytest.fixture(scope="module")
 def api():
@@ -37,10 +38,6 @@ def npquat(q):
 
 def as_list(q):
     return [q.w, q.x, q.y, q.z]
-
-
-def same_rotation(p, q, tol=1e-9):
-    return np.allclose(p, q, atol=tol) or np.allclose(p, -np.asarray(q), atol=tol)
 
 
 @FUZZ

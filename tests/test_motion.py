@@ -20,7 +20,7 @@ from quat_core import projection as P
 from quat_core import quat as Q
 from quat_core import rbt as R
 from quat_core.errors import NotUnitError, OutOfRangeError
-from tests.quat_strategies import same_rotation, to_scipy, units
+from tests.quat_strategies import same_rbt, same_rotation, to_scipy, units
 
 W, H = 640, 480
 SKY = R.RigTForm((0.0, 0.25, 4.0), Q.IDENTITY)
@@ -36,10 +36,6 @@ def mat(a):
     m[:3, :3] = to_scipy(a.r).as_matrix()
     m[:3, 3] = a.t
     return m
-
-
-def same_rbt(a, b, tol=1e-9):
-    return np.allclose(a.t, b.t, atol=tol) and same_rotation(a.r, b.r, tol=tol)
 
 
 def expected_aux(mode, target, eye):

@@ -11,7 +11,7 @@ from quat_core import quat as Q
 from quat_core import rbt as B
 from quat_core.errors import NotRotationError, NotUnitError, ShapeError
 
-from .quat_strategies import close, cvec4, same_rotation, unit_alpha, units, vec3
+from .quat_strategies import close, cvec4, same_rbt, same_rotation, unit_alpha, units, vec3
 
 FAST = settings(max_examples=150, deadline=None)
 
@@ -20,10 +20,6 @@ rbts = st.builds(B.RigTForm, vec3, units)
 
 def M(a):
     return np.array(B.to_matrix(a))
-
-
-def same_rbt(a, b, tol=1e-9):
-    return close(a.t, b.t, tol) and same_rotation(a.r, b.r, tol)
 
 
 # ---------------------------------------------------------------- algebra vs 4x4 matrices

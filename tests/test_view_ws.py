@@ -111,12 +111,12 @@ def expected_after(drags, state=None, width=W, height=H):
     return scene.state_to_dict(state)
 
 
-def close(a, b, tol=1e-12):
+def same_state(a, b, tol=1e-12):
     """Two JSON states equal, numbers within tol."""
     if isinstance(a, dict):
-        return a.keys() == b.keys() and all(close(a[k], b[k], tol) for k in a)
+        return a.keys() == b.keys() and all(same_state(a[k], b[k], tol) for k in a)
     if isinstance(a, list):
-        return len(a) == len(b) and all(close(x, y, tol) for x, y in zip(a, b))
+        return len(a) == len(b) and all(same_state(x, y, tol) for x, y in zip(a, b))
     if isinstance(a, float) or isinstance(b, float):
         return math.isclose(a, b, rel_tol=0, abs_tol=tol)
     return a == b
@@ -169,7 +169,7 @@ def test_a_drag_moves_the_object_as_quat_core_says(view, button):
     for b, a, c in drags:
         last = view.send(type="drag", button=b, **{"from": a, "to": c})
     reply, _ = view.state_for(last)
-    assert close(reply["state"], expected_after(drags))
+    assert same_state(reply["state"], expected_after(drags))
     assert reply["state"]["cube1"] != scene.state_to_dict(scene.default_state())["cube1"]
 
 
@@ -200,12 +200,12 @@ def test_z_translation_keeps_the_scale_of_its_first_event(view):
     naive = scene.default_state()
     for b, a, c in drags:
         naive = scene.drag(naive, W, H, b, a, c).state
-    assert not close(expected, scene.state_to_dict(naive), 1e-6)
+    assert not same_state(expected, scene.state_to_dict(naive), 1e-6)
     view.send(type="down", button="middle", at=[160, 120])
     for b, a, c in drags:
         last = view.send(type="drag", button=b, **{"from": a, "to": c})
     reply, _ = view.state_for(last)
-    assert close(reply["state"], expected)
+    assert same_state(reply["state"], expected)
 
 
 def test_a_new_gesture_starts_a_new_scale(view):
@@ -218,7 +218,7 @@ def test_a_new_gesture_starts_a_new_scale(view):
     last = view.send(type="drag", button="middle", **{"from": [160, 120], "to": [160, 100]})
     reply, _ = view.state_for(last)
     after_first = scene.state_from_dict(expected_after(first))
-    assert close(reply["state"], expected_after(second, state=after_first))
+    assert same_state(reply["state"], expected_after(second, state=after_first))
 
 
 def test_keys_change_the_state_as_quat_core_key_does(view):
@@ -258,12 +258,12 @@ def test_frames_report_the_object_eye_aux_frame_and_modelview(view):
     o, e = s.cube1, s.sky
     f = reply["frames"]
     assert f["object"]["name"] == "cube1" and f["eye"]["name"] == "sky"
-    assert close(f["object"]["rbt"], {"t": list(o.t), "r": list(o.r)})
-    assert close(f["a"], {"t": list(o.t), "r": list(e.r)})  # mixed_frame(O, E) = (O.t, E.r)
+    assert same_state(f["object"]["rbt"], {"t": list(o.t), "r": list(o.r)})
+    assert same_state(f["a"], {"t": list(o.t), "r": list(e.r)})  # mixed_frame(O, E) = (O.t, E.r)
     a = MODES["arcball_on_object"].aux(o, e)
-    assert close(f["a"], {"t": list(a.t), "r": list(a.r)})
+    assert same_state(f["a"], {"t": list(a.t), "r": list(a.r)})
     modelview = rbt.to_matrix(rbt.multiply(rbt.inverse(e), o))
-    assert close(f["modelview"], [[float(c) for c in row] for row in modelview])
+    assert same_state(f["modelview"], [[float(c) for c in row] for row in modelview])
 
 
 def test_set_state_and_reset(view):
@@ -289,7 +289,7 @@ def test_fast_input_is_merged_into_few_frames_and_applied_in_order(view):
         frames += image is not None
         if reply["type"] == "state" and reply["input"] == last:
             break
-    assert close(reply["state"], expected_after(drags))
+    assert same_state(reply["state"], expected_after(drags))
     assert frames < len(drags) / 2, f"{frames} frames for {len(drags)} drags: input was not merged"
 
 
@@ -398,7 +398,7 @@ def test_without_a_renderer_the_numbers_still_come_with_the_reason(live_server, 
         assert image is None and reply["image"] is None
         assert reply["render_error"]["type"] == "render_unavailable"
         assert "no EGL here" in reply["render_error"]["msg"] and "libegl1" in reply["render_error"]["msg"]
-        assert close(reply["state"], expected_after([("left", [100, 100], [130, 90])]))
+        assert same_state(reply["state"], expected_after([("left", [100, 100], [130, 90])]))
 
 
 def test_a_busy_renderer_gets_the_still_retried(live_server, monkeypatch):
