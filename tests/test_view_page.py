@@ -16,7 +16,7 @@ import pytest
 from quat_core import scene
 from server import static
 
-from .test_view_ws import close, expected_after
+from .test_view_ws import expected_after, same_state
 
 DEFAULT = scene.state_to_dict(scene.default_state())
 
@@ -107,7 +107,7 @@ def test_a_drag_with_each_button_moves_the_cube_as_quat_core_says(page, live_ser
     box, a, b = mouse_drag(page, button, (300, 250), (340, 215))
     wait_for_still_of_new_state(page, before, DEFAULT)
     expected = expected_after([(expect, a, b)], width=box["w"], height=box["h"])
-    assert close(page_state(page), expected, 1e-9)
+    assert same_state(page_state(page), expected, 1e-9)
     page.wait_for_function("() => window.__viewStats.stillDelays.length >= 1")  # the still after the release
 
 
@@ -117,7 +117,7 @@ def test_shift_left_drag_translates_in_z_like_the_middle_button(page, live_serve
     box, a, b = mouse_drag(page, "left", (300, 250), (300, 180), shift=True)
     wait_for_still_of_new_state(page, before, DEFAULT)
     expected = expected_after([("middle", a, b)], width=box["w"], height=box["h"])
-    assert close(page_state(page), expected, 1e-9)
+    assert same_state(page_state(page), expected, 1e-9)
     assert expected["cube1"]["r"] == DEFAULT["cube1"]["r"]  # a translation: no rotation
 
 
@@ -386,7 +386,7 @@ def test_one_finger_rotates_and_two_fingers_translate(browser, live_server):
         page.wait_for_function(f"(s) => window.__view.state && ({EQUAL})(window.__view.state.cube1.r, s.cube1.r)"
                                " && Math.abs(window.__view.state.cube1.t[0] - s.cube1.t[0]) < 1e-9"
                                " && Math.abs(window.__view.state.cube1.t[1] - s.cube1.t[1]) < 1e-9", arg=moved)
-        assert close(page_state(page), moved, 1e-9)  # a pan is a translation: the sum of its steps
+        assert same_state(page_state(page), moved, 1e-9)  # a pan is a translation: the sum of its steps
     finally:
         context.close()
     assert not problems
@@ -420,7 +420,7 @@ def test_on_a_high_density_screen_the_canvas_has_device_pixels(browser, live_ser
         before = page.evaluate("window.__viewStats.stills")
         box, a, b = mouse_drag(page, "left", (200, 200), (240, 180))
         wait_for_still_of_new_state(page, before, DEFAULT)
-        assert close(page_state(page), expected_after([("left", a, b)], width=box["w"], height=box["h"]), 1e-9)
+        assert same_state(page_state(page), expected_after([("left", a, b)], width=box["w"], height=box["h"]), 1e-9)
     finally:
         context.close()
     assert not problems
@@ -461,4 +461,4 @@ def test_without_pointerrawupdate_the_view_falls_back_to_pointermove(page, live_
     before = page.evaluate("window.__viewStats.stills")
     box, a, b = mouse_drag(page, "left", (300, 250), (330, 270))
     wait_for_still_of_new_state(page, before, DEFAULT)
-    assert close(page_state(page), expected_after([("left", a, b)], width=box["w"], height=box["h"]), 1e-9)
+    assert same_state(page_state(page), expected_after([("left", a, b)], width=box["w"], height=box["h"]), 1e-9)
