@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import os
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -100,9 +101,28 @@ def test_over_http_the_pool_answers_503_with_retry_after_and_the_one_error_shape
     with LiveServer(settings) as server:
         pool = server.server.config.app.state.pool
         asyncio.run(pool.warm())  # the worker process started: only the grading takes time now
-        with ThreadPoolExecutor(8) as threads:  # 1 runs, 1 waits, the others are refused
-            replies = list(threads.map(
-                lambda _: httpx.post(server.url + "/api/v1/grade/motion", json=body, timeout=300), range(8)))
+        clients = [httpx.Client(base_url=server.url, timeout=300) for _ in range(16)]
+        for c in clients:  # connected beforehand, so the requests really arrive together
+            assert c.get("/api/v1/version").status_code == 200
+
+        def burst():
+            start = threading.Barrier(len(clients))
+
+            def post(c):
+                start.wait()
+                return c.post("/api/v1/grade/motion", json=body)
+
+            with ThreadPoolExecutor(len(clients)) as threads:  # 1 runs, 1 waits, the others are refused
+                return list(threads.map(post, clients))
+
+        # A grading job lasts tens of milliseconds: on a busy machine a burst may be admitted
+        # one by one; a few bursts show the refusal.
+        for _ in range(5):
+            replies = burst()
+            if any(r.status_code == 503 for r in replies):
+                break
+        for c in clients:
+            c.close()
         statuses = sorted(r.status_code for r in replies)
         assert set(statuses) <= {200, 503} and 200 in statuses and 503 in statuses, (statuses, pool._executor)
         for r in replies:

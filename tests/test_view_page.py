@@ -160,7 +160,7 @@ def test_a_sky_move_while_the_eye_is_a_cube_is_refused_with_a_message(page, live
     refused = scene.drag(state, box["w"], box["h"], "left", a, b)
     assert refused.motion is None
     message = page.get_by_test_id("message")
-    message.filter(has_text="cannot").wait_for()
+    message.filter(has_text=refused.message).wait_for()  # not the key o's reply, which says "Cannot edit" too
     assert message.text_content() == refused.message
     assert page_state(page) == scene.state_to_dict(state)
 
