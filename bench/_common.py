@@ -84,6 +84,18 @@ def wait_listening(proc: subprocess.Popen, port: int, timeout: float = 30) -> No
         time.sleep(0.05)
 
 
+def stop(proc: subprocess.Popen, timeout: float = 10) -> None:
+    """End a server process: SIGTERM, then SIGKILL if it is still there after ``timeout`` s."""
+    if proc.poll() is not None:
+        return
+    proc.terminate()
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
 def ws_frame(opcode: int, payload: bytes) -> bytes:
     """One final, masked WebSocket frame as a client sends it (RFC 6455 section 5.2),
     built by hand so tests and benchmarks can also send what no library would."""
@@ -150,13 +162,7 @@ class ServeProcess:
             return ""
 
     def __exit__(self, *exc):
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop(self.proc, timeout=20)
         self.proc.stderr.close()
 
 
@@ -266,9 +272,4 @@ class RedisServer:
         return self
 
     def __exit__(self, *exc):
-        self.proc.terminate()
-        try:
-            self.proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
+        stop(self.proc)

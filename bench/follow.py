@@ -56,7 +56,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from bench._common import RedisServer, free_port, machine, percentile, wait_listening, ws_frame  # noqa: E402
+from bench._common import RedisServer, free_port, machine, percentile, stop, wait_listening, ws_frame  # noqa: E402
 
 try:
     from websockets.asyncio.client import connect
@@ -98,12 +98,7 @@ class Server:
         return self
 
     def __exit__(self, *exc):
-        self.proc.terminate()
-        try:
-            self.proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
+        stop(self.proc, timeout=15)
 
 
 # ---------------------------------------------------------------- the presenter

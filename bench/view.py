@@ -67,7 +67,7 @@ except ImportError:  # websockets < 13
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from bench._common import free_port, machine, percentile, wait_listening  # noqa: E402
+from bench._common import free_port, machine, percentile, stop, wait_listening  # noqa: E402
 
 WIDTH, HEIGHT = 640, 480
 CHROMIUM_ARGS = [
@@ -124,11 +124,7 @@ class Server:
             raise RuntimeError(f"the server cannot render ({r.status_code}): {r.text[:300]}")
 
     def __exit__(self, *exc):
-        self.proc.terminate()
-        try:
-            self.proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
+        stop(self.proc)
 
 
 #: The echo server also serves its page over http://127.0.0.1 (a secure context, like
@@ -183,8 +179,7 @@ class EchoServer:
         return self
 
     def __exit__(self, *exc):
-        self.proc.terminate()
-        self.proc.wait(timeout=10)
+        stop(self.proc)
 
 
 # ---------------------------------------------------------------- (1) the page
