@@ -257,6 +257,10 @@ def bench_page(browser, server: Server, name, window, path, view, seconds, rate)
         **_figures(stats, moves, elapsed),
         "moving_bytes_per_s": stats.get("movingBytes", 0) / elapsed, "dropped": stats.get("dropped", 0),
         "still_ms": stills, "draw_ms_median": percentile(stats["drawMs"], 50),
+        "arrival_ms_median": percentile(stats.get("arrivals", []), 50),
+        "server_ms_median": percentile(stats.get("serverMs", []), 50),
+        "render_ms_median": percentile(stats.get("renderMs", []), 50),
+        "scale_median": percentile(stats.get("scales", []), 50),
         "console_problems": problems,
     }
 
@@ -286,8 +290,11 @@ def print_page(r: dict) -> None:
           f" {r['frames_per_event']:.2f} ({r['frames']} frames, {r['events']} events, {r['mouse_moves']} mouse moves)")
     if "still_ms" in r:
         st = r["still_ms"]
-        print(f"    moving frames {r['moving_bytes_per_s'] / 1e6:.2f} MB/s; decode+draw median {r['draw_ms_median']:.1f} ms;"
+        print(f"    moving frames {r['moving_bytes_per_s'] / 1e6:.2f} MB/s at scale {r['scale_median']:.2f} (median);"
               f" {r['dropped']} frames dropped (newest wins)")
+        print(f"    where the time goes (medians): event to bytes in the page {r['arrival_ms_median']:.1f} ms"
+              f" (of which in the server {r['server_ms_median']:.1f}, queue+draw+encode {r['render_ms_median']:.1f}),"
+              f" decode+draw {r['draw_ms_median']:.1f} ms")
         print("    still after release: " + ", ".join(f"{s:.0f}" for s in st) + " ms"
               f" (median {percentile(st, 50):.0f}, max {max(st, default=float('nan')):.0f})")
         if r["console_problems"]:

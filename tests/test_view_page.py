@@ -418,8 +418,12 @@ def test_on_a_high_density_screen_the_canvas_has_device_pixels(browser, live_ser
     try:
         open_view(page, live_server)
         box = view_box(page)
-        size = page.evaluate("() => { const c = document.querySelector('[data-testid=view]'); return [c.width, c.height]; }")
-        assert size == [round(box["w"] * 2), round(box["h"] * 2)]
+        # The first still may be of the default 640x480 viewport (when the page's viewport
+        # message comes after FIRST_STILL_DELAY_S, as under load): wait for the right one.
+        want = [round(box["w"] * 2), round(box["h"] * 2)]
+        size = "() => { const c = document.querySelector('[data-testid=view]'); return [c.width, c.height]; }"
+        page.wait_for_function(f"() => JSON.stringify(({size})()) === '{json.dumps(want, separators=(',', ':'))}'",
+                               timeout=10_000)
         # Drags are still in CSS pixels: the same drag turns the cube as on a 1x screen.
         before = page.evaluate("window.__viewStats.stills")
         box, a, b = mouse_drag(page, "left", (200, 200), (240, 180))

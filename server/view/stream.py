@@ -87,6 +87,7 @@ class ViewStream:
         self.budget = FrameBudget(settings.view_frame_budget_ms)
         self.stills = PixelBucket(STILL_PIXELS_PER_S, STILL_PIXELS_BURST)
         self.pending: list = []
+        self.read_at = self.batch_read_at = 0.0  # perf_counter() when the newest pending message was read
         self.wake = asyncio.Event()
         self.still_due: float | None = None
         self.shown = None  # the snapshot of the last still sent (or being sent)
@@ -179,6 +180,7 @@ class ViewStream:
                     log.exception("live view: could not parse a message")
                     item = ProtocolError("bad_message", "the server could not read this message")
             self.pending.append(item)
+            self.read_at = time.perf_counter()
             self.wake.set()
 
     # ------------------------------------------------------------- worker
@@ -196,6 +198,7 @@ class ViewStream:
                         pass
                 self.wake.clear()
                 batch, self.pending = self.pending, []
+                self.batch_read_at = self.read_at if batch else time.perf_counter()
                 batch = await self.presenting.take(batch)
                 step = self.session.apply(batch)
                 for error in step.errors:
@@ -252,7 +255,7 @@ class ViewStream:
         previous, self.sending = self.sending, None
         if previous is not None:
             await previous  # keeps the order; raises Disconnected if its send failed
-        self.sending = asyncio.create_task(self._finish(reply, job, still))
+        self.sending = asyncio.create_task(self._finish(reply, job, still, self.batch_read_at))
 
     def _submit(self, reply: dict, still: bool):
         """Queue the frame's render (``reply["render_error"]`` set if it cannot be queued)."""
@@ -285,8 +288,9 @@ class ViewStream:
             self.shown, self.still_due = session.snapshot(), None
         return job
 
-    async def _finish(self, reply: dict, job, still: bool | None) -> None:
-        """Wait for the job's bytes, then send the reply and the image."""
+    async def _finish(self, reply: dict, job, still: bool | None, read_at: float) -> None:
+        """Wait for the job's bytes, then send the reply and the image (``read_at``: when the
+        newest input it shows was read)."""
         data = None
         if job is not None:
             try:
@@ -297,7 +301,8 @@ class ViewStream:
             else:
                 t = job.timings()
                 image = reply["image"]
-                image.update(bytes=len(data), render_ms=round(sum(t.values()), 3), **t)
+                image.update(bytes=len(data), render_ms=round(sum(t.values()), 3), **t,
+                             server_ms=round((time.perf_counter() - read_at) * 1000, 3))
                 # The wait for the GL thread counts as this frame's cost: when viewers share
                 # it, each one's frames shrink until all of them fit (a lone viewer waits ~0).
                 draw = t.get("draw_ms")

@@ -1,7 +1,7 @@
 // The WebSocket of the live view (docs/view-protocol.md), with reconnection.
 //
 // ViewSocket knows the protocol's framing and nothing about pixels: it sends
-// JSON messages, and hands each reply to onMessage(reply, imageBlob). A state
+// JSON messages, and hands each reply to onMessage(reply, imageBytes). A state
 // reply whose "image" is not null is followed by one binary message, the
 // image; the two are delivered together. If the connection drops, it
 // reconnects and calls onOpen again, so the owner can resend its viewport and
@@ -34,7 +34,7 @@ export function retryDelay(failures, code) {
 export class ViewSocket {
   /**
    * @param {string} url        ws:// or wss:// URL of /api/v1/view
-   * @param {object} handlers   {onOpen(hello), onMessage(reply, blob|null), onClose(event),
+   * @param {object} handlers   {onOpen(hello), onMessage(reply, bytes: ArrayBuffer|null), onClose(event),
    *                            onStatus(text, kind): kind "ok" or "error"}
    */
   constructor(url, handlers) {
@@ -53,7 +53,9 @@ export class ViewSocket {
     const ws = new WebSocket(this.url);
     this.ws = ws;
     this.waitingHello = true; // until the hello, messages wait (onOpen's go first)
-    ws.binaryType = "blob"; // createImageBitmap takes a Blob without a copy into JS
+    // ArrayBuffers stay in this process (a Blob goes through the browser's blob store):
+    // the drawer hands them to its worker without a copy (frames.js).
+    ws.binaryType = "arraybuffer";
     ws.onmessage = (event) => this.receive(event.data);
     ws.onclose = (event) => {
       this.waitingImage = null;

@@ -1,61 +1,29 @@
-// The live view's frames, decoded and drawn off the page's main thread.
+// The live view's frames, decoded and drawn off the page's main thread (a module
+// worker running frames.js's loop on the view's OffscreenCanvas).
 //
-// view.js hands this worker the view's canvas (transferControlToOffscreen) and
-// then each frame's image as a Blob (posting a Blob copies nothing). Decoding a
-// JPEG or PNG and drawing it take milliseconds per frame at projector sizes;
-// done on the main thread they delay the pointer events the page must send, so
-// the browser delivers fewer of them. Here the main thread only forwards bytes.
+// Decoding a JPEG or PNG and drawing it take milliseconds per frame at projector
+// sizes; done on the main thread they delay the pointer events the page must send,
+// so the browser delivers fewer of them. Here the main thread only forwards bytes
+// (transferred, not copied).
 //
-// One decode in flight, newest wins: a frame that arrives while another is being
-// decoded waits, and a newer one replaces it (the older is reported "dropped"),
-// so a burst of frames never builds a queue. The canvas takes each frame's size:
-// a moving frame smaller than the view is scaled up by the page's CSS.
-//
-// Messages in:  {type: "canvas", canvas}            the OffscreenCanvas, once
-//               {type: "frame", seq, blob}          a frame to show
-// Messages out: {type: "drawn", seq, at, ms}        at: the time it was drawn, on the
-//                                                   performance.timeOrigin + now() clock
-//               {type: "dropped", seq}              replaced by a newer frame undrawn
-//               {type: "error", seq, msg}           the image could not be decoded
+// Messages in:  {type: "canvas", canvas}              the OffscreenCanvas, once
+//               {type: "frame", seq, bytes, mime}     a frame to show (bytes: ArrayBuffer)
+// Messages out: {type: "drawn", seq, at, ms}          at: when it was drawn, on the
+//                                                     performance.timeOrigin + now() clock
+//               {type: "dropped", seq}                replaced by a newer frame undrawn
+//               {type: "error", seq, msg}             the image could not be decoded
+import { newestWins } from "./frames.js";
 
-let canvas = null;
-let ctx = null;
-let waiting = null; // the newest frame not yet decoded
-let busy = false;
+let frames = null;
+
+function report(type, seq, value) {
+  if (type === "drawn") self.postMessage({ type, seq, at: performance.timeOrigin + performance.now(), ms: value });
+  else if (type === "error") self.postMessage({ type, seq, msg: value });
+  else self.postMessage({ type, seq });
+}
 
 self.onmessage = (event) => {
   const m = event.data;
-  if (m.type === "canvas") {
-    canvas = m.canvas;
-    ctx = canvas.getContext("2d", { alpha: false });
-  } else if (m.type === "frame") {
-    if (waiting) self.postMessage({ type: "dropped", seq: waiting.seq });
-    waiting = m;
-    if (!busy) drawWaiting();
-  }
+  if (m.type === "canvas") frames = newestWins(m.canvas, report);
+  else if (m.type === "frame") frames?.show(m.seq, m.bytes, m.mime);
 };
-
-async function drawWaiting() {
-  busy = true;
-  while (waiting) {
-    const { seq, blob } = waiting;
-    waiting = null;
-    const started = performance.now();
-    let bitmap;
-    try {
-      bitmap = await createImageBitmap(blob);
-    } catch (err) {
-      self.postMessage({ type: "error", seq, msg: String(err) });
-      continue;
-    }
-    if (canvas.width !== bitmap.width || canvas.height !== bitmap.height) {
-      canvas.width = bitmap.width;
-      canvas.height = bitmap.height;
-    }
-    ctx.drawImage(bitmap, 0, 0);
-    bitmap.close();
-    const now = performance.now();
-    self.postMessage({ type: "drawn", seq, at: performance.timeOrigin + now, ms: now - started });
-  }
-  busy = false;
-}

@@ -89,7 +89,10 @@ const view = mountView($("#view"), {
       say(`No picture: ${reply.render_error.msg}`, "error");
     }
     showNumbers(reply);
-    followState(reply.state);
+    // The address bar gets the state a drag ends with (its still), not each moving frame:
+    // a same-document navigation costs Chromium's main threads a few ms (the favicon is
+    // fetched again), which a drag's frames cannot spare.
+    if (!reply.image || reply.image.still) followState(reply.state);
   },
   onError(error) {
     say(`The server refused that: ${error.msg}`, "error");

@@ -86,6 +86,12 @@ export const VIEW_KEYS = {
  *   latencies     ms from each drag's pointer event timeStamp to the frame that showed it
  *   stillDelays   ms from each pointer release (its timeStamp) to the still drawn after it
  *   drawMs        ms from each frame's bytes arriving to it being drawn (decode + draw)
+ *   arrivals      ms from each drag's pointer event timeStamp to its frame's bytes arriving
+ *                 (the page's send, the network and the server: latencies minus drawing)
+ *   serverMs      each moving frame's time in the server, from reading its newest input to
+ *                 sending it (image.server_ms; image.render_ms of it is queue + draw + encode)
+ *   renderMs      each moving frame's image.render_ms
+ *   scales        each moving frame's linear scale of the view (image.scale)
  *   offThread     true when a worker decodes and draws the frames
  */
 class ViewStats {
@@ -100,6 +106,10 @@ class ViewStats {
     this.latencies = [];
     this.stillDelays = [];
     this.drawMs = [];
+    this.arrivals = [];
+    this.serverMs = [];
+    this.renderMs = [];
+    this.scales = [];
   }
   keep(list, value) {
     list.push(value);
@@ -146,7 +156,7 @@ export function mountView(element, options = {}) {
       if (!following) sendViewport(true);
       opts.onOpen?.(hello);
     },
-    onMessage(reply, blob) {
+    onMessage(reply, bytes) {
       opts.onMessage?.(reply);
       if (reply.input != null && reply.input > acked) acked = reply.input;
       if (held && nextId - 1 - acked < MAX_OUTSTANDING) flushHeld();
@@ -158,7 +168,7 @@ export function mountView(element, options = {}) {
       lastState = reply.state;
       lastReply = reply;
       initial = null;
-      if (blob) draw(reply, blob);
+      if (bytes) draw(reply, bytes);
       opts.onState?.(reply);
     },
     onStatus: (text, kind) => opts.onStatus?.(text, kind),
@@ -188,12 +198,12 @@ export function mountView(element, options = {}) {
     if (sent.size > 1000) sent.delete(sent.keys().next().value);
   }
 
-  function draw(reply, blob) {
+  function draw(reply, bytes) {
     const seq = ++frameSeq;
     showing.set(seq, { reply, arrived: performance.now() });
-    stats.bytes += blob.size;
-    if (!reply.image.still) stats.movingBytes += blob.size;
-    drawer.show(seq, blob);
+    stats.bytes += bytes.byteLength;
+    if (!reply.image.still) stats.movingBytes += bytes.byteLength;
+    drawer.show(seq, bytes, `image/${reply.image.format}`);
   }
 
   function dropped(seq) {
@@ -212,7 +222,10 @@ export function mountView(element, options = {}) {
     const shown = reply.input ?? -1;
     for (const [id, stamps] of sent) {
       if (id > shown) break; // Map keeps insertion (= id) order
-      for (const t of stamps) stats.keep(stats.latencies, now - t);
+      for (const t of stamps) {
+        stats.keep(stats.latencies, now - t);
+        stats.keep(stats.arrivals, frame.arrived - t);
+      }
       sent.delete(id);
     }
     if (reply.image.still) {
@@ -224,6 +237,9 @@ export function mountView(element, options = {}) {
       }
     } else {
       stats.frames++;
+      stats.keep(stats.serverMs, reply.image.server_ms ?? NaN);
+      stats.keep(stats.renderMs, reply.image.render_ms ?? NaN);
+      stats.keep(stats.scales, reply.image.scale ?? 1);
     }
   }
 
