@@ -690,3 +690,20 @@ def test_a_closed_service_starts_again_on_the_next_render():
 
     first, again = run_async(main())
     assert first == again
+
+
+@pytest.mark.parametrize("width, height", [(16, 16), (17, 5), (301, 2)])
+def test_png_writer_gives_back_the_pixels_of_any_size(width, height):
+    """encode.png_bytes writes PNG itself (filter "none", one zlib stream): Pillow, an
+    independent decoder, reads back exactly the pixels, top row first, alpha dropped; the
+    same pixels give the same bytes."""
+    from server.render import encode
+
+    gl_rows = np.random.default_rng(width).integers(0, 256, (height, width, 4), dtype=np.uint8)
+    data = encode.encode(gl_rows.tobytes(), width, height, "png")
+    decoded = Image.open(io.BytesIO(data))
+    assert decoded.mode == "RGB" and decoded.size == (width, height)
+    assert (np.asarray(decoded) == gl_rows[::-1, :, :3]).all()  # GL's rows are bottom-up
+    assert encode.encode(gl_rows.tobytes(), width, height, "png") == data
+    rgb = np.ascontiguousarray(gl_rows[::-1, :, :3])  # the labelled frames' path: a Pillow image
+    assert encode.encode_image(Image.fromarray(rgb), "png") == data

@@ -8,20 +8,29 @@ about 4x faster than RGB (0.05 against 0.2 ms at 640x480), and libjpeg-turbo
 encodes RGBX faster than RGB too (see bench/render.py). The alpha byte is
 ignored ("RGBX").
 
-PNG bytes are a function of the pixels alone: fixed zlib level, no
-optimisation pass, no timestamps or other metadata, so the same frame on the
-same machine always gives the same bytes (the contract asks for it).
+PNGs are written here rather than by Pillow (:func:`png_bytes`): every row with
+PNG's filter "none" and one zlib call at level 1. These flat-shaded frames are
+long runs of one colour, which deflate takes as well unfiltered; Pillow tries
+each filter on each row, which made up most of a still's encode time (a
+1312x986 still: 25 -> 16 ms, 112 -> 107 kB; ``bench/render.py``). The bytes are
+a function of the pixels alone (fixed level, no timestamps or other metadata),
+so the same frame on the same machine always gives the same bytes (the
+contract asks for it).
 """
 
 from __future__ import annotations
 
 import io
+import struct
+import zlib
 
+import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 #: zlib level of PNGs: 1 is several times faster than the default 6 and only
 #: slightly larger on these flat-shaded frames; fixed, so the bytes are too.
 PNG_COMPRESS_LEVEL = 1
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: JPEG chroma subsampling 4:2:0 (Pillow's "2"): the fastest, and plenty for a moving view.
 JPEG_SUBSAMPLING = 2
 FORMATS = ("png", "jpeg", "rgb")
@@ -37,14 +46,30 @@ def image_from_gl(buffer, width: int, height: int) -> Image.Image:
     return Image.frombuffer("RGBX", (width, height), buffer, "raw", "RGBX", 0, -1)
 
 
+def _chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def png_bytes(rgb: np.ndarray) -> bytes:
+    """An 8-bit RGB PNG of ``rgb``, top-down rows of shape ``(height, width, 3)`` (any
+    strides: the copy into PNG's rows flips or drops channels for free)."""
+    height, width, _ = rgb.shape
+    rows = np.empty((height, 1 + 3 * width), np.uint8)
+    rows[:, 0] = 0  # filter type "none" on every row
+    rows[:, 1:].reshape(height, width, 3)[...] = rgb
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, RGB, no interlace
+    return (PNG_SIGNATURE + _chunk(b"IHDR", header)
+            + _chunk(b"IDAT", zlib.compress(rows, PNG_COMPRESS_LEVEL)) + _chunk(b"IEND", b""))
+
+
 def encode_image(im: Image.Image, fmt: str = "png", quality: int = 85) -> bytes:
     """``im`` as PNG, JPEG (``quality`` 1..100) or raw top-down RGB bytes (``"rgb"``)."""
     if fmt == "rgb":
         return im.convert("RGB").tobytes()
-    out = io.BytesIO()
     if fmt == "png":
-        im.convert("RGB").save(out, "PNG", compress_level=PNG_COMPRESS_LEVEL, optimize=False)
-    elif fmt == "jpeg":
+        return png_bytes(np.asarray(im.convert("RGB")))
+    out = io.BytesIO()
+    if fmt == "jpeg":
         im.save(out, "JPEG", quality=int(quality), subsampling=JPEG_SUBSAMPLING, optimize=False)
     else:
         raise ValueError(f"unknown image format {fmt!r}; one of {FORMATS}")
@@ -54,6 +79,8 @@ def encode_image(im: Image.Image, fmt: str = "png", quality: int = 85) -> bytes:
 def encode(buffer, width: int, height: int, fmt: str = "png", quality: int = 85, labels=()) -> bytes:
     """Bottom-up RGBA ``buffer`` -> image bytes, with optional text ``labels``
     ``[(x, y, text, max_width)]`` (top-left pixel coordinates) drawn on first."""
+    if fmt == "png" and not labels:  # straight from GL's rows: bottom-up RGBA
+        return png_bytes(np.frombuffer(buffer, np.uint8).reshape(height, width, BYTES_PER_PIXEL)[::-1, :, :3])
     im = image_from_gl(buffer, width, height)
     if labels:
         im = im.convert("RGB")
