@@ -20,7 +20,14 @@ main thread gets fewer than 60); moving-frame bytes per second; and the time
 from each release to its still (PNG) being drawn. In the same run, the same
 drag on a zero-work echo page (a WebSocket that echoes each pointer event's
 stamp, from its own process) gives the floor: what the browser, the harness
-and this machine's load cost before QuatLab does anything.
+and this machine's load cost before QuatLab does anything. Where the time
+goes: the median time from an event to its frame's bytes arriving in the page,
+the part of it spent in the server (``image.server_ms``: from reading the input
+to sending the frame) and in drawing (``image.render_ms``), and the page's
+decode + draw; and the CPU each process below the benchmark used during the
+long drag, per frame (server, Chromium's page, compositor, network and browser
+processes, Playwright's driver): with two cores, 33 ms a frame is all there is
+at 60 fps, and what the floor's processes use of it is the harness's.
 Targets (issue 12): 1280x800 median < 8 ms, >= 55 fps, >= 0.95 frames per
 input, still <= 50 ms; 1920x1080 projector < 12 ms, >= 55 fps, >= 0.9,
 still <= 80 ms.
@@ -184,6 +191,34 @@ class EchoServer:
 
 # ---------------------------------------------------------------- (1) the page
 
+#: What each process below this benchmark is, by its command line (first match wins).
+PROCESS_KINDS = (("server.cli", "server"), ("websockets.asyncio.server", "server"), ("--type=renderer", "page"), ("--type=gpu-process", "compositor"),
+                 ("--type=utility", "network"), ("chromium", "browser"), ("playwright", "harness"))
+
+
+def cpu_seconds() -> dict:
+    """CPU seconds (user + system) so far of every process descending from this one, summed by
+    :data:`PROCESS_KINDS` (the server, Chromium's page, compositor (its "GPU process", which
+    composites in software here), network and browser processes, Playwright's driver)."""
+    procs = {}
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text()
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+        except (OSError, ValueError):
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        procs[int(pid)] = (int(fields[1]), (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK"), cmd)
+    mine, totals = {os.getpid()}, {}
+    for _ in range(8):  # parents before children, whatever the pid order: a few passes
+        mine |= {pid for pid, (ppid, _, _) in procs.items() if ppid in mine}
+    for pid in mine - {os.getpid()}:
+        _, seconds, cmd = procs[pid]
+        kind = next((k for key, k in PROCESS_KINDS if key in cmd), None)
+        if kind:
+            totals[kind] = totals.get(kind, 0.0) + seconds
+    return totals
+
 def _drag(page, box, seconds, rate):
     """The long drag: a slow circle around the view's centre, one move every 1/rate s."""
     cx, cy = box[0] + box[2] / 2, box[1] + box[3] / 2
@@ -234,7 +269,9 @@ def bench_page(browser, server: Server, name, window, path, view, seconds, rate)
     box = page.evaluate("() => { const r = document.querySelector('[data-testid=view]').getBoundingClientRect();"
                         " return [r.left, r.top, r.width, r.height]; }")
     raw = page.evaluate("'onpointerrawupdate' in window")
+    cpu_before = cpu_seconds()
     moves, elapsed = _drag(page, box, seconds, rate)
+    cpu = {k: v - cpu_before.get(k, 0.0) for k, v in cpu_seconds().items()}
     page.wait_for_timeout(300)
     stats = page.evaluate("() => ({...window.__viewStats})")
     stills = list(stats["stillDelays"])
@@ -262,6 +299,7 @@ def bench_page(browser, server: Server, name, window, path, view, seconds, rate)
         "render_ms_median": percentile(stats.get("renderMs", []), 50),
         "scale_median": percentile(stats.get("scales", []), 50),
         "console_problems": problems,
+        "cpu_ms_per_frame": {k: 1000 * v / max(1, stats["frames"]) for k, v in sorted(cpu.items())},
     }
 
 
@@ -271,12 +309,15 @@ def bench_echo(browser, echo: EchoServer, seconds, rate) -> dict:
     page.wait_for_function("() => window.__viewStats !== undefined")
     raw = page.evaluate("'onpointerrawupdate' in window")
     page.wait_for_timeout(200)  # the WebSocket opens
+    cpu_before = cpu_seconds()
     moves, elapsed = _drag(page, [0, 0, 1280, 800], seconds, rate)
+    cpu = {k: v - cpu_before.get(k, 0.0) for k, v in cpu_seconds().items()}
     page.wait_for_timeout(200)
     stats = page.evaluate("() => ({...window.__viewStats})")
     page.close()
     return {"name": "zero-work echo page (floor)", "source": "pointerrawupdate" if raw else "pointermove",
-            **_figures(stats, moves, elapsed)}
+            **_figures(stats, moves, elapsed),
+            "cpu_ms_per_frame": {k: 1000 * v / max(1, stats["frames"]) for k, v in sorted(cpu.items())}}
 
 
 def print_page(r: dict) -> None:
@@ -288,6 +329,9 @@ def print_page(r: dict) -> None:
           f" max {lat['max']:.1f}")
     print(f"    fps {r['fps']:.1f} for {r['events_per_s']:.1f} input events/s; frames per input"
           f" {r['frames_per_event']:.2f} ({r['frames']} frames, {r['events']} events, {r['mouse_moves']} mouse moves)")
+    cpu = r["cpu_ms_per_frame"]
+    print("    CPU per frame: " + ", ".join(f"{k} {v:.1f}" for k, v in cpu.items())
+          + f" ms; all {sum(cpu.values()):.1f} ms (two cores have 33 ms a frame at 60 fps)")
     if "still_ms" in r:
         st = r["still_ms"]
         print(f"    moving frames {r['moving_bytes_per_s'] / 1e6:.2f} MB/s at scale {r['scale_median']:.2f} (median);"
