@@ -39,6 +39,7 @@ from typing import NamedTuple, Optional
 from . import euler as E
 from . import formulas as F
 from . import quat as Q
+from ._doc import shared_doc
 from ._num import PY, backend
 from .errors import OutOfRangeError
 
@@ -86,16 +87,13 @@ def _matrix_lerp(xp, m0, m1, s):
     return tuple(tuple((1.0 - s) * u + s * v for u, v in zip(a, b)) for a, b in zip(m0, m1))
 
 
+@shared_doc
 def orthogonality_error(m):
     """``max |M^T M - I|`` over the 9 entries: 0 exactly when the columns are orthonormal.
 
-    Parameters
-    ----------
-    m : 3x3 nested sequence, or array_like of shape (..., 3, 3)
+    %(params_m3)s
 
-    Returns
-    -------
-    float, or ndarray of shape (...)
+    %(returns_number)s
 
     Examples
     --------
@@ -106,16 +104,13 @@ def orthogonality_error(m):
     return xp.run(lambda xp, rows: F.rotation_error(xp, rows)[0], _matrix3(xp, m, "matrix"))
 
 
+@shared_doc
 def determinant(m):
     """The determinant of a 3x3 matrix: +1 for a rotation, -1 for a reflection.
 
-    Parameters
-    ----------
-    m : 3x3 nested sequence, or array_like of shape (..., 3, 3)
+    %(params_m3)s
 
-    Returns
-    -------
-    float, or ndarray of shape (...)
+    %(returns_number)s
 
     Examples
     --------

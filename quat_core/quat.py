@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import formulas as F
+from ._doc import shared_doc
 from ._num import NP, PY, backend
 from .errors import OutOfRangeError
 from .formulas import ROTATION_TOL, UNIT_TOL, ZERO_NORM  # noqa: F401 - part of this module's API
@@ -29,6 +30,7 @@ IDENTITY = (1.0, 0.0, 0.0, 0.0)
 
 # ---------------------------------------------------------------- basics
 
+@shared_doc
 def multiply(a, b):
     """The quaternion product ``a b`` (rotation ``a`` after rotation ``b``).
 
@@ -41,9 +43,7 @@ def multiply(a, b):
     a, b : sequence of 4 floats, or array_like of shape (..., 4)
         Quaternions ``[w, x, y, z]``; arrays broadcast.
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Examples
     --------
@@ -56,16 +56,13 @@ def multiply(a, b):
     return xp.run(F.mul, xp.vec(a, 4, "a"), xp.vec(b, 4, "b"))
 
 
+@shared_doc
 def conjugate(q):
     """``[w, -x, -y, -z]``: the inverse of a unit quaternion.
 
-    Parameters
-    ----------
-    q : sequence of 4 floats, or array_like of shape (..., 4)
+    %(params_q)s
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Examples
     --------
@@ -76,16 +73,13 @@ def conjugate(q):
     return xp.run(F.conj, xp.vec(q, 4, "q"))
 
 
+@shared_doc
 def norm(q):
     """``|q| = sqrt(w^2 + x^2 + y^2 + z^2)``, for components of any size.
 
-    Parameters
-    ----------
-    q : sequence of 4 floats, or array_like of shape (..., 4)
+    %(params_q)s
 
-    Returns
-    -------
-    float, or ndarray of shape (...)
+    %(returns_number)s
 
     Examples
     --------
@@ -98,6 +92,7 @@ def norm(q):
     return xp.run(F.norm, xp.vec(q, 4, "q"))
 
 
+@shared_doc
 def normalize(q):
     """``q / |q|``: the unit quaternion of the same rotation.
 
@@ -106,14 +101,9 @@ def normalize(q):
     q : sequence of 4 floats, or array_like of shape (..., 4)
         Any quaternion with ``|q| > 1e-8``, however large.
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
-    Raises
-    ------
-    ZeroNormError
-        Where ``|q| <= 1e-8``.
+    %(raises_zero_norm)s
 
     Examples
     --------
@@ -126,23 +116,17 @@ def normalize(q):
     return xp.run(F.normalize, xp.vec(q, 4, "q"))
 
 
+@shared_doc
 def inverse(q):
     """``conj(q) / |q|^2``: the multiplicative inverse, for unit and non-unit q.
 
     For a unit quaternion this is the conjugate ``[cos(theta/2), -sin(theta/2) k]``.
 
-    Parameters
-    ----------
-    q : sequence of 4 floats, or array_like of shape (..., 4)
+    %(params_q)s
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
-    Raises
-    ------
-    ZeroNormError
-        Where ``|q| <= 1e-8``.
+    %(raises_zero_norm)s
 
     Examples
     --------
@@ -153,19 +137,16 @@ def inverse(q):
     return xp.run(F.inv, xp.vec(q, 4, "q"))
 
 
+@shared_doc
 def cn(q):
     """Conditional negation: ``-q`` if ``w < 0``, else ``q`` (``w == 0`` is left alone).
 
     Same rotation, but with the half-angle in [-90, 90] degrees, so that ``pow``
     of the result turns the short way (at most 180 degrees).
 
-    Parameters
-    ----------
-    q : sequence of 4 floats, or array_like of shape (..., 4)
+    %(params_q)s
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Examples
     --------
@@ -182,6 +163,7 @@ def _apply(xp, q, c):
     return F.rotate(xp, q, c[:3], n2) + (c[3],)
 
 
+@shared_doc
 def apply(q, c):
     """``q * c`` for a Cvec4 ``c = [x, y, z, w]``: rotate, copying ``w`` through.
 
@@ -195,14 +177,9 @@ def apply(q, c):
     c : sequence of 4 floats, or array_like of shape (..., 4)
         ``[x, y, z, w]``; broadcasts against q.
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
-    Raises
-    ------
-    ZeroNormError
-        Where ``|q| <= 1e-8``.
+    %(raises_zero_norm)s
 
     Examples
     --------
@@ -227,6 +204,7 @@ def _make(index, angle_deg):
     return xp.run(_axis_rotation, index, xp.number(angle_deg, "angle_deg"))
 
 
+@shared_doc
 def make_x_rotation(angle_deg):
     """The book's ``makeXRotation(deg)``: ``[cos(t/2), sin(t/2), 0, 0]``, t in degrees.
 
@@ -234,9 +212,7 @@ def make_x_rotation(angle_deg):
     ----------
     angle_deg : float, or array_like of shape (...)
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Examples
     --------
@@ -256,6 +232,7 @@ def make_z_rotation(angle_deg):
     return _make(2, angle_deg)
 
 
+@shared_doc
 def make_rotation(axis: str, angle_deg):
     """``make_x/y/z_rotation`` chosen by name.
 
@@ -264,9 +241,7 @@ def make_rotation(axis: str, angle_deg):
     axis : {"x", "y", "z"}
     angle_deg : float, or array_like of shape (...)
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Raises
     ------
@@ -292,6 +267,7 @@ def _from_axis_angle(xp, k, angle_deg):
     return (xp.cos(h), k[0] * s, k[1] * s, k[2] * s)
 
 
+@shared_doc
 def from_axis_angle(axis, angle_deg):
     """``[cos(theta/2), sin(theta/2) k]`` with ``k = axis/|axis|``; theta in degrees.
 
@@ -301,9 +277,7 @@ def from_axis_angle(axis, angle_deg):
         Any non-zero vector (of any size).
     angle_deg : float, or array_like of shape (...)
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Raises
     ------
@@ -371,6 +345,7 @@ def _to_matrix(xp, q):
     return (r[0] + (0.0,), r[1] + (0.0,), r[2] + (0.0,), (0.0, 0.0, 0.0, 1.0))
 
 
+@shared_doc
 def to_matrix(q):
     """The 4x4 rotation matrix (row-major, column vectors) of the rotation ``q/|q|``.
 
@@ -381,18 +356,13 @@ def to_matrix(q):
         [s(xy + wz)         1 - s(x^2 + z^2)    s(yz - wx)       ]
         [s(xz - wy)         s(yz + wx)          1 - s(x^2 + y^2) ]
 
-    Parameters
-    ----------
-    q : sequence of 4 floats, or array_like of shape (..., 4)
+    %(params_q)s
 
     Returns
     -------
     tuple of 4 row tuples, or ndarray of shape (..., 4, 4)
 
-    Raises
-    ------
-    ZeroNormError
-        Where ``|q| <= 1e-8``.
+    %(raises_zero_norm)s
 
     Examples
     --------
@@ -408,6 +378,7 @@ def _from_matrix(xp, rows):
     return F.from_rows(xp, rows)
 
 
+@shared_doc
 def from_matrix(m):
     """The unit quaternion of a 3x3 or 4x4 rotation matrix (a 4x4's translation is ignored).
 
@@ -421,9 +392,7 @@ def from_matrix(m):
     m : 3x3 or 4x4 nested sequence, or array_like of shape (..., 3, 3) or (..., 4, 4)
         Row-major rotation matrices.
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Raises
     ------
@@ -448,6 +417,7 @@ def _pow(xp, q, alpha):
     return F.pow(xp, q, alpha)
 
 
+@shared_doc
 def pow(q, alpha):  # noqa: A001 - the book's name
     """``q^alpha`` of a unit q: the same axis, ``alpha`` times the angle.
 
@@ -463,9 +433,7 @@ def pow(q, alpha):  # noqa: A001 - the book's name
         Unit quaternions.
     alpha : float, or array_like of shape (...)
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Raises
     ------
@@ -500,6 +468,7 @@ def _slerp_formula(xp, q0, q1, alpha):
 _SLERP = {"power": _slerp_power, "formula": _slerp_formula}
 
 
+@shared_doc
 def slerp(q0, q1, alpha, method: str = "power"):
     """Spherical linear interpolation of unit quaternions, the short way.
 
@@ -536,9 +505,7 @@ def slerp(q0, q1, alpha, method: str = "power"):
     alpha : float, or array_like of shape (...)
     method : {"power", "formula"}
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Raises
     ------
@@ -570,6 +537,7 @@ def _lerp(xp, q0, q1, alpha, short_way):
     return F.lerp(xp, q0, q1, alpha, short_way)
 
 
+@shared_doc
 def lerp(q0, q1, alpha, short_way: bool = True):
     """``normalize((1 - alpha) q0 + alpha q1)``: the cheap stand-in for slerp.
 
@@ -584,9 +552,7 @@ def lerp(q0, q1, alpha, short_way: bool = True):
     alpha : float, or array_like of shape (...)
     short_way : bool
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Raises
     ------
@@ -639,6 +605,7 @@ def _blend_inputs(quats, weights):
     return q, w
 
 
+@shared_doc
 def blend(quats, weights):
     """Weighted blend of n unit quaternions: ``normalize(sum w_i s_i q_i)``.
 
@@ -653,9 +620,7 @@ def blend(quats, weights):
     weights : list of n floats, or array_like of shape (..., n)
         Finite, >= 0, with a positive sum (of any size).
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Raises
     ------

@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 
 from . import formulas as F
 from . import quat as Q
+from ._doc import shared_doc
 from ._num import backend
 from .errors import ShapeError
 
@@ -179,6 +180,7 @@ def checked(a, name: str = "a") -> RigTForm:
     return _rbt(xp, xp.run(same, *args))
 
 
+@shared_doc
 def multiply(a, b):
     """``(t1, r1)(t2, r2) = (t1 + r1 t2, r1 r2)``: do b, then a.
 
@@ -190,9 +192,7 @@ def multiply(a, b):
     a, b : RigTForm
         ``t`` of shape (3,) or (..., 3), ``r`` unit, of shape (4,) or (..., 4).
 
-    Returns
-    -------
-    RigTForm
+    %(returns_rbt)s
 
     Raises
     ------
@@ -210,6 +210,7 @@ def multiply(a, b):
     return _rbt(xp, xp.run(_multiply, *args))
 
 
+@shared_doc
 def inverse(a):
     """``(t, r)^-1 = (-r^-1 t, r^-1)``: undo the translation, then the rotation.
 
@@ -217,9 +218,7 @@ def inverse(a):
     ----------
     a : RigTForm
 
-    Returns
-    -------
-    RigTForm
+    %(returns_rbt)s
 
     Examples
     --------
@@ -230,6 +229,7 @@ def inverse(a):
     return _rbt(xp, xp.run(_inverse, *args))
 
 
+@shared_doc
 def apply(a, c):
     """``(t, r) [c, w] = [r c + w t, w]`` for a Cvec4 ``c`` (w = 1 a point, 0 a vector).
 
@@ -238,9 +238,7 @@ def apply(a, c):
     a : RigTForm
     c : sequence of 4 floats, or array_like of shape (..., 4)
 
-    Returns
-    -------
-    tuple of 4 floats, or ndarray of shape (..., 4)
+    %(returns_quat)s
 
     Examples
     --------
@@ -271,6 +269,7 @@ def to_matrix(a):
     return xp.run(_to_matrix, *args)
 
 
+@shared_doc
 def from_matrix(m):
     """The RBT of a rigid 4x4 matrix: ``r`` as ``quat.from_matrix`` gives it, ``t`` column 3.
 
@@ -278,9 +277,7 @@ def from_matrix(m):
     ----------
     m : 4x4 nested sequence, or array_like of shape (..., 4, 4)
 
-    Returns
-    -------
-    RigTForm
+    %(returns_rbt)s
 
     Raises
     ------
@@ -335,6 +332,7 @@ def mixed_frame(o, e):
     return _rbt(xp, xp.run(_mixed_frame, *args))
 
 
+@shared_doc
 def do_m_to_o_wrt_a(m, o, a):
     """``A M A^-1 O``: apply the motion M to the frame O, as expressed in the frame A.
 
@@ -347,9 +345,7 @@ def do_m_to_o_wrt_a(m, o, a):
     ----------
     m, o, a : RigTForm
 
-    Returns
-    -------
-    RigTForm
+    %(returns_rbt)s
 
     Examples
     --------
@@ -364,6 +360,7 @@ def do_m_to_o_wrt_a(m, o, a):
     return _rbt(xp, xp.run(_do_m_to_o_wrt_a, *args))
 
 
+@shared_doc
 def interpolate(a0, a1, alpha):
     """Frames in between: ``((1 - alpha) t0 + alpha t1, slerp(r0, r1, alpha))``.
 
@@ -377,9 +374,7 @@ def interpolate(a0, a1, alpha):
     a0, a1 : RigTForm
     alpha : float, or array_like of shape (...)
 
-    Returns
-    -------
-    RigTForm
+    %(returns_rbt)s
 
     Examples
     --------
@@ -392,6 +387,7 @@ def interpolate(a0, a1, alpha):
     return _rbt(xp, xp.run(_interpolate, *args))
 
 
+@shared_doc
 def catmull_rom(k0, k1, k2, k3, alpha):
     """The point at ``alpha`` in [0, 1] on the Catmull-Rom segment from k1 to k2.
 
@@ -406,9 +402,7 @@ def catmull_rom(k0, k1, k2, k3, alpha):
         Four keyframes; the segment runs from k1 (alpha = 0) to k2 (alpha = 1).
     alpha : float, or array_like of shape (...)
 
-    Returns
-    -------
-    RigTForm
+    %(returns_rbt)s
 
     Examples
     --------
