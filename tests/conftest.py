@@ -6,6 +6,7 @@ there, and ``make test`` installs both first.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import socket
@@ -51,6 +52,18 @@ def need(condition: bool, why: str) -> None:
 @pytest.fixture()
 def app():
     return create_app(Settings())
+
+
+@pytest.fixture(scope="module")
+def rclient():
+    """One app (so one GL context) for a module's rendering tests; skips locally, fails in
+    CI, without EGL."""
+    from fastapi.testclient import TestClient
+
+    app = create_app(Settings())
+    with TestClient(app) as c:
+        need(app.state.renderer.available, f"EGL rendering unavailable: {app.state.renderer.reason}")
+        yield c
 
 
 @pytest.fixture()
@@ -116,10 +129,11 @@ def browser():
         b.close()
 
 
-@pytest.fixture()
-def page(browser):
-    """A fresh browser context and page; fails the test on any console error or warning."""
-    context = browser.new_context(viewport={"width": 1100, "height": 760})
+@contextlib.contextmanager
+def watched_page(browser, width: int = 1100, height: int = 760):
+    """A page in a fresh browser context (a laptop of its own); any console error or
+    warning on it fails the test when the block ends (``page.console_problems``)."""
+    context = browser.new_context(viewport={"width": width, "height": height})
     pg = context.new_page()
     problems: list[str] = []
     pg.on("console", lambda m: problems.append(f"{m.type}: {m.text}") if m.type in ("error", "warning") else None)
@@ -128,3 +142,10 @@ def page(browser):
     yield pg
     context.close()
     assert not problems, "console errors/warnings: " + "; ".join(problems)
+
+
+@pytest.fixture()
+def page(browser):
+    """A fresh browser context and page; fails the test on any console error or warning."""
+    with watched_page(browser) as pg:
+        yield pg

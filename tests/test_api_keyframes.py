@@ -13,7 +13,6 @@ from PIL import Image
 from server.app import create_app
 from server.settings import Settings
 from tests.api_helpers import FUZZ
-from tests.conftest import need
 from tests.test_keyframes import _away_from_half_turns, _keyframes, _same_rotation, fractions, oracle
 
 
@@ -135,16 +134,8 @@ def scene_keyframes(n=4):
     return out
 
 
-@pytest.fixture(scope="module")
-def rapi():
-    app = create_app(Settings())
-    with TestClient(app) as c:
-        need(app.state.renderer.available, f"EGL rendering unavailable: {app.state.renderer.reason}")
-        yield c
-
-
-def test_render_gives_an_animated_webp_of_the_playback(rapi):
-    r = rapi.post("/api/v1/keyframes/render", json={"keyframes": scene_keyframes(), "method": "catmull_rom",
+def test_render_gives_an_animated_webp_of_the_playback(rclient):
+    r = rclient.post("/api/v1/keyframes/render", json={"keyframes": scene_keyframes(), "method": "catmull_rom",
                                                      "ms_between": 2000, "fps": 30, "width": 320, "height": 240})
     assert r.status_code == 200, r.text
     assert r.headers["content-type"] == "image/webp"
@@ -158,14 +149,14 @@ def test_render_gives_an_animated_webp_of_the_playback(rapi):
     assert np.abs(first - last).mean() > 1.0  # the cubes moved
 
 
-def test_render_matrix_lerp_draws_the_squash_and_gif_works(rapi):
+def test_render_matrix_lerp_draws_the_squash_and_gif_works(rclient):
     kf = scene_keyframes()
     kf[2][2] = rbt((1, 0, 0), (0, 0, 1, 0))  # cube 2: a half turn between k1 and k2: flat halfway
-    r = rapi.post("/api/v1/keyframes/render", json={"keyframes": kf, "method": "matrix_lerp", "fps": 4,
+    r = rclient.post("/api/v1/keyframes/render", json={"keyframes": kf, "method": "matrix_lerp", "fps": 4,
                                                      "width": 64, "height": 48, "format": "gif"})
     assert r.status_code == 200 and r.headers["content-type"] == "image/gif"
     assert Image.open(io.BytesIO(r.content)).n_frames >= 5
-    lin = rapi.post("/api/v1/keyframes/render", json={"keyframes": kf, "method": "linear", "fps": 4,
+    lin = rclient.post("/api/v1/keyframes/render", json={"keyframes": kf, "method": "linear", "fps": 4,
                                                        "width": 64, "height": 48, "format": "gif"})
     assert lin.content != r.content
 

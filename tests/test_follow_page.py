@@ -12,20 +12,15 @@ import re
 
 import pytest
 
+from .conftest import watched_page
 from .test_view_page import mouse_drag, open_view, page_state, wait_for_still_of_new_state, wait_state
 
 
 @pytest.fixture()
 def second(browser):
     """Another laptop: its own context, console errors fail the test too."""
-    context = browser.new_context(viewport={"width": 640, "height": 900})
-    pg = context.new_page()
-    problems: list[str] = []
-    pg.on("console", lambda m: problems.append(f"{m.type}: {m.text}") if m.type in ("error", "warning") else None)
-    pg.on("pageerror", lambda e: problems.append(f"pageerror: {e}"))
-    yield pg
-    context.close()
-    assert not problems, "console errors/warnings: " + "; ".join(problems)
+    with watched_page(browser, 640, 900) as pg:
+        yield pg
 
 
 def start_presenting(page, key=False):

@@ -13,27 +13,15 @@ import math
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 from PIL import Image
 
 from quat_core import quat as Q
 from quat_core import rbt
-from server.app import create_app
 from server.render import drawlist
 from server.render.lesson_views import MAX_CUBES, MAX_PANELS
-from tests.conftest import need
 
 URL = "/api/v1/render/lesson"
 Q60Z = [math.cos(math.radians(30)), 0.0, 0.0, math.sin(math.radians(30))]
-
-
-@pytest.fixture(scope="module")
-def rclient():
-    """One app (one GL context) for the module; skips locally, fails in CI, without EGL."""
-    app = create_app()
-    with TestClient(app) as c:
-        need(app.state.renderer.available, f"EGL rendering unavailable: {app.state.renderer.reason}")
-        yield c
 
 
 def image(client, panels, width=320, height=240):

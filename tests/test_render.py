@@ -39,15 +39,6 @@ def run_async(coro):
 
 
 @pytest.fixture(scope="module")
-def rclient():
-    """One app (so one GL context) for the module's tests; skips locally without EGL."""
-    app = create_app(Settings())
-    with TestClient(app) as c:
-        need(app.state.renderer.available, f"EGL rendering unavailable: {app.state.renderer.reason}")
-        yield c
-
-
-@pytest.fixture(scope="module")
 def egl():
     """Skip locally (fail in CI) without EGL; probes with a service of its own, then closes it."""
     svc = RenderService(Settings())
@@ -584,19 +575,26 @@ def test_a_process_whose_egl_finds_no_device_still_serves_math():
     assert out.stderr.count("rendering unavailable") == 1  # logged once
 
 
-def test_a_failed_render_resets_the_context_and_the_next_one_works(monkeypatch):
+def fail_first_render(monkeypatch, error: BaseException) -> dict:
+    """GLRenderer.render raises ``error`` on its first call and renders from then on;
+    the returned ``{"n": calls}`` counts the calls."""
     from server.render.gl import GLRenderer
 
     real = GLRenderer.render
     calls = {"n": 0}
 
-    def flaky(self, frame, buffer, msaa=True):
+    def render(self, frame, buffer, msaa=True):
         calls["n"] += 1
         if calls["n"] == 1:
-            raise RuntimeError("context lost")
+            raise error
         return real(self, frame, buffer, msaa)
 
-    monkeypatch.setattr(GLRenderer, "render", flaky)
+    monkeypatch.setattr(GLRenderer, "render", render)
+    return calls
+
+
+def test_a_failed_render_resets_the_context_and_the_next_one_works(monkeypatch):
+    calls = fail_first_render(monkeypatch, RuntimeError("context lost"))
     svc = RenderService(Settings())
     need(svc.available, f"EGL rendering unavailable: {svc.reason}")
     state = S.default_state()
@@ -616,18 +614,8 @@ def test_a_failed_render_resets_the_context_and_the_next_one_works(monkeypatch):
 def test_a_dead_render_thread_is_replaced(monkeypatch):
     import time
 
-    from server.render.gl import GLRenderer
-
-    real = GLRenderer.render
-    calls = {"n": 0}
-
-    def dies_once(self, frame, buffer, msaa=True):
-        calls["n"] += 1
-        if calls["n"] == 1:
-            raise SystemExit("the thread goes down")  # not an Exception: the thread itself ends
-        return real(self, frame, buffer, msaa)
-
-    monkeypatch.setattr(GLRenderer, "render", dies_once)
+    # SystemExit is not an Exception: the render thread itself ends.
+    fail_first_render(monkeypatch, SystemExit("the thread goes down"))
     svc = RenderService(Settings())
     need(svc.available, f"EGL rendering unavailable: {svc.reason}")
     first_thread = svc._thread

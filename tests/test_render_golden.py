@@ -8,21 +8,9 @@ import io
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 from PIL import Image
 
-from server.app import create_app
-from server.settings import Settings
 from tests import golden
-from tests.conftest import need
-
-
-@pytest.fixture(scope="module")
-def rclient():
-    app = create_app(Settings())
-    with TestClient(app) as c:
-        need(app.state.renderer.available, f"EGL rendering unavailable: {app.state.renderer.reason}")
-        yield c
 
 
 def decode(data: bytes) -> np.ndarray:
