@@ -17,12 +17,9 @@ function detailMessage(body) {
   return { msg: "the server could not answer", type: "error" };
 }
 
-export async function post(path, body) {
-  const res = await fetch(BASE + path, {
-    method: "POST",
-    headers: { "Content-Type": "application/json" },
-    body: JSON.stringify(body),
-  });
+/** The reply body of BASE + path as JSON, or an ApiError with the server's message. */
+async function request(path, init) {
+  const res = await fetch(BASE + path, init);
   const data = await res.json().catch(() => null);
   if (!res.ok) {
     const { msg, type } = detailMessage(data);
@@ -31,14 +28,16 @@ export async function post(path, body) {
   return data;
 }
 
-export async function get(path) {
-  const res = await fetch(BASE + path);
-  const data = await res.json().catch(() => null);
-  if (!res.ok) {
-    const { msg, type } = detailMessage(data);
-    throw new ApiError(`${res.status}: ${msg}`, type);
-  }
-  return data;
+export function post(path, body) {
+  return request(path, {
+    method: "POST",
+    headers: { "Content-Type": "application/json" },
+    body: JSON.stringify(body),
+  });
+}
+
+export function get(path) {
+  return request(path);
 }
 
 /** Run several operations in one request: ops is [[op, args], ...] or
