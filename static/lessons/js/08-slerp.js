@@ -4,13 +4,12 @@ import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
 import { tex, texQuat, num, $ } from "./fmt.js";
-import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot, greatCircle, stereoFrom, stereoPlot } from "./plot.js";
+import { linePlot, samples, angularSpeeds, planeOf, circlePlot, greatCircle, stereoFrom, stereoPlot } from "./plot.js";
 import { keyframes } from "./keyframes.js";
 import { picture } from "./picture.js";
 
 startLesson();
 const ALPHAS = samples(0, 1, 40);
-const STEP = ALPHAS[1] - ALPHAS[0];
 
 const frames = keyframes(() => update());
 const alpha = slider("alpha", () => update());
@@ -44,7 +43,7 @@ const update = latest(async () => {
   const tenth = path.filter((_, i) => i % 4 === 0).map(plane);
   circlePlot($("#circle-plot"), [{ points: tenth, cls: "c0" }]);
   $("#circle-plot").dataset.value = JSON.stringify(tenth);
-  const speeds = path.slice(1).map((q, i) => [ALPHAS[i] + STEP / 2, rotationAngleDeg(path[i], q) / STEP]);
+  const speeds = angularSpeeds(ALPHAS, path);
   const top = Math.ceil(Math.max(180, ...speeds.map((s) => s[1])) / 30) * 30;
   linePlot($("#speed-plot"), {
     x: [0, 1], y: [0, top], ticks: { x: [0, 0.5, 1], y: [0, top / 2, top] }, xlabel: "α", ylabel: "degrees per unit α", marker: a,

@@ -3,19 +3,16 @@ import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
 import { slider, reporter } from "./controls.js";
 import { tex, texQuat, num, $ } from "./fmt.js";
-import { linePlot, samples, rotationAngleDeg, planeOf, circlePlot } from "./plot.js";
+import { linePlot, samples, angularSpeeds, rotationAngleDeg, planeOf, circlePlot } from "./plot.js";
 import { keyframes } from "./keyframes.js";
 import { picture } from "./picture.js";
 
 startLesson();
 const ALPHAS = samples(0, 1, 40);
-const STEP = ALPHAS[1] - ALPHAS[0];
 
 const frames = keyframes(() => update());
 const alpha = slider("alpha", () => update());
 const view = picture("lerp-view", "lerp-status");
-
-const speeds = (path) => path.slice(1).map((q, i) => [ALPHAS[i] + STEP / 2, rotationAngleDeg(path[i], q) / STEP]);
 
 const update = latest(async () => {
   const [q0, q1] = await frames();
@@ -41,7 +38,7 @@ const update = latest(async () => {
     { points: tenth(lpath), cls: "c1", rays: true, chord: true, r: 3.5 },
   ]);
   $("#circle-plot").dataset.value = JSON.stringify({ slerp: tenth(spath), lerp: tenth(lpath) });
-  const ls = speeds(lpath), ss = speeds(spath);
+  const ls = angularSpeeds(ALPHAS, lpath), ss = angularSpeeds(ALPHAS, spath);
   const top = Math.ceil((Math.max(...ls.map((s) => s[1]), ...ss.map((s) => s[1]), 1) * 1.1) / 30) * 30;
   linePlot($("#speed-plot"), {
     x: [0, 1], y: [0, top], ticks: { x: [0, 0.5, 1], y: [0, top / 2, top] }, xlabel: "α", marker: a, legend: true,

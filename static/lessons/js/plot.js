@@ -79,6 +79,13 @@ export function rotationAngleDeg(q, p) {
   return (2 * Math.atan2(Math.hypot(...v), Math.abs(w)) * 180) / Math.PI;
 }
 
+/** The angular speed along a path of unit quaternions sampled at evenly spaced alphas:
+ *  [alpha midway between neighbours, degrees turned per unit alpha] for each step. */
+export function angularSpeeds(alphas, path) {
+  const step = alphas[1] - alphas[0];
+  return path.slice(1).map((q, i) => [alphas[i] + step / 2, rotationAngleDeg(path[i], q) / step]);
+}
+
 /**
  * Coordinates in the plane of q0 and q1 (in R^4) for drawing: e1 = q0,
  * e2 = the part of q1 (taken the short way, as cn does) perpendicular to q0,
