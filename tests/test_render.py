@@ -12,6 +12,7 @@ import asyncio
 import concurrent.futures
 import io
 import math
+import time
 
 import httpx
 import numpy as np
@@ -135,6 +136,33 @@ def test_png_has_the_requested_size_and_is_deterministic(rclient):
     im = Image.open(io.BytesIO(a.content))
     assert im.format == "PNG" and im.size == (97, 61) and im.mode == "RGB"
     assert a.content == b.content  # same input, same bytes
+
+
+def test_a_still_drawn_into_a_target_cleared_ahead_is_the_same_picture(rclient):
+    """The render thread clears the last multisampled target while idle (gl.preclear); the
+    next still of that size skips its clear. Whatever was drawn there before, and whatever
+    clear colour it was cleared with (the scene's sky, the interpolation panels' grey), the
+    picture is the one a fresh clear gives."""
+    size = {"width": 120, "height": 90}
+    requests = {
+        "scene": ("/api/v1/render", {"state": state_dict(), **size}),
+        "other eye": ("/api/v1/render", {"state": state_dict(eye="cube1"), **size}),
+        "panels": ("/api/v1/render/interpolation",
+                   {"r0": [1, 0, 0, 0], "r1": [0, 0, 1, 0], "alpha": 0.5, "methods": ["slerp"], **size}),
+    }
+
+    def png(name):
+        path, body = requests[name]
+        reply = rclient.post(path, json=body)
+        assert reply.status_code == 200, reply.text
+        return reply.content
+
+    first = {name: png(name) for name in requests}
+    for before in requests:
+        for name in requests:
+            png(before)
+            time.sleep(0.05)  # the render thread is idle: it clears ahead
+            assert png(name) == first[name], (before, name)
 
 
 def test_jpeg_with_quality(rclient):

@@ -170,14 +170,21 @@ class GLRenderer:
             vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f 3f", "aPosition", "aNormal", "aColor")])
             self.meshes[name] = (vao, mode)
         self._framebuffers: OrderedDict = OrderedDict()
+        #: Multisampled targets cleared ahead of time (size key -> clear colour), and the one
+        #: drawn into last, which :meth:`preclear` clears next (see there).
+        self._clean: dict = {}
+        self._dirty = None
         self._gil_free = _GilFree()
         #: Wait for the rasterizer (without the GIL where possible).
         self.finish = self._gil_free.finish or self.ctx.finish
 
+    def _key(self, width: int, height: int, msaa: bool) -> tuple:
+        return (width, height, self.max_samples if msaa and self.max_samples > 1 else 0)
+
     def _targets(self, width: int, height: int, msaa: bool):
         """(draw target, read target) for a size: a multisampled one resolved into a plain one."""
-        samples = self.max_samples if msaa and self.max_samples > 1 else 0
-        key = (width, height, samples)
+        key = self._key(width, height, msaa)
+        samples = key[2]
         hit = self._framebuffers.get(key)
         if hit is not None:
             self._framebuffers.move_to_end(key)
@@ -194,7 +201,10 @@ class GLRenderer:
         self._framebuffers[key] = hit
         while len(self._framebuffers) > 1 and (len(self._framebuffers) > self.FRAMEBUFFER_CACHE or sum(
                 w * h * 8 * (1 + s) for w, h, s in self._framebuffers) > self.FRAMEBUFFER_BUDGET_BYTES):
-            _, fbos = self._framebuffers.popitem(last=False)
+            old, fbos = self._framebuffers.popitem(last=False)
+            self._clean.pop(old, None)
+            if self._dirty is not None and self._dirty[0] == old:
+                self._dirty = None
             for fbo in set(fbos):
                 for attachment in (*fbo.color_attachments, fbo.depth_attachment):
                     attachment.release()
@@ -205,9 +215,13 @@ class GLRenderer:
         """Draw a frame; returns the framebuffer holding the (resolved) picture."""
         ctx, u = self.ctx, self._u
         target, result = self._targets(frame.width, frame.height, msaa)
+        key = self._key(frame.width, frame.height, msaa)
         target.use()
         target.viewport = (0, 0, frame.width, frame.height)
-        target.clear(*frame.clear_colour, 1.0, depth=0.0)
+        if self._clean.pop(key, None) != frame.clear_colour:  # not cleared ahead of time
+            target.clear(*frame.clear_colour, 1.0, depth=0.0)
+        if key[2]:
+            self._dirty = (key, frame.clear_colour)
         ctx.enable(self._moderngl.DEPTH_TEST)
         ctx.depth_func = ">"  # the course's GL_GREATER: nearer is greater
         for view in frame.views:
@@ -228,6 +242,31 @@ class GLRenderer:
             else:
                 ctx.copy_framebuffer(result, target)
         return result
+
+    @property
+    def preclear_due(self) -> bool:
+        """A multisampled target was drawn into since it was last cleared ahead of time."""
+        return self._dirty is not None
+
+    def preclear(self) -> None:
+        """Clear the multisampled target drawn into last, now, so that its next frame skips
+        the clear; the render thread calls it when it has nothing else to do.
+
+        Why: llvmpipe clears a 4x-multisampled buffer sample by sample. For a 1312x986
+        still that is ~20 ms of its ~34 ms (a plain buffer: 0.6 ms; bench/render.py), paid
+        while the student waits for the still after releasing the mouse. Done in the idle
+        time after the previous still, it is off that path (a job arriving meanwhile waits
+        for it, at most one clear)."""
+        if self._dirty is None:
+            return
+        (width, height, samples), colour = self._dirty
+        self._dirty = None
+        target, _ = self._targets(width, height, True)
+        target.use()
+        target.viewport = (0, 0, width, height)
+        target.clear(*colour, 1.0, depth=0.0)
+        self.finish()
+        self._clean[(width, height, samples)] = colour
 
     def read_into(self, fbo, buffer, width: int, height: int) -> None:
         """Read RGBA pixels into ``buffer`` (``4 w h`` bytes), bottom row first as GL stores them.

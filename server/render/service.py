@@ -344,8 +344,16 @@ class RenderService:
             finally:
                 self._ready.set()
             while not self._closing:
-                job = self.queue.get(timeout=0.5)
+                idle_work = renderer is not None and renderer.preclear_due
+                job = self.queue.get(timeout=0.0 if idle_work else 0.5)
                 if job is None:
+                    if idle_work:  # nothing waiting: clear the last still's target for the next one
+                        try:
+                            renderer.preclear()
+                        except Exception as exc:  # noqa: BLE001 - as a failed render
+                            log.warning("clearing ahead failed (%s); the GL context will be recreated", exc)
+                            renderer.release()
+                            renderer = None
                     continue
                 if job.future.done():  # the caller already gave up
                     _send_drawn(job)
