@@ -183,8 +183,9 @@ def test_a_reload_restores_the_state_from_the_url(page, live_server):
     assert fragment_state(page.url) == moved  # the contract's state object, version 1
     assert moved["version"] == 1
     page.reload()
-    page.wait_for_function("() => window.__view && window.__view.state && window.__viewStats.stills >= 1")
-    assert page_state(page) == moved
+    # The reloaded page's first still may be the initial scene when its messages reach the
+    # server after FIRST_STILL_DELAY_S (it failed once so at load 15): wait for the state.
+    wait_state(page, moved)
 
 
 def test_a_shared_link_opens_the_same_view_in_a_new_page(page, live_server):
