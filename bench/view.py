@@ -192,8 +192,9 @@ class EchoServer:
 # ---------------------------------------------------------------- (1) the page
 
 #: What each process below this benchmark is, by its command line (first match wins).
-PROCESS_KINDS = (("server.cli", "server"), ("websockets.asyncio.server", "server"), ("--type=renderer", "page"), ("--type=gpu-process", "compositor"),
-                 ("--type=utility", "network"), ("chromium", "browser"), ("playwright", "harness"))
+PROCESS_KINDS = (("server.cli", "server"), ("websockets.asyncio.server", "server"), ("--type=renderer", "page"),
+                 ("--type=gpu-process", "compositor"), ("--type=utility", "network"), ("chromium", "browser"),
+                 ("playwright", "harness"))
 
 
 def cpu_seconds() -> dict:
@@ -218,6 +219,17 @@ def cpu_seconds() -> dict:
         if kind:
             totals[kind] = totals.get(kind, 0.0) + seconds
     return totals
+
+def _measured_drag(page, box, seconds, rate):
+    """:func:`_drag`, and the CPU seconds each kind of process used meanwhile (:func:`cpu_seconds`)."""
+    before = cpu_seconds()
+    moves, elapsed = _drag(page, box, seconds, rate)
+    return moves, elapsed, {k: v - before.get(k, 0.0) for k, v in cpu_seconds().items()}
+
+
+def _per_frame_ms(cpu: dict, frames: int) -> dict:
+    return {k: 1000 * v / max(1, frames) for k, v in sorted(cpu.items())}
+
 
 def _drag(page, box, seconds, rate):
     """The long drag: a slow circle around the view's centre, one move every 1/rate s."""
@@ -269,9 +281,7 @@ def bench_page(browser, server: Server, name, window, path, view, seconds, rate)
     box = page.evaluate("() => { const r = document.querySelector('[data-testid=view]').getBoundingClientRect();"
                         " return [r.left, r.top, r.width, r.height]; }")
     raw = page.evaluate("'onpointerrawupdate' in window")
-    cpu_before = cpu_seconds()
-    moves, elapsed = _drag(page, box, seconds, rate)
-    cpu = {k: v - cpu_before.get(k, 0.0) for k, v in cpu_seconds().items()}
+    moves, elapsed, cpu = _measured_drag(page, box, seconds, rate)
     page.wait_for_timeout(300)
     stats = page.evaluate("() => ({...window.__viewStats})")
     stills = list(stats["stillDelays"])
@@ -299,7 +309,7 @@ def bench_page(browser, server: Server, name, window, path, view, seconds, rate)
         "render_ms_median": percentile(stats.get("renderMs", []), 50),
         "scale_median": percentile(stats.get("scales", []), 50),
         "console_problems": problems,
-        "cpu_ms_per_frame": {k: 1000 * v / max(1, stats["frames"]) for k, v in sorted(cpu.items())},
+        "cpu_ms_per_frame": _per_frame_ms(cpu, stats["frames"]),
     }
 
 
@@ -309,15 +319,13 @@ def bench_echo(browser, echo: EchoServer, seconds, rate) -> dict:
     page.wait_for_function("() => window.__viewStats !== undefined")
     raw = page.evaluate("'onpointerrawupdate' in window")
     page.wait_for_timeout(200)  # the WebSocket opens
-    cpu_before = cpu_seconds()
-    moves, elapsed = _drag(page, [0, 0, 1280, 800], seconds, rate)
-    cpu = {k: v - cpu_before.get(k, 0.0) for k, v in cpu_seconds().items()}
+    moves, elapsed, cpu = _measured_drag(page, [0, 0, 1280, 800], seconds, rate)
     page.wait_for_timeout(200)
     stats = page.evaluate("() => ({...window.__viewStats})")
     page.close()
     return {"name": "zero-work echo page (floor)", "source": "pointerrawupdate" if raw else "pointermove",
             **_figures(stats, moves, elapsed),
-            "cpu_ms_per_frame": {k: 1000 * v / max(1, stats["frames"]) for k, v in sorted(cpu.items())}}
+            "cpu_ms_per_frame": _per_frame_ms(cpu, stats["frames"])}
 
 
 def print_page(r: dict) -> None:
