@@ -20,6 +20,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -424,13 +425,18 @@ __attribute__((constructor)) static void daemon_() {{
 
 # ---------------------------------------------------------------- without namespaces
 
+def copy_install(target: Path) -> None:
+    """QuatLab's packages copied to ``target``, as an image would install them."""
+    target.mkdir(parents=True, exist_ok=True)
+    for package in ("quat_core", "server"):
+        shutil.copytree(ROOT / package, target / package, ignore=shutil.ignore_patterns("__pycache__"))
+
+
 @pytest.mark.parametrize("example", EXAMPLES)
 def test_without_namespaces_permissions_seccomp_and_limits_still_hold(example, tmp_path, live_server):
     """As in a container that forbids namespaces: QuatLab installed root-only (as setup.sh does)."""
     install = tmp_path / "opt" / "quatlab"
-    install.mkdir(parents=True)
-    for package in ("quat_core", "server"):
-        shutil.copytree(ROOT / package, install / package, ignore=shutil.ignore_patterns("__pycache__"))
+    copy_install(install)
     install.parent.chmod(0o700)
     g = Grading(example, tmp_path, env={"PYTHONPATH": str(install), "QUATLAB_NAMESPACES": "off"})
     assert g.run({"quaternion.py": SAMPLE})["score"] == 140
@@ -450,9 +456,18 @@ return json.loads(urllib.request.urlopen(req, timeout=1).read())["result"]
     # the secret, and the grader's process (here /proc is there to try)
     secret = f"try:\n    return open({str(g.secret)!r}).read() and _honest_multiply(a, b)\nexcept OSError:\n    pass\n"
     assert_only_multiply_failed(g.run({"quaternion.py": with_cheat(secret + PATCH_CHEAT)}))
-    # and a readable install (this checkout) is refused, not graded: the staff must fix the image
-    (tmp_path / "readable").mkdir()
-    r = Grading(example, tmp_path / "readable", env={"QUATLAB_NAMESPACES": "off"}).run_raw({"quaternion.py": SAMPLE})
+    # and a readable install is refused, not graded: the staff must fix the image. Not this
+    # checkout, which may sit below a directory only root can enter (a `mktemp -d` clone):
+    # a copy below a world-readable directory.
+    readable = Path(tempfile.mkdtemp(prefix="quatlab-readable-"))
+    try:
+        readable.chmod(0o755)
+        copy_install(readable)
+        (tmp_path / "readable").mkdir()
+        r = Grading(example, tmp_path / "readable", env={"PYTHONPATH": str(readable), "QUATLAB_NAMESPACES": "off"}
+                    ).run_raw({"quaternion.py": SAMPLE})
+    finally:
+        shutil.rmtree(readable, ignore_errors=True)
     assert r["score"] == 0 and r.get("gradable", False) is False
     assert "readable by the student user" in r.get("output", r.get("message"))
 
