@@ -525,7 +525,7 @@ def test_any_state_object_is_applied_or_refused_with_a_quat_core_error(changes):
 # ---------------------------------------------------------------- budgets
 
 def test_the_frame_budget_picks_the_best_level_that_fits_and_learns_the_machine():
-    from server.view.budget import LEVELS, MIN_SCALE, FrameBudget, floor_scale
+    from server.view.budget import LEVELS, MIN_SCALE, SMALL_VIEW_SCALE, FrameBudget, floor_scale
 
     budget = FrameBudget(4.0)
     for _ in range(20):  # a fast machine: 2 ms per Mpx plain, 5 with MSAA, 2 to encode
@@ -541,8 +541,9 @@ def test_the_frame_budget_picks_the_best_level_that_fits_and_learns_the_machine(
     assert budget.predict_ms(slow.width * slow.height / 1e6, False) <= 4.0
     floor = budget.choose(2048, 2048)  # nothing fits: the readable floor
     assert floor.scale == MIN_SCALE == LEVELS[-1][0] and floor.width == 1024
-    small = budget.choose(640, 480)  # a small view never goes below ~0.2 Mpx
-    assert small.scale >= floor_scale(640, 480) > 0.8 and small.width * small.height >= 0.2e6
+    small = budget.choose(640, 480)  # a small view (a lesson's embed) keeps 0.85 of its side
+    assert small.scale == floor_scale(640, 480) == SMALL_VIEW_SCALE and small.width == 544
+    assert floor_scale(896, 734) == MIN_SCALE  # a lecture window's view may go to half
     assert budget.choose(200, 150).scale == 1
 
 

@@ -8,8 +8,7 @@ learns what a megapixel costs on this machine from every frame it sees
 price of MSAA) and picks, for the next moving frame, the best rung of
 :data:`LEVELS` that fits: full size with MSAA when the machine is fast,
 then smaller frames without, never below the readable floor
-(:func:`floor_scale`: half the view's side, and no fewer than about 544x408
-pixels). The page
+(:func:`floor_scale`: half the view's side; 0.85 of it for a small view). The page
 scales the frame up to fill the view; the still after the pointer stops is
 always full size, lossless and anti-aliased. Nothing is fixed at start-up:
 the estimates follow the load (other viewers, other programs) frame by frame.
@@ -40,12 +39,16 @@ from ..render.drawlist import MIN_SIDE
 #: scaling softens the aliased edges) as close to the still (`bench/render.py
 #: --jpeg`; docs/rendering.md has the figures).
 LEVELS = ((1.0, True), (0.85, False), (0.75, False), (0.65, False), (0.5, False))
-#: The readable floor: a moving frame keeps at least half the view's resolution,
+#: The readable floor: a moving frame keeps at least half the view's side (as ParaView's
+#: default image reduction factor of 2 while interacting),
 MIN_SCALE = LEVELS[-1][0]
-#: and at least about this many pixels (544x408): a small view is cheap already, and
-#: shrinking it further would cost more sharpness than it saves time (a 640x480 view
-#: goes no lower than 0.85, where it stays as close to its still as at full size).
-MIN_MOVING_PIXELS = 0.2e6
+#: and a small view -- fewer pixels than this, a lesson's 640x480 embed -- at least 0.85:
+#: it is cheap already, and shrinking it further would cost more sharpness than it saves
+#: time (a 640x480 view at 0.85 is as close to its still as at full size, 27 dB; at 0.75 it
+#: falls to 26.4). A lecture window's view is larger: a 1280x800 window's 896x734 view
+#: at 0.5 takes about two thirds of the time of 0.65 (docs/rendering.md).
+SMALL_VIEW_PIXELS = 0.5e6
+SMALL_VIEW_SCALE = 0.85
 #: Weight of the newest measurement in the running estimates (about the last 8 frames).
 LEARN = 0.25
 #: First guesses, in ms per megapixel on llvmpipe (2-core machine); replaced within frames.
@@ -98,9 +101,9 @@ class FrameBudget:
 
 
 def floor_scale(width: int, height: int) -> float:
-    """The smallest scale a moving frame of this view may have: :data:`MIN_SCALE`, or more
-    for a view of fewer than ``MIN_MOVING_PIXELS / MIN_SCALE**2`` pixels."""
-    return max(MIN_SCALE, min(1.0, (MIN_MOVING_PIXELS / max(1, width * height)) ** 0.5))
+    """The smallest scale a moving frame of this view may have: :data:`MIN_SCALE`, or
+    :data:`SMALL_VIEW_SCALE` for a view of fewer than :data:`SMALL_VIEW_PIXELS`."""
+    return SMALL_VIEW_SCALE if width * height < SMALL_VIEW_PIXELS else MIN_SCALE
 
 
 class PixelBucket:
