@@ -13,11 +13,14 @@ import concurrent.futures
 import io
 import math
 import time
+import zlib
 
 import httpx
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from PIL import Image
 
 from quat_core import quat as Q
@@ -708,11 +711,12 @@ def test_a_closed_service_starts_again_on_the_next_render():
     assert first == again
 
 
-@pytest.mark.parametrize("width, height", [(16, 16), (17, 5), (301, 2)])
+@pytest.mark.parametrize("width, height", [(16, 16), (17, 5), (301, 2), (1001, 500), (250_000, 2)])
 def test_png_writer_gives_back_the_pixels_of_any_size(width, height):
-    """encode.png_bytes writes PNG itself (filter "none", one zlib stream): Pillow, an
-    independent decoder, reads back exactly the pixels, top row first, alpha dropped; the
-    same pixels give the same bytes."""
+    """encode.png_bytes writes PNG itself (filter "none", one zlib stream; from
+    PNG_SPLIT_PIXELS on, deflated in two halves at once): Pillow, an independent decoder,
+    reads back exactly the pixels, top row first, alpha dropped; the same pixels give the
+    same bytes."""
     from server.render import encode
 
     gl_rows = np.random.default_rng(width).integers(0, 256, (height, width, 4), dtype=np.uint8)
@@ -723,3 +727,19 @@ def test_png_writer_gives_back_the_pixels_of_any_size(width, height):
     assert encode.encode(gl_rows.tobytes(), width, height, "png") == data
     rgb = np.ascontiguousarray(gl_rows[::-1, :, :3])  # the labelled frames' path: a Pillow image
     assert encode.encode_image(Image.fromarray(rgb), "png") == data
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=300), st.binary(max_size=300))
+def test_adler32_combine_is_the_checksum_of_the_two_parts_together(first, second):
+    """The zlib trailer of a PNG deflated in two halves: zlib's own adler32 is the oracle."""
+    from server.render.encode import adler32_combine
+
+    assert adler32_combine(zlib.adler32(first), zlib.adler32(second), len(second)) == zlib.adler32(first + second)
+
+
+def test_adler32_combine_holds_for_parts_longer_than_its_modulus():
+    from server.render.encode import adler32_combine
+
+    a, b = bytes(range(256)) * 300, b"\xff" * 200_003
+    assert adler32_combine(zlib.adler32(a), zlib.adler32(b), len(b)) == zlib.adler32(a + b)

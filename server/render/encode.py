@@ -16,6 +16,14 @@ each filter on each row, which made up most of a still's encode time (a
 a function of the pixels alone (fixed level, no timestamps or other metadata),
 so the same frame on the same machine always gives the same bytes (the
 contract asks for it).
+
+A large still (half a megapixel or more: a lecture window's) is deflated in two
+halves at once, one on a helper thread (zlib lets go of the GIL), as pigz does:
+the first half's deflate stream ends on a byte boundary (a sync flush), the
+second's with the final block, and the zlib trailer's Adler-32 is combined from
+the two halves'. It is one valid zlib stream, about as small (the second half
+starts without the first's 32 kB of history), and the split is by row count
+alone, so the bytes stay a function of the pixels. A 1312x986 still: 16 -> 9 ms.
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ from __future__ import annotations
 import io
 import struct
 import zlib
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -50,16 +59,53 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
 
+#: Images of at least this many pixels are deflated in two halves at once.
+PNG_SPLIT_PIXELS = 500_000
+#: The thread that deflates a large PNG's first half (one: the second is the caller's).
+_png_helper = ThreadPoolExecutor(max_workers=1, thread_name_prefix="quatlab-png")
+
+
+def _deflate_rows(rgb: np.ndarray, final: bool) -> tuple[bytes, int, int]:
+    """PNG's rows of ``rgb`` (filter "none") as raw deflate: (stream, Adler-32, length)."""
+    height, width, _ = rgb.shape
+    rows = np.empty((height, 1 + 3 * width), np.uint8)
+    rows[:, 0] = 0  # filter type "none" on every row
+    pixels = rows[:, 1:].reshape(height, width, 3)
+    for channel in range(3):  # one channel at a time: twice as fast as all three at once
+        pixels[:, :, channel] = rgb[:, :, channel]
+    deflate = zlib.compressobj(PNG_COMPRESS_LEVEL, zlib.DEFLATED, -15)  # raw: no header
+    stream = deflate.compress(rows) + deflate.flush(zlib.Z_FINISH if final else zlib.Z_SYNC_FLUSH)
+    return stream, zlib.adler32(rows), rows.nbytes
+
+
+def adler32_combine(first: int, second: int, second_length: int) -> int:
+    """The Adler-32 of two byte strings one after the other, from each one's (zlib's
+    ``adler32_combine``): the sums of the second part start from the first's."""
+    low = ((first & 0xFFFF) + (second & 0xFFFF) - 1) % 65521
+    high = ((first >> 16) + (second >> 16) + second_length * ((first & 0xFFFF) - 1)) % 65521
+    return (high << 16) | low
+
+
 def png_bytes(rgb: np.ndarray) -> bytes:
     """An 8-bit RGB PNG of ``rgb``, top-down rows of shape ``(height, width, 3)`` (any
     strides: the copy into PNG's rows flips or drops channels for free)."""
     height, width, _ = rgb.shape
-    rows = np.empty((height, 1 + 3 * width), np.uint8)
-    rows[:, 0] = 0  # filter type "none" on every row
-    rows[:, 1:].reshape(height, width, 3)[...] = rgb
+    if width * height >= PNG_SPLIT_PIXELS and height >= 2:
+        half = height // 2
+        first = _png_helper.submit(_deflate_rows, rgb[:half], False)
+        stream2, adler2, length2 = _deflate_rows(rgb[half:], True)
+        stream1, adler1, _ = first.result()
+        adler = adler32_combine(adler1, adler2, length2)
+        streams = (stream1, stream2)
+    else:
+        stream, adler, _ = _deflate_rows(rgb, True)
+        streams = (stream,)
+    # zlib's header for deflate with a 32 kB window at level 1 (as zlib.compress writes it),
+    # the stream(s), then the Adler-32 of all the rows.
+    idat = b"".join((b"\x78\x01", *streams, struct.pack(">I", adler)))
     header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, RGB, no interlace
     return (PNG_SIGNATURE + _chunk(b"IHDR", header)
-            + _chunk(b"IDAT", zlib.compress(rows, PNG_COMPRESS_LEVEL)) + _chunk(b"IEND", b""))
+            + _chunk(b"IDAT", idat) + _chunk(b"IEND", b""))
 
 
 def encode_image(im: Image.Image, fmt: str = "png", quality: int = 85) -> bytes:

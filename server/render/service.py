@@ -255,6 +255,7 @@ class RenderService:
         self._closing = False
         self._encoder: ThreadPoolExecutor | None = None
         self._buffers: dict = {}
+        self._encoding: set = set()  # id() of the jobs being encoded (set.add is atomic)
         self._buffers_lock = threading.Lock()
         self._anonymous = itertools.count()
         self.frames_rendered = 0
@@ -345,9 +346,12 @@ class RenderService:
                 self._ready.set()
             while not self._closing:
                 idle_work = renderer is not None and renderer.preclear_due
-                job = self.queue.get(timeout=0.0 if idle_work else 0.5)
+                # The clear ahead waits for the encoders too: the still they are encoding is on
+                # its viewer's latency path, and the clear would take one of two cores from it.
+                encoding = bool(self._encoding)
+                job = self.queue.get(timeout=0.5 if not idle_work else 0.005 if encoding else 0.0)
                 if job is None:
-                    if idle_work:  # nothing waiting: clear the last still's target for the next one
+                    if idle_work and not encoding:  # nothing to do: clear the last still's target
                         try:
                             renderer.preclear()
                         except Exception as exc:  # noqa: BLE001 - as a failed render
@@ -377,6 +381,7 @@ class RenderService:
                 self.frames_rendered += 1
                 job.times["drawn"] = time.perf_counter()
                 _send_drawn(job)
+                self._encoding.add(id(job))
                 self._encoder.submit(self._encode, job, buffer)
                 job = None
         except BaseException as exc:  # noqa: BLE001 - the thread is dying: fail what is waiting
@@ -397,6 +402,7 @@ class RenderService:
         else:
             _send(job, data)
         finally:
+            self._encoding.discard(id(job))
             self._give_buffer(job.frame.width, job.frame.height, buffer)
 
     def _take_buffer(self, width: int, height: int) -> bytearray:
