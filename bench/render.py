@@ -26,6 +26,14 @@ MSAA, and JPEG quality 50..85 at chroma 4:2:0, 4:2:2 and 4:4:4: the draw and
 encode times, the bytes, and the PSNR of the frame (scaled back up, bilinear,
 as the browser does) against the still of the same state (full size, MSAA, PNG).
 
+    .venv/bin/python bench/render.py --still
+
+splits a still (full size, 4x MSAA, PNG) at the two lecture sizes into the
+multisampled clear (done ahead, while the render thread is idle), the raster,
+the MSAA resolve, the read-back and the PNG (``encode.png_bytes``, and the same
+rows copied and deflated as one stream, as before, for comparison), with a pause before each as after
+a release.
+
 The first lines name the machine (CPU model, cores, GL renderer). Timings on a
 shared machine are noisy: compare figures from the same run only.
 """
@@ -196,19 +204,74 @@ def bench_jpeg(renderer: GLRenderer, frames: int) -> None:
                           f" {psnr(moving, still):.2f} |", flush=True)
 
 
+def bench_still(renderer: GLRenderer, frames: int) -> None:
+    """Where a still's server time goes (the live view's release-to-still delay)."""
+    import zlib
+
+    import numpy as np
+
+    state = S.drag(S.default_state(), 640, 480, "left", (320, 240), (380, 200)).state
+    resolve = renderer._gil_free.resolve
+    parts = {}
+
+    def timed_resolve(*args, **kwargs):  # finish the raster first, so each part is its own
+        t0 = time.perf_counter()
+        renderer.finish()
+        t1 = time.perf_counter()
+        resolve(*args, **kwargs)
+        renderer.finish()
+        parts["raster"].append(t1 - t0)
+        parts["resolve"].append(time.perf_counter() - t1)
+
+    renderer._gil_free.resolve = timed_resolve
+    print("| view | clear (ahead) | draw calls + raster | resolve | read-back | PNG (two halves) | PNG before (one stream) | bytes |")
+    print("|---|---|---|---|---|---|---|---|")
+    for width, height in ((896, 734), (1312, 986)):
+        frame, buf = drawlist.scene_frame(state, width, height), bytearray(width * height * encode.BYTES_PER_PIXEL)
+        parts.update(clear=[], calls=[], raster=[], resolve=[], read=[], png=[], one=[])
+        for _ in range(max(5, frames // 10)):
+            renderer._dirty = (renderer._key(width, height, True), frame.clear_colour)
+            time.sleep(0.05)
+            t0 = time.perf_counter()
+            renderer.preclear()
+            t1 = time.perf_counter()
+            fbo = renderer.draw(frame, True)
+            t2 = time.perf_counter()
+            renderer.read_into(fbo, buf, width, height)
+            t3 = time.perf_counter()
+            rgb = np.frombuffer(buf, np.uint8).reshape(height, width, 4)[::-1, :, :3]
+            data = encode.png_bytes(rgb)
+            t4 = time.perf_counter()
+            rows = np.empty((height, 1 + 3 * width), np.uint8)
+            rows[:, 0] = 0
+            rows[:, 1:].reshape(height, width, 3)[...] = rgb
+            zlib.compress(rows, encode.PNG_COMPRESS_LEVEL)
+            t5 = time.perf_counter()
+            parts["clear"].append(t1 - t0)
+            parts["calls"].append(t2 - t1 - parts["resolve"][-1])
+            parts["read"].append(t3 - t2)
+            parts["png"].append(t4 - t3)
+            parts["one"].append(t5 - t4)
+        cells = [stats(parts[k]) for k in ("clear", "calls", "resolve", "read", "png", "one")]
+        print(f"| {width}x{height} | {' | '.join(cells)} | {len(data)} |", flush=True)
+    renderer._gil_free.resolve = resolve
+    print("\ntimes in ms as 'median / p90 (min)'; the live view pays all but the clear, then the page's decode.")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--frames", type=int, default=200, help="frames per configuration (default 200)")
     ap.add_argument("--quick", action="store_true", help="30 frames, for a smoke run")
     ap.add_argument("--jpeg", action="store_true", help="the moving frames' size/MSAA/JPEG table instead")
+    ap.add_argument("--still", action="store_true", help="a still's parts at the lecture sizes instead")
     args = ap.parse_args()
     frames = 30 if args.quick else args.frames
 
     renderer = GLRenderer()
     print("machine:", machine(f"GL: {renderer.renderer_name} ({renderer.ctx.info.get('GL_VERSION', '?')})",
                               f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}"))
-    if args.jpeg:
-        bench_jpeg(renderer, frames)
+    if args.jpeg or args.still:
+        (bench_jpeg if args.jpeg else bench_still)(renderer, frames)
         renderer.release()
         return 0
     print(f"{frames} frames per row; times in ms as 'median / p90 (min)'. Noisy on a shared machine.")
