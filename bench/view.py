@@ -20,8 +20,12 @@ main thread gets fewer than 60); moving-frame bytes per second; and the time
 from each release to its still (PNG) being drawn. In the same run, the same
 drag on a zero-work echo page (a WebSocket that echoes each pointer event's
 stamp, from its own process) gives the floor: what the browser, the harness
-and this machine's load cost before QuatLab does anything. Where the time
-goes: the median time from an event to its frame's bytes arriving in the page,
+and this machine's load cost before QuatLab does anything. Right after each
+page, the same page on a render-free server (:data:`RENDER_FREE`: QuatLab's
+server with no GL work or encoding, sending each size's first frame again,
+frames of the readable floor's size) gives the page's floor: what QuatLab's
+page, protocol and server loop cost with a renderer that takes no time
+(``--no-render-free`` skips it). Where the time goes: the median time from an event to its frame's bytes arriving in the page,
 the part of it spent in the server (``image.server_ms``: from reading the input
 to sending the frame) and in drawing (``image.render_ms``), and the page's
 decode + draw; and the CPU each process below the benchmark used during the
@@ -93,11 +97,33 @@ MORE_PAGES = (("1920x1080 window, /", (1920, 1080), "/", None),)
 
 # ---------------------------------------------------------------- the servers
 
-class Server:
-    """``quatlab serve`` on a free loopback port, in its own process."""
+#: The render-free server of the page's floor: QuatLab's server with the GL work and the
+#: encoding taken out. Each size's first frame is drawn and encoded for real; later frames of
+#: that size send its bytes again. With the frame budget at zero every moving frame has the
+#: readable floor's size, which is what the real server picks at the lecture sizes here.
+RENDER_FREE = """
+from server.render import encode, gl
+_draw, _encode, _drawn, _encoded = gl.GLRenderer.render, encode.encode, set(), {}
+def render(self, frame, buffer, msaa=True):
+    if (frame.width, frame.height, msaa) not in _drawn:
+        _drawn.add((frame.width, frame.height, msaa))
+        _draw(self, frame, buffer, msaa)
+def encode_once(buffer, width, height, fmt="png", quality=85, labels=()):
+    key = (width, height, fmt, quality, labels)
+    if key not in _encoded:
+        _encoded[key] = _encode(buffer, width, height, fmt, quality, labels)
+    return _encoded[key]
+gl.GLRenderer.render, encode.encode = render, encode_once
+"""
 
-    def __init__(self, deflate: bool = False, root: Path = ROOT):
+
+class Server:
+    """``quatlab serve`` on a free loopback port, in its own process (``render_free``: the
+    page's floor, :data:`RENDER_FREE`)."""
+
+    def __init__(self, deflate: bool = False, root: Path = ROOT, render_free: bool = False):
         self.deflate = deflate
+        self.render_free = render_free
         self.root = root  # another checkout's server and pages, for an A/B run (--server-root)
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
@@ -112,6 +138,9 @@ class Server:
                     "uvicorn.run('server.app:create_app', factory=True, host='127.0.0.1', "
                     f"port={self.port}, log_level='warning', **o)")
         env = {**os.environ, "PYTHONPATH": str(self.root)}
+        if self.render_free:
+            code = RENDER_FREE + code
+            env["QUATLAB_VIEW_FRAME_BUDGET_MS"] = "1e-6"
         self.proc = subprocess.Popen([sys.executable, "-c", code], cwd=self.root, env=env,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         wait_listening(self.proc, self.port)
@@ -353,7 +382,9 @@ def print_page(r: dict) -> None:
             print("    console problems:", r["console_problems"])
 
 
-def run_pages(server: Server, pages, seconds, rate) -> list[dict]:
+def run_pages(server: Server, pages, seconds, rate, free: Server | None = None) -> list[dict]:
+    """Each page on ``server``, after the echo floor; then on ``free`` (the render-free
+    server), if given, right after it."""
     from playwright.sync_api import sync_playwright
 
     from tests.conftest import chromium_path
@@ -369,6 +400,10 @@ def run_pages(server: Server, pages, seconds, rate) -> list[dict]:
         for name, window, url, view in pages:
             results.append(bench_page(browser, server, name, window, url, view, seconds, rate))
             print_page(results[-1])
+            if free is not None:
+                results.append(bench_page(browser, free, f"{name}: render-free floor", window, url, view,
+                                          seconds, rate))
+                print_page(results[-1])
         browser.close()
     return results
 
@@ -586,6 +621,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="also write the figures to this file")
     ap.add_argument("--server-root", type=Path, default=ROOT,
                     help="serve another checkout (e.g. `git worktree`/`git archive` of main) for an A/B run")
+    ap.add_argument("--no-render-free", action="store_true",
+                    help="skip the render-free floor (each page again with no GL work or encoding)")
     ap.add_argument("--deflate", action="store_true",
                     help="serve with per-message deflate on (the default server has it off: frames are JPEG/PNG)")
     args = ap.parse_args(argv)
@@ -600,7 +637,12 @@ def main(argv=None) -> int:
     with Server(deflate=args.deflate, root=args.server_root) as server:
         if args.part in ("page", "all"):
             print(f"\n(1) in the page, {args.rate:g} mouse moves/s for {args.seconds:g} s, then 5 released drags")
-            figures["page"] = run_pages(server, PAGES + (MORE_PAGES if args.all_pages else ()), args.seconds, args.rate)
+            pages = PAGES + (MORE_PAGES if args.all_pages else ())
+            if args.no_render_free:
+                figures["page"] = run_pages(server, pages, args.seconds, args.rate)
+            else:
+                with Server(deflate=args.deflate, root=args.server_root, render_free=True) as free:
+                    figures["page"] = run_pages(server, pages, args.seconds, args.rate, free)
         if args.part in ("frames", "all"):
             print(f"\n(2) moving frames of a {WIDTH}x{HEIGHT} drag at {args.rate:g} Hz for {args.seconds:g} s")
             figures["frames"] = bench_frames(server, args.seconds, args.rate)
