@@ -23,7 +23,7 @@ the first half's deflate stream ends on a byte boundary (a sync flush), the
 second's with the final block, and the zlib trailer's Adler-32 is combined from
 the two halves'. It is one valid zlib stream, about as small (the second half
 starts without the first's 32 kB of history), and the split is by row count
-alone, so the bytes stay a function of the pixels. A 1312x986 still: 16 -> 9 ms.
+alone, so the bytes stay a function of the pixels (``bench/render.py --still``).
 """
 
 from __future__ import annotations

@@ -349,7 +349,11 @@ class RenderService:
                 # The clear ahead waits for the encoders too: the still they are encoding is on
                 # its viewer's latency path, and the clear would take one of two cores from it.
                 encoding = bool(self._encoding)
-                job = self.queue.get(timeout=0.5 if not idle_work else 0.005 if encoding else 0.0)
+                if not idle_work:
+                    timeout = 0.5
+                else:
+                    timeout = 0.005 if encoding else 0.0  # while encoding: look again soon
+                job = self.queue.get(timeout=timeout)
                 if job is None:
                     if idle_work and not encoding:  # nothing to do: clear the last still's target
                         try:
