@@ -435,6 +435,47 @@ def test_on_a_high_density_screen_the_canvas_has_device_pixels(browser, live_ser
     assert not problems
 
 
+#: Holds the messages of the page's first WebSocket until ``window.__releaseViewSocket()``
+#: (then delivers them in order, at once), so that a test can act while the page waits for
+#: the server's hello and release it within the same task.
+HOLD_FIRST_CONNECTION = """(() => {
+    const Real = window.WebSocket;
+    window.__held = null;
+    window.WebSocket = class extends Real {
+        set onmessage(handler) {
+            if (window.__held !== null) { super.onmessage = handler; return; }
+            const held = window.__held = [];
+            window.__releaseViewSocket = () => { held.open = true; held.splice(0).forEach((f) => f()); };
+            super.onmessage = (event) => {
+                if (held.open) handler.call(this, event);
+                else held.push(() => handler.call(this, event));
+            };
+        }
+        get onmessage() { return super.onmessage; }
+    };
+})();"""
+
+
+def test_a_resize_while_the_connection_opens_ends_at_the_new_size(page, live_server):
+    """The view is resized while the page waits for the server's hello, which then comes in
+    the same task: the view must end at its new size. (It did not: the old size waited in the
+    outbox and went out after the one onOpen sent, and the resize observed next was skipped
+    as a repeat, so the server kept drawing the old size.)"""
+    page.add_init_script(HOLD_FIRST_CONNECTION)
+    page.goto(live_server.url + "/")
+    page.wait_for_function("() => window.__held && window.__held.length >= 1")  # the hello, held
+    page.wait_for_timeout(100)  # the page's first layout, and its size observed
+    page.evaluate("""() => {
+        const v = document.querySelector('#view');
+        v.style.flex = 'none'; v.style.width = '640px'; v.style.height = '480px';
+        window.__releaseViewSocket();
+    }""")
+    page.wait_for_function("() => window.__view.size.width === 640 && window.__view.size.height === 480",
+                           timeout=10_000)
+    page.wait_for_timeout(500)  # and no later still of the old size takes it back
+    assert page.evaluate("window.__view.size") == {"width": 640, "height": 480}
+
+
 def test_after_a_dropped_connection_the_page_reconnects_with_its_state(page, live_server, monkeypatch):
     from server.view.session import ViewSession
 

@@ -98,7 +98,7 @@ export class ViewSocket {
 
   /** Send one message (an object with "type"); it waits if there is no connection now. */
   send(message) {
-    if (!this.connected || this.waitingHello) {
+    if (!this.ready) {
       this.outbox.push(message);
       if (this.outbox.length > OUTBOX_LIMIT) this.outbox.shift();
       return;
@@ -108,6 +108,11 @@ export class ViewSocket {
 
   get connected() {
     return !!this.ws && this.ws.readyState === WebSocket.OPEN;
+  }
+
+  /** True when send() goes out at once (connected, hello received); else it waits in the outbox. */
+  get ready() {
+    return this.connected && !this.waitingHello;
   }
 
   close() {

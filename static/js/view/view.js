@@ -251,6 +251,10 @@ export function mountView(element, options = {}) {
     const height = Math.max(1, Math.round(element.clientHeight));
     const dpr = Math.min(8, Math.max(0.25, window.devicePixelRatio || 1));
     if (following) return;
+    // Without a connection, nothing is queued: onOpen sends the size the element has then,
+    // and a size queued now would reach the server after that one, stale (the outbox goes
+    // out after onOpen's messages), and stay (the next resize to the same size is skipped).
+    if (!socket.ready) return;
     if (!force && viewport && viewport.width === width && viewport.height === height && viewport.dpr === dpr) return;
     viewport = { width, height, dpr };
     send({ type: "viewport", width, height, dpr });
