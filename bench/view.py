@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/view.py                  # all parts
     .venv/bin/python bench/view.py --part page      # (1) only
+    .venv/bin/python bench/view.py --part page --window 1600x900 --window "1366x768/?mode=projector"
     .venv/bin/python bench/view.py --part frames    # (2) only
     .venv/bin/python bench/view.py --part capacity --clients 1 4 16 --seconds 5
 
@@ -611,6 +612,16 @@ async def bench_capacity(server: Server, clients: int, seconds: float, rate: flo
 
 # ---------------------------------------------------------------- report
 
+def window_page(text: str) -> tuple:
+    """``--window`` ``WxH[/PATH]`` -> a page configuration of :data:`PAGES`' shape."""
+    size, _, path = text.partition("/")
+    try:
+        width, height = (int(v) for v in size.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH[/PATH], e.g. 1600x900, got {text!r}") from None
+    return (f"{width}x{height} window, /{path}", (width, height), "/" + path, None)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--part", choices=["page", "frames", "capacity", "all"], default="all")
@@ -618,6 +629,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=float, default=60.0, help="input events per second per client")
     ap.add_argument("--clients", type=int, nargs="+", default=[1, 4, 16])
     ap.add_argument("--all-pages", action="store_true", help="also the 1920x1080 window at / (a larger view)")
+    ap.add_argument("--window", action="append", type=window_page, metavar="WxH[/PATH]",
+                    help="instead of the standard pages, a window of this size at PATH (default /), e.g. "
+                         "1600x900 or 1920x1080/?mode=projector; may be given more than once")
     ap.add_argument("--json", help="also write the figures to this file")
     ap.add_argument("--server-root", type=Path, default=ROOT,
                     help="serve another checkout (e.g. `git worktree`/`git archive` of main) for an A/B run")
@@ -637,7 +651,7 @@ def main(argv=None) -> int:
     with Server(deflate=args.deflate, root=args.server_root) as server:
         if args.part in ("page", "all"):
             print(f"\n(1) in the page, {args.rate:g} mouse moves/s for {args.seconds:g} s, then 5 released drags")
-            pages = PAGES + (MORE_PAGES if args.all_pages else ())
+            pages = args.window or PAGES + (MORE_PAGES if args.all_pages else ())
             if args.no_render_free:
                 figures["page"] = run_pages(server, pages, args.seconds, args.rate)
             else:
