@@ -181,10 +181,9 @@ class GLRenderer:
     def _key(self, width: int, height: int, msaa: bool) -> tuple:
         return (width, height, self.max_samples if msaa and self.max_samples > 1 else 0)
 
-    def _targets(self, width: int, height: int, msaa: bool):
-        """(draw target, read target) for a size: a multisampled one resolved into a plain one."""
-        key = self._key(width, height, msaa)
-        samples = key[2]
+    def _targets(self, key: tuple):
+        """(draw target, read target) for a :meth:`_key`: a multisampled one resolved into a plain one."""
+        width, height, samples = key
         hit = self._framebuffers.get(key)
         if hit is not None:
             self._framebuffers.move_to_end(key)
@@ -214,8 +213,8 @@ class GLRenderer:
     def draw(self, frame: Frame, msaa: bool = True):
         """Draw a frame; returns the framebuffer holding the (resolved) picture."""
         ctx, u = self.ctx, self._u
-        target, result = self._targets(frame.width, frame.height, msaa)
         key = self._key(frame.width, frame.height, msaa)
+        target, result = self._targets(key)
         target.use()
         target.viewport = (0, 0, frame.width, frame.height)
         if self._clean.pop(key, None) != frame.clear_colour:  # not cleared ahead of time
@@ -259,14 +258,14 @@ class GLRenderer:
         for it, at most one clear)."""
         if self._dirty is None:
             return
-        (width, height, samples), colour = self._dirty
+        key, colour = self._dirty
         self._dirty = None
-        target, _ = self._targets(width, height, True)
+        target, _ = self._targets(key)
         target.use()
-        target.viewport = (0, 0, width, height)
+        target.viewport = (0, 0, key[0], key[1])
         target.clear(*colour, 1.0, depth=0.0)
         self.finish()
-        self._clean[(width, height, samples)] = colour
+        self._clean[key] = colour
 
     def read_into(self, fbo, buffer, width: int, height: int) -> None:
         """Read RGBA pixels into ``buffer`` (``4 w h`` bytes), bottom row first as GL stores them.
