@@ -40,8 +40,10 @@ DRAG = {"button": "left", "from": [150, 120], "to": [170, 110]}
 class Follower(Client):
     """A client of ``/api/v1/view?follow=ROOM``."""
 
-    def __init__(self, url, room, **kw):
-        self.ws = open_ws(f"{url}/api/v1/view?follow={room}", compression=None, **kw)
+    def __init__(self, url, room, packed=False, **kw):
+        self.packed = packed
+        self.ws = open_ws(f"{url}/api/v1/view?follow={room}" + ("&frames=packed" if packed else ""),
+                          compression=None, **kw)
         self.next_id = 1
         self.hello = json.loads(self.ws.recv(timeout=10))
 
@@ -135,8 +137,10 @@ def test_followers_receive_the_presenters_frames_byte_for_byte(live_server):
     p, reply = present(live_server.ws_url)
     room = reply["room"]
     with p.ws:
-        f1, f2 = Follower(live_server.ws_url, room), Follower(live_server.ws_url, room)
+        # One follower with the split framing, one with packed frames: the same frames.
+        f1, f2 = Follower(live_server.ws_url, room), Follower(live_server.ws_url, room, packed=True)
         assert f1.hello["type"] == "hello" and f1.hello["following"] == room
+        assert (f1.hello["frames"], f2.hello["frames"]) == ("split", "packed")
         # First the room's current picture, at the presenter's size.
         first, image = f1.frame()
         assert first["image"]["still"] and (first["image"]["width"], first["image"]["height"]) == (W, H)

@@ -435,6 +435,35 @@ def test_on_a_high_density_screen_the_canvas_has_device_pixels(browser, live_ser
     assert not problems
 
 
+def test_the_page_asks_for_packed_frames_and_reads_both_framings(page, live_server, monkeypatch):
+    """The page opens its view with ?frames=packed and gets every frame as one binary
+    message; from a server that does not pack (older, or another implementation: a state
+    reply as text, then its image) it shows the frames just the same."""
+    texts, urls = [], []
+
+    def watch(ws):
+        urls.append(ws.url)
+        ws.on("framereceived", lambda payload: texts.append(payload) if isinstance(payload, str) else None)
+
+    page.on("websocket", watch)
+    open_view(page, live_server)
+    before = page.evaluate("window.__viewStats.stills")
+    mouse_drag(page, "left", (200, 200), (240, 180))
+    wait_for_still_of_new_state(page, before, DEFAULT)
+    assert "frames=packed" in urls[0]
+    assert not [t for t in texts if json.loads(t).get("image")]  # no frame's reply came as text
+
+    from server.view import protocol
+    monkeypatch.setattr(protocol, "packed_frames", lambda websocket: False)
+    page.reload()
+    page.wait_for_function("() => window.__viewStats && window.__viewStats.stills >= 1 && window.__view.state")
+    state = page_state(page)
+    before = page.evaluate("window.__viewStats.stills")
+    mouse_drag(page, "left", (200, 200), (240, 180))
+    wait_for_still_of_new_state(page, before, state)
+    assert [t for t in texts if json.loads(t).get("image")]  # this time the replies came as text
+
+
 #: Holds the messages of the page's first WebSocket until ``window.__releaseViewSocket()``
 #: (then delivers them in order, at once), so that a test can act while the page waits for
 #: the server's hello and release it within the same task.

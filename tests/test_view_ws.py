@@ -45,8 +45,9 @@ def open_ws(url, **kw):
 class Client:
     """A view client: sends messages with increasing ids, reads replies with their images."""
 
-    def __init__(self, url, **kw):
-        self.ws = open_ws(url + "/api/v1/view", compression=None, **kw)
+    def __init__(self, url, packed=False, **kw):
+        self.packed = packed  # ?frames=packed: each frame one binary message
+        self.ws = open_ws(url + "/api/v1/view" + ("?frames=packed" if packed else ""), compression=None, **kw)
         self.next_id = 1
         self.hello = json.loads(self.ws.recv(timeout=10))
 
@@ -57,10 +58,19 @@ class Client:
         return message["id"]
 
     def read(self, timeout=10):
-        """The next reply as (message, image bytes or None)."""
-        reply = json.loads(self.ws.recv(timeout=timeout))
+        """The next reply as (message, image bytes or None): a packed frame unpacked, the
+        others as they come; a frame in the other framing than this client asked for fails."""
+        data = self.ws.recv(timeout=timeout)
+        if isinstance(data, bytes):
+            assert self.packed, "a binary message without its state reply before it"
+            length = int.from_bytes(data[:4], "big")
+            reply = json.loads(data[4:4 + length])
+            assert reply["type"] == "state" and reply["image"], reply
+            return reply, data[4 + length:]
+        reply = json.loads(data)
         image = None
         if reply.get("type") == "state" and reply.get("image"):
+            assert not self.packed, "a packed connection got a frame's state reply as text"
             image = self.ws.recv(timeout=timeout)
             assert isinstance(image, bytes)
         return reply, image
@@ -520,6 +530,33 @@ def test_any_state_object_is_applied_or_refused_with_a_quat_core_error(changes):
         assert step.errors[0].type and session.state == scene.default_state()
     else:
         assert scene.state_to_dict(session.state) == scene.state_to_dict(scene.state_from_dict({**DEFAULT_STATE, **changes}))
+
+
+def test_packed_frames_carry_the_same_reply_and_bytes_in_one_message(live_server):
+    """``?frames=packed``: each frame is one binary message (its state reply's length, the
+    reply, the image); the same drag and release give the same replies and the same still
+    bytes as the split framing, and the replies without an image stay text."""
+    with Client(live_server.ws_url, packed=True) as packed, Client(live_server.ws_url) as split:
+        assert packed.hello["frames"] == "packed" and split.hello["frames"] == "split"
+        seen = []
+        for c in (packed, split):
+            c.send(type="viewport", width=W, height=H, dpr=1)
+            c.until(lambda r, i: r["type"] == "state" and i is not None)
+            c.send(type="down", button="left", at=[150, 120])
+            c.send(type="drag", button="left", **{"from": [150, 120], "to": [170, 110]})
+            up = c.send(type="up")
+            still = c.until(lambda r, i: r["type"] == "state" and i is not None and r["image"]["still"]
+                            and r["input"] >= up)
+            c.send(type="key", key="q")  # not a key of the view: an error, as text
+            error = c.until(lambda r, i: r["type"] == "error")
+            seen.append((still, error))
+        (p_still, p_error), (s_still, s_error) = seen
+        timings = ("render_ms", "queue_ms", "draw_ms", "encode_ms", "server_ms")
+        def same(reply):
+            return {**reply, "image": {k: v for k, v in reply["image"].items() if k not in timings}}
+        assert same(p_still[0]) == same(s_still[0]) and p_still[1] == s_still[1]  # PNG: the same bytes
+        assert Image.open(io.BytesIO(p_still[1])).size == (W, H)
+        assert p_error[0]["error"] == s_error[0]["error"] and p_error[1] is None
 
 
 # ---------------------------------------------------------------- budgets

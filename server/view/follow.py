@@ -51,6 +51,7 @@ class FollowStream:
         self.rooms = rooms
         self.room = room
         self.mailbox = Mailbox()
+        self.packed = protocol.packed_frames(websocket)
 
     async def run(self):
         hello = ViewStream._hello(self)  # the same hello as any view, plus the room
@@ -137,8 +138,12 @@ class FollowStream:
                     return
 
     async def _send(self, post: Post) -> bool:
-        """Send one post (its text, then its image); False when the client is gone."""
+        """Send one post (its text, then its image; or both in one, packed); False when the
+        client is gone."""
         try:
+            if post.image is not None and self.packed:
+                await self.ws.send_bytes(protocol.pack_frame(post.text, post.image))
+                return True
             await self.ws.send_text(post.text)
             if post.image is not None:
                 await self.ws.send_bytes(post.image)

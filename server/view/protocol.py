@@ -54,6 +54,23 @@ DPR_RANGE = (0.25, 8.0)
 # The guard in server/security.py adds its own: 1008 for too many messages per
 # second (security.CLOSE_POLICY), 1013 (too many live views on this process) and
 # HTTP 403 (wrong Origin). One name per meaning, whatever the code.
+#: ``/api/v1/view?frames=packed``: each frame comes as one binary message, its state reply
+#: first (:func:`pack_frame`), instead of a text message and a binary one (docs/view-protocol.md).
+PACKED = "packed"
+
+
+def packed_frames(websocket) -> bool:
+    """Whether the client of this connection asked for packed frames."""
+    return websocket.query_params.get("frames") == PACKED
+
+
+def pack_frame(text: str, image: bytes) -> bytes:
+    """A state reply (JSON text) and its image as one binary message: the reply's length in
+    UTF-8 bytes (4 bytes, big-endian), the reply, the image."""
+    reply = text.encode()
+    return len(reply).to_bytes(4, "big") + reply + image
+
+
 CLOSE_BACKLOG = 1008  # more messages waiting than stream.MAX_PENDING: the client floods a stuck server
 CLOSE_TOO_BIG = 1009  # a message larger than settings.ws_max_message_bytes
 CLOSE_INTERNAL = 1011  # a bug: the server logged it

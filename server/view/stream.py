@@ -93,6 +93,7 @@ class ViewStream:
         self.shown = None  # the snapshot of the last still sent (or being sent)
         self.sending: asyncio.Task | None = None  # the last frame's encode-and-send task
         self.presenting = Presenting(rooms, self)  # present: this view's frames go to a room too
+        self.packed = protocol.packed_frames(websocket)  # each frame one binary message
 
     # ------------------------------------------------------------- main
 
@@ -148,6 +149,7 @@ class ViewStream:
                        "max_side": s.max_image_side},
             "still_delay_ms": STILL_DELAY_S * 1000,
             "frame_budget_ms": s.view_frame_budget_ms,
+            "frames": protocol.PACKED if protocol.packed_frames(self.ws) else "split",
         }
 
     # ------------------------------------------------------------- receiver
@@ -310,12 +312,18 @@ class ViewStream:
                                   None if draw is None else draw + t.get("queue_ms", 0.0),
                                   None if still else t.get("encode_ms"))
         self.presenting.publish(reply, data)  # the same reply and bytes to the room, if presenting
-        await self._send_json(reply)
-        if data is not None:
-            try:
+        if data is None:
+            await self._send_json(reply)
+            return
+        text = _json(reply)
+        try:
+            if self.packed:  # one message: one send here, one message event in the page
+                await self.ws.send_bytes(protocol.pack_frame(text, data))
+            else:
+                await self.ws.send_text(text)
                 await self.ws.send_bytes(data)
-            except Exception as e:
-                raise self._dropped(e) from e
+        except Exception as e:
+            raise self._dropped(e) from e
 
     def _dropped(self, error: Exception) -> "Disconnected":
         """A send failed: the client left, or (an OSError from the guard) it stopped reading."""
@@ -324,8 +332,13 @@ class ViewStream:
         return Disconnected()
 
     async def _send_json(self, obj) -> None:
-        text = json.dumps(obj, separators=(",", ":"), allow_nan=False)  # a failure here is a bug
+        text = _json(obj)
         try:
             await self.ws.send_text(text)
         except Exception as e:
             raise self._dropped(e) from e
+
+
+def _json(obj) -> str:
+    """A message's JSON text (a failure here is a bug: replies hold finite numbers only)."""
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False)

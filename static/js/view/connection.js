@@ -1,9 +1,11 @@
 // The WebSocket of the live view (docs/view-protocol.md), with reconnection.
 //
 // ViewSocket knows the protocol's framing and nothing about pixels: it sends
-// JSON messages, and hands each reply to onMessage(reply, imageBytes). A state
-// reply whose "image" is not null is followed by one binary message, the
-// image; the two are delivered together. If the connection drops, it
+// JSON messages, and hands each reply to onMessage(reply, imageBytes). It asks
+// for packed frames (?frames=packed): each frame comes as one binary message,
+// its state reply first (unpackFrame). A server that does not pack sends a
+// state reply whose "image" is not null and then the image as a binary
+// message; the two are delivered together either way. If the connection drops, it
 // reconnects and calls onOpen again, so the owner can resend its viewport and
 // state (the server keeps nothing between connections: the state lives in the
 // page and in the URL). Messages sent while there is no connection wait, and
@@ -31,6 +33,21 @@ export function retryDelay(failures, code) {
   return REFUSED.includes(code) ? Math.max(delay, REFUSED_RETRY_MS) : delay;
 }
 
+/** The URL with ?frames=packed added (docs/view-protocol.md: "Packed frames"). */
+export function packedUrl(url) {
+  const u = new URL(url, location.href);
+  u.searchParams.set("frames", "packed");
+  return u.href;
+}
+
+/** A packed frame's {reply, image}: the reply's length (4 bytes, big-endian), the reply
+ * (JSON, UTF-8), the image's bytes (an ArrayBuffer of their own). */
+export function unpackFrame(buffer) {
+  const length = new DataView(buffer).getUint32(0);
+  const reply = JSON.parse(new TextDecoder().decode(new Uint8Array(buffer, 4, length)));
+  return { reply, image: buffer.slice(4 + length) };
+}
+
 export class ViewSocket {
   /**
    * @param {string} url        ws:// or wss:// URL of /api/v1/view
@@ -50,7 +67,7 @@ export class ViewSocket {
   }
 
   open() {
-    const ws = new WebSocket(this.url);
+    const ws = new WebSocket(packedUrl(this.url));
     this.ws = ws;
     this.waitingHello = true; // until the hello, messages wait (onOpen's go first)
     // ArrayBuffers stay in this process (a Blob goes through the browser's blob store):
@@ -77,7 +94,12 @@ export class ViewSocket {
     if (typeof data !== "string") {
       const reply = this.waitingImage;
       this.waitingImage = null;
-      if (reply) this.handlers.onMessage?.(reply, data);
+      if (reply) { // the image of the state reply before it (a server that does not pack)
+        this.handlers.onMessage?.(reply, data);
+      } else { // a packed frame: its state reply and its image
+        const frame = unpackFrame(data);
+        this.handlers.onMessage?.(frame.reply, frame.image);
+      }
       return;
     }
     const reply = JSON.parse(data);
