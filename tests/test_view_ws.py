@@ -532,6 +532,18 @@ def test_any_state_object_is_applied_or_refused_with_a_quat_core_error(changes):
         assert scene.state_to_dict(session.state) == scene.state_to_dict(scene.state_from_dict({**DEFAULT_STATE, **changes}))
 
 
+def test_an_up_after_the_still_is_answered_without_an_image(view):
+    """The pointer rests until its still is sent, then is released: the up gets a state
+    reply of its own (no image: the still on screen is the current one), so every id a
+    client sends is answered. (It got none, and a client waiting for it waited forever.)"""
+    view.send(type="down", button="left", at=[150, 120])
+    drag = view.send(type="drag", button="left", **{"from": [150, 120], "to": [170, 110]})
+    view.until(lambda r, i: r["type"] == "state" and r["input"] == drag and r["image"] and r["image"]["still"])
+    up = view.send(type="up")
+    reply, image = view.state_for(up)
+    assert reply["input"] == up and reply["image"] is None and image is None
+
+
 def test_packed_frames_carry_the_same_reply_and_bytes_in_one_message(live_server):
     """``?frames=packed``: each frame is one binary message (its state reply's length, the
     reply, the image); the same drag and release give the same replies and the same still

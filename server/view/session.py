@@ -71,7 +71,7 @@ class Step:
     applied so far (this batch's or an earlier one's): the state includes every
     message up to it; ``message``: the scene's last word for the
     student (a key's effect, a refused move); ``errors``: messages refused;
-    ``asked``: a message wants a reply even if nothing changed (``still``:
+    ``asked``: a message wants a reply even if nothing changed (``still``, ``up``:
     the client learns that the still it has is the current one).
     """
 
@@ -162,7 +162,10 @@ class ViewSession:
             self.gesture = _Gesture(m["button"])
             return None
         if kind == "up":
+            # A still follows at once; if the pointer rested long enough for it to be sent
+            # already, a reply without an image says so (else this id would go unanswered).
             self.gesture = None
+            step.asked = True
             return False
         if kind == "viewport":
             self.viewport = Viewport(m["width"], m["height"], m["dpr"])
