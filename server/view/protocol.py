@@ -54,6 +54,10 @@ DPR_RANGE = (0.25, 8.0)
 # The guard in server/security.py adds its own: 1008 for too many messages per
 # second (security.CLOSE_POLICY), 1013 (too many live views on this process) and
 # HTTP 403 (wrong Origin). One name per meaning, whatever the code.
+CLOSE_BACKLOG = 1008  # more messages waiting than stream.MAX_PENDING: the client floods a stuck server
+CLOSE_TOO_BIG = 1009  # a message larger than settings.ws_max_message_bytes
+CLOSE_INTERNAL = 1011  # a bug: the server logged it
+
 #: ``/api/v1/view?frames=packed``: each frame comes as one binary message, its state reply
 #: first (:func:`pack_frame`), instead of a text message and a binary one (docs/view-protocol.md).
 PACKED = "packed"
@@ -69,11 +73,6 @@ def pack_frame(text: str, image: bytes) -> bytes:
     UTF-8 bytes (4 bytes, big-endian), the reply, the image."""
     reply = text.encode()
     return len(reply).to_bytes(4, "big") + reply + image
-
-
-CLOSE_BACKLOG = 1008  # more messages waiting than stream.MAX_PENDING: the client floods a stuck server
-CLOSE_TOO_BIG = 1009  # a message larger than settings.ws_max_message_bytes
-CLOSE_INTERNAL = 1011  # a bug: the server logged it
 
 
 class ProtocolError(ValueError):

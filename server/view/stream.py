@@ -149,7 +149,7 @@ class ViewStream:
                        "max_side": s.max_image_side},
             "still_delay_ms": STILL_DELAY_S * 1000,
             "frame_budget_ms": s.view_frame_budget_ms,
-            "frames": protocol.PACKED if protocol.packed_frames(self.ws) else "split",
+            "frames": protocol.PACKED if self.packed else "split",
         }
 
     # ------------------------------------------------------------- receiver
