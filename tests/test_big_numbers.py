@@ -23,10 +23,15 @@ from quat_core import interpolation as I
 from quat_core import quat as Q
 from quat_core import rbt as R
 from quat_core.errors import OutOfRangeError, QuatError, ZeroNormError
+
 from server.app import create_app
 from server.settings import Settings
 
 from .quat_strategies import close, quats, same_rotation, units, vec3
+
+# quat_core squares first and scales only where that overflowed (formulas.norm, normalize):
+# numpy warns of the overflow it then corrects. The answers are what these tests check.
+pytestmark = pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 
 #: A power of ten from 1e-300 to 1e300: how far the inputs are scaled.
 exponent = st.integers(-300, 300)

@@ -386,9 +386,8 @@ def test_serve_flags_reach_every_worker_process():
 # ------------------------------------------------------------------ graceful shutdown
 
 def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
-    with ServeProcess() as server:
+    with ServeProcess() as server, connect(f"ws://127.0.0.1:{server.port}{VIEW}", open_timeout=5) as ws:
         port, proc = server.port, server.proc
-        ws = connect(f"ws://127.0.0.1:{port}{VIEW}", open_timeout=5)
         ws.recv(timeout=5)
         # a request that takes a while (a batch: the worker process starts for it), sent, then
         # SIGTERM before its answer; small enough to finish within the shutdown timeout on a busy machine
