@@ -26,7 +26,6 @@ by one task, after the previous frame's, so they are never split.
 from __future__ import annotations
 
 import asyncio
-import json
 import logging
 import time
 
@@ -37,7 +36,7 @@ from ..render.service import RenderBusy, RenderUnavailable
 from . import protocol
 from .budget import FrameBudget, PixelBucket
 from .protocol import ProtocolError
-from .rooms import Presenting
+from .rooms import Presenting, post_text
 from .session import Step, ViewSession
 
 log = logging.getLogger("quatlab.view")
@@ -315,7 +314,7 @@ class ViewStream:
         if data is None:
             await self._send_json(reply)
             return
-        text = _json(reply)
+        text = post_text(reply)
         try:
             if self.packed:  # one message: one send here, one message event in the page
                 await self.ws.send_bytes(protocol.pack_frame(text, data))
@@ -332,13 +331,8 @@ class ViewStream:
         return Disconnected()
 
     async def _send_json(self, obj) -> None:
-        text = _json(obj)
+        text = post_text(obj)  # a failure here is a bug: replies hold finite numbers only
         try:
             await self.ws.send_text(text)
         except Exception as e:
             raise self._dropped(e) from e
-
-
-def _json(obj) -> str:
-    """A message's JSON text (a failure here is a bug: replies hold finite numbers only)."""
-    return json.dumps(obj, separators=(",", ":"), allow_nan=False)
