@@ -30,6 +30,8 @@ import struct
 import time
 from urllib.parse import urlsplit
 
+from .protocol import pack_frame
+
 log = logging.getLogger("quatlab.view.rooms")
 
 #: Seconds a room stays resumable after its presenter left (then it is gone).
@@ -64,11 +66,19 @@ class Post:
     ``count``: the number of followers (for the presenter).
     """
 
-    __slots__ = ("kind", "text", "image", "still")
+    __slots__ = ("kind", "text", "image", "still", "_packed")
 
     def __init__(self, kind: str, text: str, image: bytes | None = None, still: bool = False):
         self.kind, self.text, self.image = kind, text, image
         self.still = still  # a frame that is the still (kept in Redis for followers joining later)
+        self._packed = None
+
+    def packed(self) -> bytes:
+        """A frame as one binary message (``protocol.pack_frame``), made once for all the
+        followers in this process that ask for packed frames, not once for each."""
+        if self._packed is None:
+            self._packed = pack_frame(self.text, self.image)
+        return self._packed
 
     def encode(self, origin: bytes) -> bytes:
         """``origin`` (16 bytes), kind (1), len(text) (4), text, image: one Redis message."""

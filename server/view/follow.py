@@ -142,7 +142,7 @@ class FollowStream:
         client is gone."""
         try:
             if post.image is not None and self.packed:
-                await self.ws.send_bytes(protocol.pack_frame(post.text, post.image))
+                await self.ws.send_bytes(post.packed())
                 return True
             await self.ws.send_text(post.text)
             if post.image is not None:
