@@ -31,8 +31,8 @@ as the browser does) against the still of the same state (full size, MSAA, PNG).
 splits a still (full size, 4x MSAA, PNG) at the two lecture sizes into the
 multisampled clear (done ahead, while the render thread is idle), the raster,
 the MSAA resolve, the read-back and the PNG (``encode.png_bytes``, and the same
-rows copied and deflated as one stream, as before, for comparison), with a pause before each as after
-a release.
+rows copied and deflated as one stream, as before, for comparison), with a
+pause before each as after a release.
 
 The first lines name the machine (CPU model, cores, GL renderer). Timings on a
 shared machine are noisy: compare figures from the same run only.
@@ -210,6 +210,8 @@ def bench_still(renderer: GLRenderer, frames: int) -> None:
 
     import numpy as np
 
+    if renderer._gil_free.blit_framebuffer is None:  # the resolve is moderngl's, inside draw()
+        raise SystemExit("--still needs glBlitFramebuffer through EGL (libEGL not found by ctypes)")
     state = S.drag(S.default_state(), 640, 480, "left", (320, 240), (380, 200)).state
     resolve = renderer._gil_free.resolve
     parts = {}

@@ -26,8 +26,8 @@ page, the same page on a render-free server (:data:`RENDER_FREE`: QuatLab's
 server with no GL work or encoding, sending each size's first frame again,
 frames of the readable floor's size) gives the page's floor: what QuatLab's
 page, protocol and server loop cost with a renderer that takes no time
-(``--no-render-free`` skips it). Where the time goes: the median time from an event to its frame's bytes arriving in the page,
-the part of it spent in the server (``image.server_ms``: from reading the input
+(``--no-render-free`` skips it). Where the time goes: the median time from an
+event to its frame's bytes arriving in the page, the part of it spent in the server (``image.server_ms``: from reading the input
 to sending the frame) and in drawing (``image.render_ms``), and the page's
 decode + draw; and the CPU each process below the benchmark used during the
 long drag, per frame (server, Chromium's page, compositor, network and browser
@@ -249,6 +249,7 @@ def cpu_seconds() -> dict:
         if kind:
             totals[kind] = totals.get(kind, 0.0) + seconds
     return totals
+
 
 def _measured_drag(page, box, seconds, rate):
     """:func:`_drag`, and the CPU seconds each kind of process used meanwhile (:func:`cpu_seconds`)."""
