@@ -65,14 +65,20 @@ PNG_SPLIT_PIXELS = 500_000
 _png_helper = ThreadPoolExecutor(max_workers=1, thread_name_prefix="quatlab-png")
 
 
-def _deflate_rows(rgb: np.ndarray, final: bool) -> tuple[bytes, int, int]:
-    """PNG's rows of ``rgb`` (filter "none") as raw deflate: (stream, Adler-32, length)."""
+def _rows(rgb: np.ndarray) -> np.ndarray:
+    """PNG's rows of ``rgb``: a filter byte ("none") and the row's RGB bytes."""
     height, width, _ = rgb.shape
     rows = np.empty((height, 1 + 3 * width), np.uint8)
     rows[:, 0] = 0  # filter type "none" on every row
     pixels = rows[:, 1:].reshape(height, width, 3)
     for channel in range(3):  # one channel at a time: twice as fast as all three at once
         pixels[:, :, channel] = rgb[:, :, channel]
+    return rows
+
+
+def _deflate_half(rgb: np.ndarray, final: bool) -> tuple[bytes, int, int]:
+    """One half of a split PNG's rows as raw deflate: (stream, Adler-32, length)."""
+    rows = _rows(rgb)
     deflate = zlib.compressobj(PNG_COMPRESS_LEVEL, zlib.DEFLATED, -15)  # raw: no header
     stream = deflate.compress(rows) + deflate.flush(zlib.Z_FINISH if final else zlib.Z_SYNC_FLUSH)
     return stream, zlib.adler32(rows), rows.nbytes
@@ -92,17 +98,15 @@ def png_bytes(rgb: np.ndarray) -> bytes:
     height, width, _ = rgb.shape
     if width * height >= PNG_SPLIT_PIXELS and height >= 2:
         half = height // 2
-        first = _png_helper.submit(_deflate_rows, rgb[:half], False)
-        stream2, adler2, length2 = _deflate_rows(rgb[half:], True)
+        first = _png_helper.submit(_deflate_half, rgb[:half], False)
+        stream2, adler2, length2 = _deflate_half(rgb[half:], True)
         stream1, adler1, _ = first.result()
+        # zlib's header for deflate with a 32 kB window at level 1 (as zlib.compress writes
+        # it), the two streams, then the Adler-32 of all the rows.
         adler = adler32_combine(adler1, adler2, length2)
-        streams = (stream1, stream2)
+        idat = b"".join((b"\x78\x01", stream1, stream2, struct.pack(">I", adler)))
     else:
-        stream, adler, _ = _deflate_rows(rgb, True)
-        streams = (stream,)
-    # zlib's header for deflate with a 32 kB window at level 1 (as zlib.compress writes it),
-    # the stream(s), then the Adler-32 of all the rows.
-    idat = b"".join((b"\x78\x01", *streams, struct.pack(">I", adler)))
+        idat = zlib.compress(_rows(rgb), PNG_COMPRESS_LEVEL)
     header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits, RGB, no interlace
     return (PNG_SIGNATURE + _chunk(b"IHDR", header)
             + _chunk(b"IDAT", idat) + _chunk(b"IEND", b""))
