@@ -62,9 +62,11 @@ def page_state(page):
 
 
 def wait_for_still_of_new_state(page, stills_before, old_state):
+    """Wait for a new still of a new state, with no moving frame after it: the last reply is
+    that still, or a reply without an image (a release after the still: it is current)."""
     page.wait_for_function(
         f"([n, old]) => window.__viewStats.stills > n && !({EQUAL})(window.__view.state, old)"
-        " && window.__view.reply.image && window.__view.reply.image.still",
+        " && (window.__view.reply.image === null || window.__view.reply.image.still)",
         arg=[stills_before, old_state])
 
 
