@@ -42,8 +42,8 @@ def test_axe_is_vendored_with_its_licence():
 @pytest.mark.parametrize("query", ["", "?mode=projector"])
 def test_live_view_has_no_violations(audited, live_server, query):
     audited.goto(f"{live_server.url}/{query}")
-    wait_js(audited, "() => !!document.querySelector('canvas, img') && typeof axe === 'object'")
-    audited.wait_for_timeout(500)  # the first frame and the panel's numbers
+    # The audit is of the page with its first still and the panel's numbers in it.
+    wait_js(audited, "() => window.__viewStats && window.__viewStats.stills >= 1 && typeof axe === 'object'")
     assert violations(audited) == []
 
 
@@ -98,7 +98,9 @@ def test_presenting_following_and_the_animator_have_no_violations(audited, live_
     """The controls of the lecture: the Present box with its link and QR code, four keyframes
     in the animator's panel while it plays, and a follower's page with its badge and Take a copy."""
     audited.goto(f"{live_server.url}/")
-    wait_js(audited, "() => !!document.querySelector('canvas, img') && typeof axe === 'object'")
+    # The n key makes a keyframe only once the scene has arrived (else it says "Wait for the
+    # scene"): a canvas is there before the server's first reply, which CI's load can delay.
+    wait_js(audited, "() => !!(window.__view && window.__view.state) && typeof axe === 'object'")
     audited.locator('[data-testid="present"]').click()
     wait_js(audited, "() => !!document.querySelector('[data-testid=\"follow-link\"]').href")
     for _ in range(4):
