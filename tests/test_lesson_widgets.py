@@ -19,7 +19,7 @@ import pytest
 from quat_core import interpolation, motion, quat, rbt
 from quat_core.arcball import arcball, arcball_quat
 
-from .test_lessons import (as_rbt, open_lesson, query_of, same, set_range, set_select, settle, value,
+from .test_lessons import (as_rbt, eventually, open_lesson, query_of, same, set_range, set_select, settle, value,
                            wait_js, wait_query)
 
 
@@ -54,8 +54,7 @@ def test_hello_world_modelview_follows_the_view(page, live_server):
     wait_js(page, "() => new URLSearchParams(location.search).has('scene')", timeout=5)
     state = scene_of(page)
 
-    def expected(name):
-        s = state
+    def expected(name, s=state):
         return rbt.to_matrix(rbt.multiply(rbt.inverse(as_rbt(s[s["eye"]])), as_rbt(s[name])))
 
     assert same(value(page, "#mvm"), expected("cube1"))
@@ -77,10 +76,8 @@ def test_hello_world_modelview_follows_the_view(page, live_server):
     page.mouse.up()
     wait_js(page, "(b) => document.getElementById('mvm').dataset.value !== b", json.dumps(before))
     settle(page)
-    page.wait_for_timeout(400)  # the URL is written 150 ms after the last state
-    settle(page)
-    state = scene_of(page)
-    assert same(value(page, "#mvm"), expected("cube1"))
+    # The URL is written 150 ms after the last state: the scene it holds catches up.
+    eventually(lambda: same(value(page, "#mvm"), expected("cube1", scene_of(page))), "the URL's scene")
     assert not same(value(page, "#mvm"), before)
 
 
@@ -400,8 +397,9 @@ def test_arcball_drag_twice_the_arc_and_a_closed_loop(page, live_server):
     assert math.isclose(angles["angle_deg"], 2 * angles["arc_deg"], rel_tol=1e-6), "twice the arc"
     # The steps composed equal the one rotation from start to end (they telescope).
     assert rot_deg(value(page, "#ball"), ref.quat) < 1e-6
-    page.wait_for_timeout(300)  # URL writes are gathered for 150 ms
-    assert same([float(c) for c in query_of(page)["q"].split(",")], value(page, "#ball"), 1e-5)
+    # URL writes are gathered for 150 ms.
+    eventually(lambda: same([float(c) for c in query_of(page)["q"].split(",")], value(page, "#ball"), 1e-5),
+               "the URL's q")
 
     # Back to the start: the orientation returns (up to rounding).
     before = value(page, "#ball")

@@ -47,6 +47,16 @@ def wait_js(page, fn: str, arg=None, timeout: float = 15.0) -> None:
         time.sleep(0.02)
 
 
+def eventually(check, what: str, timeout: float = 15.0) -> None:
+    """Poll a Python predicate until it is true: for what a page does a little later (its
+    URL is written 150 ms after the last state), which a fixed wait misses under load."""
+    deadline = time.monotonic() + timeout
+    while not check():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.02)
+
+
 def settle(page, timeout: float = 15.0) -> None:
     """Wait until every widget update the page started has answered."""
     wait_js(page, "() => document.documentElement.dataset.pending === '0'", timeout=timeout)
@@ -92,7 +102,9 @@ def same(a, b, tol: float = 1e-9) -> bool:
 def query_of(page) -> dict:
     from urllib.parse import parse_qs, urlparse
 
-    return {k: v[0] for k, v in parse_qs(urlparse(page.url).query).items()}
+    # location.href, not page.url: Playwright updates page.url only while it handles events,
+    # which a loop that polls with time.sleep does not let it do.
+    return {k: v[0] for k, v in parse_qs(urlparse(page.evaluate("location.href")).query).items()}
 
 
 def wait_query(page, key: str, expected: str) -> None:

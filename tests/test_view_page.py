@@ -18,6 +18,7 @@ from playwright.sync_api import expect
 from quat_core import scene
 from server import static
 
+from .test_lessons import eventually
 from .test_view_ws import expected_after, same_state
 
 DEFAULT = scene.state_to_dict(scene.default_state())
@@ -168,8 +169,9 @@ def test_a_sky_move_while_the_eye_is_a_cube_is_refused_with_a_message(page, live
 
 
 def fragment_state(url):
-    fragment = url.split("#", 1)[1]
-    assert fragment.startswith("s=")
+    fragment = url.partition("#")[2]
+    if not fragment.startswith("s="):
+        return None
     data = fragment[2:]
     return json.loads(base64.urlsafe_b64decode(data + "=" * (-len(data) % 4)))
 
@@ -180,9 +182,8 @@ def test_a_reload_restores_the_state_from_the_url(page, live_server):
     mouse_drag(page, "left", (250, 250), (330, 290))
     wait_for_still_of_new_state(page, before, DEFAULT)
     moved = page_state(page)
-    page.wait_for_function("() => location.hash.startsWith('#s=')")
-    page.wait_for_timeout(300)  # the URL follows the state a few times a second
-    assert fragment_state(page.url) == moved  # the contract's state object, version 1
+    # The URL follows the state a few times a second; it holds the contract's state object.
+    eventually(lambda: fragment_state(page.evaluate("location.href")) == moved, "the URL's state")
     assert moved["version"] == 1
     page.reload()
     # The reloaded page's first still may be the initial scene when its messages reach the
@@ -257,8 +258,7 @@ def test_copy_link_offers_the_link_of_this_view(page, live_server):
     open_view(page, live_server)
     page.keyboard.press("o")
     page.wait_for_function("() => window.__view.state.object === 'cube2'")
-    page.wait_for_function("() => location.hash.length > 3")
-    page.wait_for_timeout(300)
+    eventually(lambda: (fragment_state(page.evaluate("location.href")) or {}).get("object") == "cube2", "the URL's object")
     page.get_by_test_id("copy-link").click()
     link = page.get_by_test_id("link")
     link.wait_for()
