@@ -80,6 +80,16 @@ class Post:
             self._packed = pack_frame(self.text, self.image)
         return self._packed
 
+    async def send(self, websocket, packed: bool) -> None:
+        """Send it to a view's client: the text, then the image; or a frame as one binary
+        message where the client asked for packed frames (docs/view-protocol.md)."""
+        if self.image is not None and packed:
+            await websocket.send_bytes(self.packed())
+            return
+        await websocket.send_text(self.text)
+        if self.image is not None:
+            await websocket.send_bytes(self.image)
+
     def encode(self, origin: bytes) -> bytes:
         """``origin`` (16 bytes), kind (1), len(text) (4), text, image: one Redis message."""
         text = self.text.encode()

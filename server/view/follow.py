@@ -138,15 +138,9 @@ class FollowStream:
                     return
 
     async def _send(self, post: Post) -> bool:
-        """Send one post (its text, then its image; or both in one, packed); False when the
-        client is gone."""
+        """Send one post (``Post.send``); False when the client is gone."""
         try:
-            if post.image is not None and self.packed:
-                await self.ws.send_bytes(post.packed())
-                return True
-            await self.ws.send_text(post.text)
-            if post.image is not None:
-                await self.ws.send_bytes(post.image)
+            await post.send(self.ws, self.packed)
             return True
         except Exception:
             return False

@@ -225,7 +225,7 @@ class Presenting:
         self.room: str | None = None
         self.key: str | None = None
         self.followers = 0
-        self.last = None  # (reply, image) of the stream's last state reply
+        self.last: Post | None = None  # the stream's last state reply, as a room's post
         self.told = True  # the presenter has heard the newest count
         self.taken = False
 
@@ -244,10 +244,12 @@ class Presenting:
                 kept.append(item)
         return kept
 
-    def publish(self, reply: dict, image: bytes | None) -> None:
-        self.last = (reply, image)
+    def publish(self, post: Post) -> None:
+        """The stream's state reply, as the presenter gets it (encoded and packed once for
+        the presenter and the room alike)."""
+        self.last = post
         if self.room is not None:
-            self.rooms.publish(self.room, self.post())
+            self.rooms.publish(self.room, self.last)
 
     async def close(self) -> None:
         if self.room is not None:
@@ -258,12 +260,6 @@ class Presenting:
                 log.exception("rooms: could not leave room %s", room)
 
     # -- from the rooms
-
-    def post(self) -> Post:
-        reply, image = self.last
-        if image is None:
-            return Post("note", post_text(reply))
-        return Post("frame", post_text(reply), image, still=bool(reply["image"]["still"]))
 
     def count_changed(self) -> None:
         self._wake()  # the count itself is read from the broker when the presenter is told
@@ -300,7 +296,7 @@ class Presenting:
         self.taken = False
         await self._send_presenting()
         if self.last is not None:
-            self.rooms.publish(self.room, self.post())  # followers see the view at once
+            self.rooms.publish(self.room, self.last)  # followers see the view at once
 
     async def _tell(self) -> None:
         self.told = True

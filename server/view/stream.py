@@ -34,6 +34,7 @@ from quat_core import scene
 from ..render import drawlist
 from ..render.service import RenderBusy, RenderUnavailable
 from . import protocol
+from .broker import Post
 from .budget import FrameBudget, PixelBucket
 from .protocol import ProtocolError
 from .rooms import Presenting, post_text
@@ -310,17 +311,13 @@ class ViewStream:
                 self.budget.learn(image["width"], image["height"], image["msaa"],
                                   None if draw is None else draw + t.get("queue_ms", 0.0),
                                   None if still else t.get("encode_ms"))
-        self.presenting.publish(reply, data)  # the same reply and bytes to the room, if presenting
         if data is None:
-            await self._send_json(reply)
-            return
-        text = post_text(reply)
+            post = Post("note", post_text(reply))
+        else:
+            post = Post("frame", post_text(reply), data, still=bool(reply["image"]["still"]))
+        self.presenting.publish(post)  # the same message to the room, if presenting
         try:
-            if self.packed:  # one message: one send here, one message event in the page
-                await self.ws.send_bytes(protocol.pack_frame(text, data))
-            else:
-                await self.ws.send_text(text)
-                await self.ws.send_bytes(data)
+            await post.send(self.ws, self.packed)
         except Exception as e:
             raise self._dropped(e) from e
 
