@@ -596,6 +596,28 @@ def test_the_frame_budget_picks_the_best_level_that_fits_and_learns_the_machine(
     assert budget.choose(200, 150).scale == 1
 
 
+def test_the_readable_floor_has_no_cliff_between_a_small_view_and_a_lecture_window():
+    """As a window grows from a lesson's 640x480 view to a lecture window's, the floor's
+    frame shrinks or grows by a few percent per step, never by half at some threshold
+    (a 1366x768 laptop's projector view, 758x642, once got frames twice the size of a
+    1280x800 window's)."""
+    from server.view.budget import MIN_SCALE, SMALL_VIEW_SCALE, FrameBudget, floor_scale
+
+    budget = FrameBudget(0.0)  # nothing fits: every frame is at the floor
+    frames = []
+    for w in range(640, 1000, 8):
+        h = round(w * 0.8)
+        level = budget.choose(w, h)
+        assert level.scale == floor_scale(w, h) and not level.msaa
+        frames.append(level.width * level.height)
+    steps = [b / a for a, b in zip(frames, frames[1:])]
+    assert 0.9 < min(steps) and max(steps) < 1.1, steps  # 8 pixels wider: a few percent
+    scales = [floor_scale(w, round(w * 0.8)) for w in range(640, 1000, 8)]
+    assert scales == sorted(scales, reverse=True)
+    assert floor_scale(640, 480) == SMALL_VIEW_SCALE and floor_scale(896, 734) == MIN_SCALE
+    assert MIN_SCALE < floor_scale(758, 642) < SMALL_VIEW_SCALE
+
+
 def test_a_connection_within_its_share_of_the_message_budget_never_waits():
     import asyncio
 

@@ -8,7 +8,7 @@ learns what a megapixel costs on this machine from every frame it sees
 price of MSAA) and picks, for the next moving frame, the best rung of
 :data:`LEVELS` that fits: full size with MSAA when the machine is fast,
 then smaller frames without, never below the readable floor
-(:func:`floor_scale`: half the view's side; 0.85 of it for a small view). The page
+(:func:`floor_scale`: half the view's side; up to 0.85 of it for a smaller view). The page
 scales the frame up to fill the view; the still after the pointer stops is
 always full size, lossless and anti-aliased. Nothing is fixed at start-up:
 the estimates follow the load (other viewers, other programs) frame by frame.
@@ -42,13 +42,16 @@ LEVELS = ((1.0, True), (0.85, False), (0.75, False), (0.65, False), (0.5, False)
 #: The readable floor: a moving frame keeps at least half the view's side (as ParaView's
 #: default image reduction factor of 2 while interacting),
 MIN_SCALE = LEVELS[-1][0]
-#: and a small view -- fewer pixels than this, a lesson's 640x480 embed -- at least 0.85:
-#: it is cheap already, and shrinking it further would cost more sharpness than it saves
-#: time (a 640x480 view at 0.85 is as close to its still as at full size, 27 dB; at 0.75 it
-#: falls to 26.4). A lecture window's view is larger: a 1280x800 window's 896x734 view
-#: at 0.5 takes about two thirds of the time of 0.65 (docs/rendering.md).
-SMALL_VIEW_PIXELS = 0.5e6
+#: and a small view -- up to a lesson's 640x480 embed -- at least 0.85: it is cheap
+#: already, and shrinking it further would cost more sharpness than it saves time (a
+#: 640x480 view at 0.85 is as close to its still as at full size, 27 dB; at 0.75 it falls
+#: to 26.4). A lecture window's view is larger: a 1280x800 window's 896x734 view at 0.5
+#: takes about two thirds of the time of 0.65 (docs/rendering.md). Between the two sizes
+#: the floor falls in a straight line, so that a window a little smaller than a lecture
+#: window (a 1366x768 laptop's projector view, 758x642) does not get frames twice as large.
+SMALL_VIEW_PIXELS = 640 * 480
 SMALL_VIEW_SCALE = 0.85
+LARGE_VIEW_PIXELS = 0.6e6
 #: Weight of the newest measurement in the running estimates (about the last 8 frames).
 LEARN = 0.25
 #: First guesses, in ms per megapixel on llvmpipe (2-core machine); replaced within frames.
@@ -83,7 +86,7 @@ class FrameBudget:
         (the floor, :func:`floor_scale`, if none does)."""
         mpx = width * height / 1e6
         floor = floor_scale(width, height)
-        rungs = [rung for rung in LEVELS if rung[0] >= floor] or [LEVELS[0]]
+        rungs = [rung for rung in LEVELS if rung[0] > floor] + [(floor, False)]
         for scale, msaa in rungs:
             if self.predict_ms(mpx * scale * scale, msaa) <= self.budget_ms:
                 break
@@ -101,9 +104,12 @@ class FrameBudget:
 
 
 def floor_scale(width: int, height: int) -> float:
-    """The smallest scale a moving frame of this view may have: :data:`MIN_SCALE`, or
-    :data:`SMALL_VIEW_SCALE` for a view of fewer than :data:`SMALL_VIEW_PIXELS`."""
-    return SMALL_VIEW_SCALE if width * height < SMALL_VIEW_PIXELS else MIN_SCALE
+    """The smallest scale a moving frame of this view may have: :data:`SMALL_VIEW_SCALE` up
+    to :data:`SMALL_VIEW_PIXELS`, :data:`MIN_SCALE` from :data:`LARGE_VIEW_PIXELS`, and in
+    between on the straight line from one to the other, to two decimals (the last rung
+    when no rung of :data:`LEVELS` above it fits)."""
+    t = (width * height - SMALL_VIEW_PIXELS) / (LARGE_VIEW_PIXELS - SMALL_VIEW_PIXELS)
+    return round(SMALL_VIEW_SCALE + min(1.0, max(0.0, t)) * (MIN_SCALE - SMALL_VIEW_SCALE), 2)
 
 
 class PixelBucket:
