@@ -319,6 +319,10 @@ def test_a_broken_gl_context_fails_what_is_in_flight_and_the_view_goes_on():
         try:
             with connect(srv.ws_url + VIEW, open_timeout=5) as ws, httpx.Client(base_url=srv.url, timeout=30) as c:
                 ws.recv(timeout=5)
+                # The view's first still (drawn unasked after FIRST_STILL_DELAY_S) comes first:
+                # under load it could otherwise be the render that meets the broken context.
+                while not isinstance(ws.recv(timeout=30), bytes):
+                    pass
                 assert c.post("/api/v1/render", json=_render_body()).status_code == 200
                 gl.GLRenderer.render = broken
                 t0 = time.monotonic()

@@ -655,7 +655,7 @@ BW, BH = 1280, 960  # a view large enough for the floor to be half its side
 def _frames_with_budget(ms):
     with LiveServer(Settings(view_frame_budget_ms=ms)) as srv, Client(srv.ws_url) as c:
         c.send(type="viewport", width=BW, height=BH, dpr=1)
-        c.until(lambda r, i: r["type"] == "state" and r["image"])
+        c.until(lambda r, i: r["type"] == "state" and r["image"], timeout=30)  # a new server's first frame
         moving = []
         for i in range(6):
             ident = c.send(type="drag", button="left", **{"from": [100 + i, 100], "to": [101 + i, 100]})
