@@ -275,7 +275,11 @@ class Sandbox:
         os.setresgid(self.gid, self.gid, self.gid)
         os.setresuid(self.uid, self.uid, self.uid)
         lim = self.limits
-        for res, value in ((resource.RLIMIT_CPU, cpu_s), (resource.RLIMIT_AS, memory_bytes),
+        # CPU: SIGXCPU at the limit, so that the student is told it was the CPU time; SIGKILL
+        # a second later for code that catches it (with soft = hard, the kernel sends only
+        # SIGKILL, which reads as "out of time or memory").
+        resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 1))
+        for res, value in ((resource.RLIMIT_AS, memory_bytes),
                            (resource.RLIMIT_NPROC, lim.processes), (resource.RLIMIT_FSIZE, lim.output_bytes),
                            (resource.RLIMIT_NOFILE, lim.open_files), (resource.RLIMIT_CORE, 0)):
             resource.setrlimit(res, (value, value))
@@ -437,12 +441,14 @@ def read_answers(text: str, ids: list[str]) -> tuple[dict, dict, str | None]:
 def _crash_text(returncode: int, timed_out: bool, limits: Limits) -> str:
     if timed_out:
         return f"timed out: your code ran past {limits.wall_s:g} s on this case (an infinite loop?)"
+    if returncode == -signal.SIGXCPU:
+        return f"timed out: your code used more than {limits.cpu_s} s of CPU time on this case (an infinite loop?)"
     if returncode < 0:
         try:
             sig = signal.Signals(-returncode).name
         except ValueError:
             sig = f"signal {-returncode}"
-        why = {"SIGXCPU": "it used more than its CPU time", "SIGSEGV": "a segmentation fault",
+        why = {"SIGSEGV": "a segmentation fault",
                "SIGKILL": "it was killed (out of time or memory)", "SIGXFSZ": "it wrote too much output"}.get(sig, "")
         return f"your code crashed ({sig}{': ' + why if why else ''}) on this case"
     return f"your code stopped (exit status {returncode}) on this case"

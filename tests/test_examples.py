@@ -372,6 +372,15 @@ def test_an_infinite_loop_fails_only_its_function(grading):
     assert grading.seconds < 60
 
 
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_an_infinite_loop_past_its_cpu_time_is_told_so(example, tmp_path):
+    """With a wall limit longer than the CPU limit, the CPU limit ends the loop: the student
+    reads that it was CPU time (SIGXCPU), not "killed (out of time or memory)"."""
+    g = Grading(example, tmp_path, env={"QUATLAB_WALL_S": "20", "QUATLAB_CPU_S": "1"})
+    r = g.run({"quaternion.py": with_cheat("while True:\n    pass")})
+    assert_only_multiply_failed(r, "more than 1 s of CPU time")
+
+
 def test_a_fork_loop_fails_only_its_function(grading):
     r = grading.run({"quaternion.py": with_cheat("import os\nwhile True:\n    try:\n        os.fork()\n"
                                                  "    except OSError:\n        pass")})
