@@ -41,6 +41,18 @@ def chromium_path() -> str | None:
     return None
 
 
+def eventually(check, what: str, timeout: float = 15.0) -> None:
+    """Poll ``check()`` until it is true, or fail after ``timeout`` s saying ``what`` was
+    awaited: for what a server or a page does a little later (a page writes its URL 150 ms
+    after the last state, a connection is let go after its client), which a fixed wait
+    misses under load."""
+    deadline = time.monotonic() + timeout
+    while not check():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.02)
+
+
 def need(condition: bool, why: str) -> None:
     """Skip locally when a system dependency is missing; fail in CI."""
     if not condition:

@@ -19,7 +19,8 @@ import pytest
 from quat_core import interpolation, motion, quat, rbt
 from quat_core.arcball import arcball, arcball_quat
 
-from .test_lessons import (as_rbt, eventually, open_lesson, query_of, same, set_range, set_select, settle, value,
+from .conftest import eventually
+from .test_lessons import (as_rbt, open_lesson, query_of, same, set_range, set_select, settle, value,
                            wait_js, wait_query)
 
 

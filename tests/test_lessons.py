@@ -22,6 +22,8 @@ import pytest
 
 from quat_core import quat, rbt
 
+from .conftest import eventually
+
 STATIC = Path(__file__).resolve().parent.parent / "static"
 
 LESSONS = [
@@ -40,21 +42,7 @@ def wait_js(page, fn: str, arg=None, timeout: float = 15.0) -> None:
     eval, which the pages' Content-Security-Policy (script-src 'self') forbids;
     page.evaluate goes through the DevTools protocol and is not affected.
     """
-    deadline = time.monotonic() + timeout
-    while not page.evaluate(fn, arg):
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {fn} ({arg!r})")
-        time.sleep(0.02)
-
-
-def eventually(check, what: str, timeout: float = 15.0) -> None:
-    """Poll a Python predicate until it is true: for what a page does a little later (its
-    URL is written 150 ms after the last state), which a fixed wait misses under load."""
-    deadline = time.monotonic() + timeout
-    while not check():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.02)
+    eventually(lambda: page.evaluate(fn, arg), f"{fn} ({arg!r})", timeout)
 
 
 def settle(page, timeout: float = 15.0) -> None:

@@ -35,7 +35,7 @@ from bench._common import RawWS, ServeProcess, http_once, ws_frame
 from quat_core import scene
 from server.settings import Settings
 
-from .conftest import LiveServer, need
+from .conftest import LiveServer, eventually, need
 
 VIEW = "/api/v1/view"
 LIMIT = 4096  # ws_max_message_bytes of the fuzzed server: "huge" is cheap to make
@@ -62,13 +62,6 @@ def find_guard(app):
         node = getattr(node, "app", None)
     assert node is not None, "the WebSocket guard is not installed"
     return node
-
-
-def wait_until(condition, timeout=5.0, what="condition"):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.02)
 
 
 # ------------------------------------------------------------------ fuzzing the live view
@@ -138,7 +131,7 @@ def fuzz():
             # After the fuzzing nothing is left behind: every closed connection was let go.
             app = srv.server.config.app
             guard = find_guard(app)
-            wait_until(lambda: guard.active <= 1, what="the fuzzed connections to be let go")
+            eventually(lambda: guard.active <= 1, what="the fuzzed connections to be let go")
             assert len(app.state.renderer.queue) == 0
 
 
@@ -215,15 +208,15 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
             assert guard.active == 4
             for ws in stuck:
                 ws.close()
-            wait_until(lambda: guard.active == 1, what="the vanished clients' connections to be let go")
-            wait_until(lambda: len(app.state.renderer.queue) == 0, what="the render queue to empty")
+            eventually(lambda: guard.active == 1, what="the vanished clients' connections to be let go")
+            eventually(lambda: len(app.state.renderer.queue) == 0, what="the render queue to empty")
             bystander.send(json.dumps({"type": "key", "key": "o", "id": 7}))  # still served
             deadline = time.monotonic() + 5
             while True:
                 reply = bystander.recv(timeout=max(0.01, deadline - time.monotonic()))
                 if isinstance(reply, str) and json.loads(reply).get("input") == 7:
                     break
-        wait_until(lambda: guard.active == 0, what="the last connection to be let go")
+        eventually(lambda: guard.active == 0, what="the last connection to be let go")
 
 
 def test_a_client_that_stops_reading_is_dropped_by_the_ping_timeout():
@@ -245,9 +238,9 @@ def test_a_client_that_stops_reading_is_dropped_by_the_ping_timeout():
                         break
             except OSError:  # the server dropped us while we were still sending
                 pass
-            wait_until(lambda: guard.active == 1, timeout=5, what="the stuck client to be dropped")
+            eventually(lambda: guard.active == 1, timeout=5, what="the stuck client to be dropped")
             assert time.monotonic() - t0 < 6
-            wait_until(lambda: len(app.state.renderer.queue) == 0, what="the render queue to empty")
+            eventually(lambda: len(app.state.renderer.queue) == 0, what="the render queue to empty")
             stuck.close()
             bystander.send(json.dumps({"type": "key", "key": "o", "id": 9}))
             deadline = time.monotonic() + 5

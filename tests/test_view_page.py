@@ -18,7 +18,7 @@ from playwright.sync_api import expect
 from quat_core import scene
 from server import static
 
-from .test_lessons import eventually
+from .conftest import eventually
 from .test_view_ws import expected_after, same_state
 
 DEFAULT = scene.state_to_dict(scene.default_state())
