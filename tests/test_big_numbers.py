@@ -23,7 +23,6 @@ from quat_core import interpolation as I
 from quat_core import quat as Q
 from quat_core import rbt as R
 from quat_core.errors import OutOfRangeError, QuatError, ZeroNormError
-
 from server.app import create_app
 from server.settings import Settings
 

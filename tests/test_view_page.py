@@ -176,6 +176,12 @@ def fragment_state(url):
     return json.loads(base64.urlsafe_b64decode(data + "=" * (-len(data) % 4)))
 
 
+def url_state(page):
+    """The state in the page's address bar now (None before the page writes one). Read
+    through location.href: Playwright updates page.url only while it handles events."""
+    return fragment_state(page.evaluate("location.href"))
+
+
 def test_a_reload_restores_the_state_from_the_url(page, live_server):
     open_view(page, live_server)
     before = page.evaluate("window.__viewStats.stills")
@@ -183,7 +189,7 @@ def test_a_reload_restores_the_state_from_the_url(page, live_server):
     wait_for_still_of_new_state(page, before, DEFAULT)
     moved = page_state(page)
     # The URL follows the state a few times a second; it holds the contract's state object.
-    eventually(lambda: fragment_state(page.evaluate("location.href")) == moved, "the URL's state")
+    eventually(lambda: url_state(page) == moved, "the URL's state")
     assert moved["version"] == 1
     page.reload()
     # The reloaded page's first still may be the initial scene when its messages reach the
@@ -258,7 +264,7 @@ def test_copy_link_offers_the_link_of_this_view(page, live_server):
     open_view(page, live_server)
     page.keyboard.press("o")
     page.wait_for_function("() => window.__view.state.object === 'cube2'")
-    eventually(lambda: (fragment_state(page.evaluate("location.href")) or {}).get("object") == "cube2", "the URL's object")
+    eventually(lambda: (url_state(page) or {}).get("object") == "cube2", "the URL's object")
     page.get_by_test_id("copy-link").click()
     link = page.get_by_test_id("link")
     link.wait_for()
