@@ -131,9 +131,9 @@ class ServeProcess:
     def command(self) -> list[str]:
         argv = ["serve", "--host", "127.0.0.1", "--port", str(self.port), *self.flags]
         if self.app is None:
-            code = f"import sys; from server.cli import main; sys.exit(main({argv!r}))"
+            code = f"import sys; from quatlab.cli import main; sys.exit(main({argv!r}))"
         else:
-            code = ("import uvicorn; from server.settings import Settings, uvicorn_options; "
+            code = ("import uvicorn; from quatlab.settings import Settings, uvicorn_options; "
                     f"uvicorn.run({self.app!r}, factory=True, host='127.0.0.1', port={self.port}, "
                     "log_level='warning', access_log=False, **uvicorn_options(Settings.from_env()))")
         cmd = [sys.executable, "-c", code]

@@ -48,8 +48,8 @@ SLERP = {"q0": [1.0, 0.0, 0.0, 0.0], "q1": [0.7071067811865476, 0.0, 0.707106781
 
 def bench_app(ops_router: bool = True):
     """The real app plus the bench-only bare endpoint (uvicorn factory)."""
-    from server.api.pipeline import OpsRouter
-    from server.app import create_app
+    from quatlab.api.pipeline import OpsRouter
+    from quatlab.app import create_app
 
     app = create_app()
     if not ops_router:  # every operation found by FastAPI's router, route by route
@@ -146,7 +146,7 @@ def batch_body(n=10_000) -> dict:
 
 
 def in_process_batch_ms(body, repeats=5) -> float:
-    from server.api.batch import run
+    from quatlab.api.batch import run
 
     best = float("inf")
     text = json.dumps(body).encode()

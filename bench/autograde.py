@@ -5,7 +5,7 @@
 Runs ``examples/gradescope/run_autograder`` (``quatlab autograde``: per-student cases,
 14 sandboxed functions of 10 cases each) once per submission, each a different student, on the
 correct sample submission (Python) and then the C++ sample; prints the spread of the wall time
-per submission beside its floors: the grader's own start (``python -c "import server.api.grade"``)
+per submission beside its floors: the grader's own start (``python -c "import quatlab.api.grade"``)
 and 14 bare starts of the student's Python (``python3 -I -c pass``), the least any sandboxed
 per-function design pays. Root is needed (the grader drops to the student user itself).
 """
@@ -76,7 +76,7 @@ def main():
         raise SystemExit("run as root: the autograder drops to the student user itself")
     print(machine("start"))
     CPU.clear()
-    floor_grader = [timed([sys.executable, "-c", "import server.api.grade, server.api.suites"],
+    floor_grader = [timed([sys.executable, "-c", "import quatlab.api.grade, quatlab.api.suites"],
                           {**os.environ, "PYTHONPATH": str(ROOT)}) for _ in range(3)]
     floor_grader_cpu = list(CPU)
     floor_student = [sum(timed(["/usr/bin/python3", "-I", "-c", "pass"]) for _ in range(14)) for _ in range(3)]

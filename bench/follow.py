@@ -82,7 +82,7 @@ class Server:
 
     def __enter__(self):
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
-        self.proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--host", "127.0.0.1",
+        self.proc = subprocess.Popen([sys.executable, "-m", "quatlab.cli", "serve", "--host", "127.0.0.1",
                                       "--port", str(self.port), *self.extra],
                                      cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         wait_listening(self.proc, self.port, timeout=60)

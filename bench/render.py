@@ -55,10 +55,10 @@ from bench._common import machine, percentile  # noqa: E402
 from quat_core import quat as Q  # noqa: E402
 from quat_core import rbt  # noqa: E402
 from quat_core import scene as S  # noqa: E402
-from server.render import drawlist, encode  # noqa: E402
-from server.render.gl import GLRenderer  # noqa: E402
-from server.render.service import RenderService  # noqa: E402
-from server.settings import Settings  # noqa: E402
+from quatlab.render import drawlist, encode  # noqa: E402
+from quatlab.render.gl import GLRenderer  # noqa: E402
+from quatlab.render.service import RenderService  # noqa: E402
+from quatlab.settings import Settings  # noqa: E402
 
 SIZES = ((640, 480), (1280, 720))
 
@@ -171,7 +171,7 @@ def bench_jpeg(renderer: GLRenderer, frames: int) -> None:
     """The table behind the live view's JPEG_QUALITY, JPEG_SUBSAMPLING and budget LEVELS."""
     from PIL import Image
 
-    from server.view.budget import LEVELS
+    from quatlab.view.budget import LEVELS
 
     state = S.drag(S.default_state(), 640, 480, "left", (320, 240), (380, 200)).state  # a turned cube
     print("| view | scale | msaa | chroma | quality | draw ms | encode ms | bytes | PSNR dB |")

@@ -103,7 +103,7 @@ MORE_PAGES = (("1920x1080 window, /", (1920, 1080), "/", None),)
 #: that size send its bytes again. With the frame budget at zero every moving frame has the
 #: readable floor's size, which is what the real server picks at the lecture sizes here.
 RENDER_FREE = """
-from server.render import encode, gl
+from quatlab.render import encode, gl
 _draw, _encode, _drawn, _encoded = gl.GLRenderer.render, encode.encode, set(), {}
 def render(self, frame, buffer, msaa=True):
     if (frame.width, frame.height, msaa) not in _drawn:
@@ -131,12 +131,12 @@ class Server:
         self.ws_url = f"ws://127.0.0.1:{self.port}"
 
     def __enter__(self):
-        code = ("import sys; from server.cli import main; "
+        code = ("import sys; from quatlab.cli import main; "
                 f"sys.exit(main(['serve', '--host', '127.0.0.1', '--port', '{self.port}']))")
         if self.deflate:  # the same app, with uvicorn told to offer per-message deflate
-            code = ("import uvicorn; from server.settings import Settings, uvicorn_options; "
+            code = ("import uvicorn; from quatlab.settings import Settings, uvicorn_options; "
                     "o = {**uvicorn_options(Settings.from_env()), 'ws_per_message_deflate': True}; "
-                    "uvicorn.run('server.app:create_app', factory=True, host='127.0.0.1', "
+                    "uvicorn.run('quatlab.app:create_app', factory=True, host='127.0.0.1', "
                     f"port={self.port}, log_level='warning', **o)")
         env = {**os.environ, "PYTHONPATH": str(self.root)}
         if self.render_free:
@@ -222,7 +222,7 @@ class EchoServer:
 # ---------------------------------------------------------------- (1) the page
 
 #: What each process below this benchmark is, by its command line (first match wins).
-PROCESS_KINDS = (("server.cli", "server"), ("websockets.asyncio.server", "server"), ("--type=renderer", "page"),
+PROCESS_KINDS = (("quatlab.cli", "server"), ("websockets.asyncio.server", "server"), ("--type=renderer", "page"),
                  ("--type=gpu-process", "compositor"), ("--type=utility", "network"), ("chromium", "browser"),
                  ("playwright", "harness"))
 

@@ -6,7 +6,7 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 
-from . import __version__, api_docs, errors, middleware, security, static
+from . import __version__, api_docs, errors, middleware, pages, security
 from .api import grade as grader_gate
 from .api import router as api_router
 from .pool import WorkPool
@@ -61,5 +61,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(lesson_views.router, prefix="/api/v1")  # the lessons' pictures
     app.include_router(view_router, prefix="/api/v1")
     api_docs.install(app)
-    static.mount(app)  # last: the catch-all for the pages
+    pages.mount(app)  # last: the catch-all for the pages
     return app

@@ -42,7 +42,7 @@ def _serve(args) -> int:
     # uvicorn builds the app in each worker process (factory=True): the settings
     # travel there as QUATLAB_* variables, which create_app() reads.
     os.environ.update(to_env(settings))
-    uvicorn.run("server.app:create_app", factory=True, host=args.host, port=args.port,
+    uvicorn.run("quatlab.app:create_app", factory=True, host=args.host, port=args.port,
                 workers=args.workers, **uvicorn_options(settings))
     return 0
 

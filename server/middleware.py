@@ -12,8 +12,8 @@ Outermost first, as ``install`` adds them:
   byte a second cannot hold a connection and a task for ever).
 * :class:`HeadAsGet` answers ``HEAD`` on every API ``GET`` (FastAPI's routes do
   not): the GET's status and headers, no body.
-* ``server.pool.Admission`` remembers the request for the worker pool.
-* ``server.api.pipeline.OpsRouter`` finds a POST operation with one dict lookup.
+* ``quatlab.pool.Admission`` remembers the request for the worker pool.
+* ``quatlab.api.pipeline.OpsRouter`` finds a POST operation with one dict lookup.
 
 Idle keep-alive connections are closed by uvicorn (``settings.keep_alive_s``,
 ``uvicorn_options``); a request whose *headers* trickle in never reaches the app

@@ -26,7 +26,7 @@
 
 Static files need nothing more: ``StaticFiles`` serves only files inside
 ``static/`` (``/../server/app.py``, ``%2e%2e`` and symlinks out of the tree
-are 404) and never lists a directory (see ``server/static.py``);
+are 404) and never lists a directory (see ``server/pages.py``);
 ``tests/test_security.py`` checks both.
 
 Why Origin and not cookies or tokens: the live view needs no login, so the

@@ -16,8 +16,8 @@ import time
 import hypothesis
 import pytest
 
-from server.app import create_app
-from server.settings import Settings, uvicorn_options
+from quatlab.app import create_app
+from quatlab.settings import Settings, uvicorn_options
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 

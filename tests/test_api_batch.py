@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 from fastapi.testclient import TestClient
 
-from server.api._ops import OPS
-from server.app import create_app
-from server.settings import Settings
+from quatlab.api._ops import OPS
+from quatlab.app import create_app
+from quatlab.settings import Settings
 
 V1 = "/api/v1"
 

@@ -9,9 +9,9 @@ import time
 import pytest
 from fastapi.testclient import TestClient
 
-from server.api._ops import ROUTES
-from server.app import create_app
-from server.settings import Settings
+from quatlab.api._ops import ROUTES
+from quatlab.app import create_app
+from quatlab.settings import Settings
 
 V1 = "/api/v1"
 

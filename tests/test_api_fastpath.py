@@ -1,4 +1,4 @@
-"""The operations router (server.api.pipeline.OpsRouter) answers exactly what the FastAPI route
+"""The operations router (quatlab.api.pipeline.OpsRouter) answers exactly what the FastAPI route
 would: both are doors into the same pipeline."""
 
 from __future__ import annotations
@@ -8,10 +8,10 @@ import json
 import pytest
 from fastapi.testclient import TestClient
 
-from server.api._ops import ROUTES
-from server.api.pipeline import OpsRouter
-from server.app import create_app
-from server.settings import Settings
+from quatlab.api._ops import ROUTES
+from quatlab.api.pipeline import OpsRouter
+from quatlab.app import create_app
+from quatlab.settings import Settings
 
 V1 = "/api/v1"
 

@@ -10,8 +10,8 @@ from fastapi.testclient import TestClient
 from hypothesis import given
 from PIL import Image
 
-from server.app import create_app
-from server.settings import Settings
+from quatlab.app import create_app
+from quatlab.settings import Settings
 from tests.api_helpers import FUZZ
 from tests.test_keyframes import _away_from_half_turns, _keyframes, _same_rotation, fractions, oracle
 

@@ -13,8 +13,8 @@ from quat_core import arcball as A
 from quat_core import interpolation as I
 from quat_core import motion as M
 from quat_core import scene as S
-from server.app import create_app
-from server.settings import Settings
+from quatlab.app import create_app
+from quatlab.settings import Settings
 
 V1 = "/api/v1"
 VP = {"width": 640, "height": 480}

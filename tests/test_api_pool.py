@@ -12,9 +12,9 @@ from concurrent.futures import ThreadPoolExecutor
 import httpx
 import pytest
 
-from server.errors import Refused
-from server.pool import WorkPool
-from server.settings import Settings
+from quatlab.errors import Refused
+from quatlab.pool import WorkPool
+from quatlab.settings import Settings
 from .conftest import LiveServer
 
 

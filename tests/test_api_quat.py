@@ -17,8 +17,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
 
 from quat_core import quat as Q
-from server.app import create_app
-from server.settings import Settings
+from quatlab.app import create_app
+from quatlab.settings import Settings
 from tests.api_helpers import FUZZ, any_quat, post, unit_quat, vec3
 from tests.quat_strategies import same_rotation
 

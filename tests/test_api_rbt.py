@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
 
 from quat_core import rbt as R
-from server.app import create_app
-from server.settings import Settings
+from quatlab.app import create_app
+from quatlab.settings import Settings
 from tests.api_helpers import FUZZ, post, unit_quat, vec3
 
 rbt = st.builds(lambda t, r: {"t": t, "r": r}, vec3, unit_quat)

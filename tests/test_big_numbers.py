@@ -23,8 +23,8 @@ from quat_core import interpolation as I
 from quat_core import quat as Q
 from quat_core import rbt as R
 from quat_core.errors import OutOfRangeError, QuatError, ZeroNormError
-from server.app import create_app
-from server.settings import Settings
+from quatlab.app import create_app
+from quatlab.settings import Settings
 
 from .quat_strategies import close, quats, same_rotation, units, vec3
 

@@ -10,7 +10,7 @@ import pytest
 
 
 def quatlab(*args, url):
-    return subprocess.run([sys.executable, "-m", "server.cli", *args, "--url", url],
+    return subprocess.run([sys.executable, "-m", "quatlab.cli", *args, "--url", url],
                           capture_output=True, text=True, timeout=60)
 
 
@@ -72,7 +72,7 @@ def test_errors_are_reported_not_raised(live_server, tmp_path):
 
 def test_a_closed_pipe_ends_quietly(live_server):
     # `quatlab cases slerp -n 1000 | head -1`: the reader stops early; no BrokenPipeError traceback
-    proc = subprocess.Popen([sys.executable, "-m", "server.cli", "cases", "slerp", "-n", "1000", "--url",
+    proc = subprocess.Popen([sys.executable, "-m", "quatlab.cli", "cases", "slerp", "-n", "1000", "--url",
                              live_server.url], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert proc.stdout.readline().strip() == b"{"
     proc.stdout.close()  # what head does after its lines

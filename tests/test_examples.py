@@ -437,8 +437,10 @@ __attribute__((constructor)) static void daemon_() {{
 def copy_install(target: Path) -> None:
     """QuatLab's packages copied to ``target``, as an image would install them."""
     target.mkdir(parents=True, exist_ok=True)
-    for package in ("quat_core", "server"):
-        shutil.copytree(ROOT / package, target / package, ignore=shutil.ignore_patterns("__pycache__"))
+    skip = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(ROOT / "quat_core", target / "quat_core", ignore=skip)
+    shutil.copytree(ROOT / "server", target / "quatlab", ignore=skip)  # pyproject's package-dir
+    shutil.copytree(ROOT / "static", target / "quatlab" / "static", ignore=skip)
 
 
 @pytest.mark.parametrize("example", EXAMPLES)

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from server.api import gen
-from server.api.suites import SUITES
-from server.app import create_app
-from server.settings import Settings
+from quatlab.api import gen
+from quatlab.api.suites import SUITES
+from quatlab.app import create_app
+from quatlab.settings import Settings
 
 V1 = "/api/v1"
 REQUIRED = ["multiply", "inverse", "apply", "make_rotation", "to_matrix", "pow", "cn", "slerp", "lerp",
@@ -234,8 +234,8 @@ def test_no_transition_within_a_degree_of_a_half_turn(api):
 
 _DUMP = """
 import json, sys
-from server.api.grade import cases
-from server.api.suites import SUITES
+from quatlab.api.grade import cases
+from quatlab.api.suites import SUITES
 print(json.dumps({s: cases(SUITES[s], 2**62 + 5, 5) for s in sorted(SUITES)}, sort_keys=True))
 """
 
@@ -245,7 +245,7 @@ def test_cases_are_identical_in_another_process():
     outs = [subprocess.run([sys.executable, "-c", _DUMP], capture_output=True, text=True, check=True, cwd=root,
                            env={"PYTHONHASHSEED": str(k), "PATH": ""}).stdout for k in (1, 2)]
     assert outs[0] == outs[1]
-    from server.api.grade import cases as here
+    from quatlab.api.grade import cases as here
     assert json.loads(outs[0]) == json.loads(json.dumps({s: here(SUITES[s], 2 ** 62 + 5, 5) for s in sorted(SUITES)}))
 
 
@@ -316,7 +316,7 @@ def test_rbt_in_rotation_mode_with_the_right_r_and_a_wrong_t_fails(api):
 
 
 def test_rtol_scales_with_the_expected_value(api):
-    from server.api.compare import close
+    from quatlab.api.compare import close
     # Large values: 0.5 off 1e6 is within rtol=1e-6 (allowed 1e-6 + 1), not within rtol=1e-7 (0.1).
     assert close([1e6, 2e6], [1e6 + 0.5, 2e6], atol=1e-6, rtol=1e-6) == (True, 0.5)
     assert close([1e6, 2e6], [1e6 + 0.5, 2e6], atol=1e-6, rtol=1e-7) == (False, 0.5)
@@ -364,7 +364,7 @@ CASE_DIGESTS = {
 def case_digest(suite: str) -> str:
     import hashlib
 
-    from server.api.grade import cases as make
+    from quatlab.api.grade import cases as make
     blob = json.dumps([make(SUITES[suite], seed, 12) for seed in (0, 1, 2 ** 62 + 5)], sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()[:32]
 

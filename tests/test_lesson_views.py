@@ -17,8 +17,8 @@ from PIL import Image
 
 from quat_core import quat as Q
 from quat_core import rbt
-from server.render import drawlist
-from server.render.lesson_views import MAX_CUBES, MAX_PANELS
+from quatlab.render import drawlist
+from quatlab.render.lesson_views import MAX_CUBES, MAX_PANELS
 
 URL = "/api/v1/render/lesson"
 Q60Z = [math.cos(math.radians(30)), 0.0, 0.0, math.sin(math.radians(30))]

@@ -20,9 +20,9 @@ from hypothesis import strategies as st
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import content_type_conformance, response_schema_conformance
 
-from server.api._ops import ROUTES
-from server.app import create_app
-from server.settings import Settings
+from quatlab.api._ops import ROUTES
+from quatlab.app import create_app
+from quatlab.settings import Settings
 
 app = create_app(Settings())
 schema = schemathesis.openapi.from_asgi("/openapi.json", app).include(

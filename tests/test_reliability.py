@@ -33,7 +33,7 @@ from websockets.sync.client import connect
 
 from bench._common import RawWS, ServeProcess, http_once, ws_frame
 from quat_core import scene
-from server.settings import Settings
+from quatlab.settings import Settings
 
 from .conftest import LiveServer, eventually, need
 
@@ -55,7 +55,7 @@ def reset_probe(ident: int) -> bytes:
 
 
 def find_guard(app):
-    from server.security import WebSocketGuard
+    from quatlab.security import WebSocketGuard
 
     node = app.middleware_stack
     while node is not None and not isinstance(node, WebSocketGuard):
@@ -291,7 +291,7 @@ def test_a_killed_render_thread_answers_503_at_once_and_the_next_request_gets_a_
 
 def test_a_broken_gl_context_fails_what_is_in_flight_and_the_view_goes_on():
     """The context is really released (on its own thread) under a live view and a /render client."""
-    from server.render import gl
+    from quatlab.render import gl
 
     with LiveServer() as srv:
         _renderer_or_skip(srv.server.config.app)
@@ -338,7 +338,7 @@ def test_a_broken_gl_context_fails_what_is_in_flight_and_the_view_goes_on():
 
 
 def test_without_egl_the_view_says_so_and_the_math_api_works(monkeypatch):
-    from server.render.service import RenderService
+    from quatlab.render.service import RenderService
 
     def no_egl(self):
         raise OSError("libEGL.so.1: cannot open shared object file")

@@ -27,9 +27,9 @@ from quat_core import quat as Q
 from quat_core import rbt
 from quat_core import scene as S
 from quat_core.projection import course_fovy, make_projection, screen_space_coord, screen_to_eye_scale
-from server.app import create_app
-from server.render.service import FairQueue, RenderBusy, RenderService, RenderUnavailable
-from server.settings import Settings
+from quatlab.app import create_app
+from quatlab.render.service import FairQueue, RenderBusy, RenderService, RenderUnavailable
+from quatlab.settings import Settings
 from tests.conftest import need
 
 W, H = 160, 120
@@ -100,7 +100,7 @@ def at(img, col_row):
 
 def test_normal_matrix_keeps_normals_perpendicular_to_the_surface():
     """The inverse transpose N of M: for a tangent t and normal n (t.n = 0), (M t).(N n) = 0."""
-    from server.render.drawlist import normal_matrix
+    from quatlab.render.drawlist import normal_matrix
 
     rng = np.random.default_rng(7)
     for _ in range(50):
@@ -115,7 +115,7 @@ def test_normal_matrix_keeps_normals_perpendicular_to_the_surface():
 
 
 def test_scene_modelview_is_e_inverse_o():
-    from server.render.drawlist import scene_frame
+    from quatlab.render.drawlist import scene_frame
 
     state = S.state_from_dict(state_dict(sky=rbt_dict((1, 2, 5), Q.make_x_rotation(-15)),
                                          cube2=rbt_dict((1, 0.5, -1), Q.make_z_rotation(40))))
@@ -393,7 +393,7 @@ def test_matrix_lerp_halfway_to_a_half_turn_collapses(rclient):
     assert reply.status_code == 200 and reply.headers["content-type"] == "image/png"
     img = np.asarray(Image.open(io.BytesIO(reply.content)).convert("RGB"))
     assert img.shape == (160, 480, 3)
-    from server.render.drawlist import PANEL_CLEAR_COLOUR
+    from quatlab.render.drawlist import PANEL_CLEAR_COLOUR
     clear = np.array([round(c * 255) for c in PANEL_CLEAR_COLOUR])
     lerp_m, slerp, lerp, euler = panel_pixels(img, 4, clear)
     assert slerp > 1500 and lerp > 1500 and euler > 1500
@@ -406,7 +406,7 @@ def test_matrix_lerp_squash_is_visible_between_nearby_rotations(rclient):
             "methods": ["matrix_lerp", "slerp"], "width": 240, "height": 120}
     img = np.asarray(Image.open(io.BytesIO(
         rclient.post("/api/v1/render/interpolation", json=body).content)).convert("RGB"))
-    from server.render.drawlist import PANEL_CLEAR_COLOUR
+    from quatlab.render.drawlist import PANEL_CLEAR_COLOUR
     clear = np.array([round(c * 255) for c in PANEL_CLEAR_COLOUR])
     squashed, rigid = panel_pixels(img, 2, clear)
     assert 0.2 * rigid < squashed < 0.8 * rigid  # det = cos^2(60) = 0.25 in the xy-plane
@@ -477,7 +477,7 @@ def test_a_busy_client_does_not_starve_another(egl, busy, backlog, n):
     """A client with many frames queued, then one frame from another: the other's frame is
     drawn second, not last (the GL thread starts by opening its context, so all are queued).
     The frames are of one quantum each (640x480, no MSAA): smaller ones would share a turn."""
-    from server.render.service import HTTP_BACKLOG
+    from quatlab.render.service import HTTP_BACKLOG
 
     svc = RenderService(Settings())
     limit = HTTP_BACKLOG if backlog == "http" else None
@@ -576,7 +576,7 @@ def test_without_egl_the_server_serves_math_and_render_says_what_to_install(monk
 _NO_EGL_SCRIPT = """
 import json
 from fastapi.testclient import TestClient
-from server.app import create_app
+from quatlab.app import create_app
 from quat_core import scene as S
 with TestClient(create_app()) as c:
     body = {"state": S.state_to_dict(S.default_state()), "width": 32, "height": 32}
@@ -609,7 +609,7 @@ def test_a_process_whose_egl_finds_no_device_still_serves_math():
 def fail_first_render(monkeypatch, error: BaseException) -> dict:
     """GLRenderer.render raises ``error`` on its first call and renders from then on;
     the returned ``{"n": calls}`` counts the calls."""
-    from server.render.gl import GLRenderer
+    from quatlab.render.gl import GLRenderer
 
     real = GLRenderer.render
     calls = {"n": 0}
@@ -669,7 +669,7 @@ def test_a_dead_render_thread_is_replaced(monkeypatch):
 def test_a_hung_renderer_times_out_instead_of_hanging(monkeypatch):
     import time
 
-    from server.render.gl import GLRenderer
+    from quatlab.render.gl import GLRenderer
 
     monkeypatch.setattr(GLRenderer, "render", lambda self, frame, buffer, msaa=True: time.sleep(0.6))
     svc = RenderService(Settings())
@@ -717,7 +717,7 @@ def test_png_writer_gives_back_the_pixels_of_any_size(width, height):
     PNG_SPLIT_PIXELS on, deflated in two halves at once): Pillow, an independent decoder,
     reads back exactly the pixels, top row first, alpha dropped; the same pixels give the
     same bytes."""
-    from server.render import encode
+    from quatlab.render import encode
 
     gl_rows = np.random.default_rng(width).integers(0, 256, (height, width, 4), dtype=np.uint8)
     data = encode.encode(gl_rows.tobytes(), width, height, "png")
@@ -733,13 +733,13 @@ def test_png_writer_gives_back_the_pixels_of_any_size(width, height):
 @given(st.binary(max_size=300), st.binary(max_size=300))
 def test_adler32_combine_is_the_checksum_of_the_two_parts_together(first, second):
     """The zlib trailer of a PNG deflated in two halves: zlib's own adler32 is the oracle."""
-    from server.render.encode import adler32_combine
+    from quatlab.render.encode import adler32_combine
 
     assert adler32_combine(zlib.adler32(first), zlib.adler32(second), len(second)) == zlib.adler32(first + second)
 
 
 def test_adler32_combine_holds_for_parts_longer_than_its_modulus():
-    from server.render.encode import adler32_combine
+    from quatlab.render.encode import adler32_combine
 
     a, b = bytes(range(256)) * 300, b"\xff" * 200_003
     assert adler32_combine(zlib.adler32(a), zlib.adler32(b), len(b)) == zlib.adler32(a + b)

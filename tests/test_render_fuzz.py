@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, settings
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import content_type_conformance, response_schema_conformance
 
-from server.app import create_app
-from server.settings import Settings
+from quatlab.app import create_app
+from quatlab.settings import Settings
 from tests.conftest import need
 
 app = create_app(Settings(max_image_side=64))

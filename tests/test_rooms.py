@@ -25,10 +25,10 @@ from websockets.exceptions import ConnectionClosed
 
 from bench._common import RedisServer, free_port
 from quat_core import scene
-from server.settings import Settings
-from server.view import rooms as rooms_module
-from server.view.broker import Mailbox, Post, check_url
-from server.view.rooms import ROOM_PATTERN, key_digest, key_matches, new_key, new_room
+from quatlab.settings import Settings
+from quatlab.view import rooms as rooms_module
+from quatlab.view.broker import Mailbox, Post, check_url
+from quatlab.view.rooms import ROOM_PATTERN, key_digest, key_matches, new_key, new_room
 
 from .conftest import LiveServer, need
 from .test_view_ws import Client, open_ws
@@ -448,7 +448,7 @@ def test_quatlab_serve_with_two_workers_and_redis(tmp_path):
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [os.getcwd(), os.environ.get("PYTHONPATH")]))}
         log = open(tmp_path / "serve.log", "wb")
         # Its own process group: the workers go with it, whatever happens (no orphan holds a port).
-        proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--port", str(port), "--workers", "2",
+        proc = subprocess.Popen([sys.executable, "-m", "quatlab.cli", "serve", "--port", str(port), "--workers", "2",
                                  "--broadcast", redis.url], stdout=log, stderr=log, env=env, start_new_session=True)
         try:
             deadline = time.monotonic() + 90
@@ -485,6 +485,6 @@ def test_quatlab_serve_with_two_workers_and_redis(tmp_path):
 
 
 def test_serve_refuses_a_broadcast_url_it_cannot_use():
-    out = subprocess.run([sys.executable, "-m", "server.cli", "serve", "--broadcast", "http://x"],
+    out = subprocess.run([sys.executable, "-m", "quatlab.cli", "serve", "--broadcast", "http://x"],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode != 0 and "broadcast must be" in out.stderr and "Traceback" not in out.stderr

@@ -24,7 +24,7 @@ import pytest
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
-from server.settings import Settings
+from quatlab.settings import Settings
 
 from .conftest import LiveServer
 
@@ -106,7 +106,7 @@ def test_the_csp_allows_no_inline_script_and_only_this_server(live_server):
 def test_an_lms_may_be_allowed_to_frame_the_pages():
     from starlette.testclient import TestClient
 
-    from server.app import create_app
+    from quatlab.app import create_app
 
     with TestClient(create_app(Settings(frame_ancestors="'self' https://lms.example.edu"))) as c:
         r = c.get("/lessons/")
@@ -130,7 +130,7 @@ def test_a_hostile_host_header_is_not_copied_into_the_csp(live_server):
 
 def _page_urls() -> list[str]:
     """``/``, ``/lessons/`` and every lesson page that exists in static/lessons."""
-    from server.static import STATIC_DIR
+    from quatlab.pages import STATIC_DIR
 
     lessons = sorted(p.name for p in (STATIC_DIR / "lessons").glob("*.html") if p.name != "index.html")
     return ["/", "/lessons/"] + [f"/lessons/{name}" for name in lessons]
@@ -209,7 +209,7 @@ def test_no_path_traversal_out_of_static(live_server, target):
 
 @pytest.mark.parametrize("directory", ["/js/", "/js/view/", "/vendor/", "/vendor/katex/fonts/", "/lessons/js/"])
 def test_no_directory_listing(live_server, directory):
-    from server.static import STATIC_DIR
+    from quatlab.pages import STATIC_DIR
 
     assert (STATIC_DIR / directory.strip("/")).is_dir()  # the folder exists: a listing could be made
     status, body = raw_get(live_server.port, directory)
@@ -364,8 +364,8 @@ def test_cors_on_for_configured_origins_preflight_and_errors_too():
 # ------------------------------------------------------------------ settings
 
 def test_settings_come_from_flags_then_environment_then_defaults():
-    from server.cli import build_parser
-    from server.settings import env_name, from_args, to_env
+    from quatlab.cli import build_parser
+    from quatlab.settings import env_name, from_args, to_env
 
     args = build_parser().parse_args(["serve", "--workers", "3", "--max-view-clients", "9"])
     env = {env_name("max_view_clients"): "5", env_name("render_queue"): "7"}
@@ -382,7 +382,7 @@ def test_settings_come_from_flags_then_environment_then_defaults():
 def test_serve_help_lists_every_setting(capsys):
     from dataclasses import fields
 
-    from server.cli import build_parser
+    from quatlab.cli import build_parser
 
     with pytest.raises(SystemExit):
         build_parser().parse_args(["serve", "--help"])

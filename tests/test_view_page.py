@@ -16,7 +16,7 @@ import pytest
 from playwright.sync_api import expect
 
 from quat_core import scene
-from server import static
+from quatlab import pages
 
 from .conftest import eventually
 from .test_view_ws import expected_after, same_state
@@ -325,7 +325,7 @@ def pages(tmp_path):
     (tmp_path / "css" / "a.css").write_text("p{}")
     (tmp_path.parent / "secret.txt").write_text("secret")
     app = FastAPI()
-    static.mount(app, tmp_path)
+    pages.mount(app, tmp_path)
     return app
 
 
@@ -461,7 +461,7 @@ def test_the_page_asks_for_packed_frames_and_reads_both_framings(page, live_serv
     assert "frames=packed" in urls[0]
     assert not [t for t in texts if json.loads(t).get("image")]  # no frame's reply came as text
 
-    from server.view import protocol
+    from quatlab.view import protocol
     monkeypatch.setattr(protocol, "packed_frames", lambda websocket: False)
     page.reload()
     page.wait_for_function("() => window.__viewStats && window.__viewStats.stills >= 1 && window.__view.state")
@@ -514,7 +514,7 @@ def test_a_resize_while_the_connection_opens_ends_at_the_new_size(page, live_ser
 
 
 def test_after_a_dropped_connection_the_page_reconnects_with_its_state(page, live_server, monkeypatch):
-    from server.view.session import ViewSession
+    from quatlab.view.session import ViewSession
 
     open_view(page, live_server)
     page.keyboard.press("o")
@@ -552,7 +552,7 @@ def test_without_pointerrawupdate_the_view_falls_back_to_pointermove(page, live_
 
 
 def test_after_server_side_closes_the_page_backs_off_and_says_when_it_retries(page, live_server, monkeypatch):
-    from server.view.session import ViewSession
+    from quatlab.view.session import ViewSession
 
     open_view(page, live_server)
     calls = []

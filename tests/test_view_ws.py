@@ -23,8 +23,8 @@ from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
 from quat_core import scene
-from server.settings import Settings
-from server.view import protocol
+from quatlab.settings import Settings
+from quatlab.view import protocol
 
 from .conftest import LiveServer, need
 
@@ -147,7 +147,7 @@ def test_hello_then_a_png_still_of_the_initial_scene_at_the_viewport_size(view, 
 
 
 def test_the_first_frame_is_the_clients_state_at_the_clients_size(live_server, monkeypatch):
-    from server.view import stream
+    from quatlab.view import stream
 
     # The server waits FIRST_STILL_DELAY_S (0.1 s) for the viewport, then draws the default
     # size; a loaded machine can take that long to deliver the next message, so the test
@@ -426,7 +426,7 @@ def test_a_websocket_to_an_unknown_path_is_closed_not_crashed(live_server):
 
 
 def test_a_server_bug_closes_with_1011_and_says_so(live_server, monkeypatch):
-    from server.view.session import ViewSession
+    from quatlab.view.session import ViewSession
 
     def broken(self):
         raise RuntimeError("a deliberate bug")
@@ -443,7 +443,7 @@ def test_a_server_bug_closes_with_1011_and_says_so(live_server, monkeypatch):
 # ---------------------------------------------------------------- renderer faults
 
 def test_without_a_renderer_the_numbers_still_come_with_the_reason(live_server, monkeypatch):
-    from server.render.service import RenderUnavailable
+    from quatlab.render.service import RenderUnavailable
 
     def unavailable(*args, **kwargs):
         raise RenderUnavailable("no EGL here", install="libegl1 libgl1-mesa-dri")
@@ -461,7 +461,7 @@ def test_without_a_renderer_the_numbers_still_come_with_the_reason(live_server, 
 
 
 def test_a_busy_renderer_gets_the_still_retried(live_server, monkeypatch):
-    from server.render.service import RenderBusy
+    from quatlab.render.service import RenderBusy
 
     renderer = live_server.server.config.app.state.renderer
     real = renderer.submit
@@ -521,7 +521,7 @@ STATE_VALUES = st.one_of(JSON, st.fixed_dictionaries({"t": st.lists(JSON, max_si
 @hsettings(max_examples=300, deadline=None)
 @given(st.dictionaries(st.sampled_from(sorted(DEFAULT_STATE)), STATE_VALUES, max_size=3))
 def test_any_state_object_is_applied_or_refused_with_a_quat_core_error(changes):
-    from server.view.session import ViewSession
+    from quatlab.view.session import ViewSession
 
     session = ViewSession(2048)
     message = protocol.Message("state", 1, {"state": {**DEFAULT_STATE, **changes}})
@@ -574,7 +574,7 @@ def test_packed_frames_carry_the_same_reply_and_bytes_in_one_message(live_server
 # ---------------------------------------------------------------- budgets
 
 def test_the_frame_budget_picks_the_best_level_that_fits_and_learns_the_machine():
-    from server.view.budget import LEVELS, MIN_SCALE, SMALL_VIEW_SCALE, FrameBudget, floor_scale
+    from quatlab.view.budget import LEVELS, MIN_SCALE, SMALL_VIEW_SCALE, FrameBudget, floor_scale
 
     budget = FrameBudget(4.0)
     for _ in range(20):  # a fast machine: 2 ms per Mpx plain, 5 with MSAA, 2 to encode
@@ -601,7 +601,7 @@ def test_the_readable_floor_has_no_cliff_between_a_small_view_and_a_lecture_wind
     frame shrinks or grows by a few percent per step, never by half at some threshold
     (a 1366x768 laptop's projector view, 758x642, once got frames twice the size of a
     1280x800 window's)."""
-    from server.view.budget import MIN_SCALE, SMALL_VIEW_SCALE, FrameBudget, floor_scale
+    from quatlab.view.budget import MIN_SCALE, SMALL_VIEW_SCALE, FrameBudget, floor_scale
 
     budget = FrameBudget(0.0)  # nothing fits: every frame is at the floor
     frames = []
@@ -621,7 +621,7 @@ def test_the_readable_floor_has_no_cliff_between_a_small_view_and_a_lecture_wind
 def test_a_connection_within_its_share_of_the_message_budget_never_waits():
     import asyncio
 
-    from server.view.budget import MessageBudget
+    from quatlab.view.budget import MessageBudget
 
     async def main():
         budget = MessageBudget(200)
@@ -642,7 +642,7 @@ def test_a_connection_within_its_share_of_the_message_budget_never_waits():
 
 
 def test_the_stills_of_one_connection_share_a_pixel_rate():
-    from server.view.budget import PixelBucket
+    from quatlab.view.budget import PixelBucket
 
     bucket = PixelBucket(rate=1e6, burst=2e6)
     assert bucket.wait_s(1e6) == 0 and bucket.wait_s(1e6) == 0  # the burst
@@ -669,7 +669,7 @@ def _frames_with_budget(ms):
 
 
 def test_moving_frames_shrink_to_fit_the_frame_budget_and_the_still_is_full_size():
-    from server.view.budget import MIN_SCALE
+    from quatlab.view.budget import MIN_SCALE
 
     moving, still, size = _frames_with_budget(1e-6)  # nothing fits: the floor
     assert moving and all(m["scale"] == MIN_SCALE and not m["msaa"] for m, _ in moving)

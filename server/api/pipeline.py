@@ -11,7 +11,7 @@ limits and error shaping exist here once:
   ``POST /api/v1/<path>`` (errors as ``{"detail": [...]}``); what a worker
   process runs for heavy requests;
 * :func:`serve` -- the asynchronous door of both HTTP routes below: admits the
-  request by its cost (:mod:`server.pool`): cheap ones run inline, heavy ones
+  request by its cost (:mod:`quatlab.pool`): cheap ones run inline, heavy ones
   in the pool of worker processes, refused at once when it is full;
 * ``/batch`` (``batch.py``) calls :func:`reply` per op and writes each
   :class:`Refused` as the ``{error: {type, msg}}`` entry the contract wants;

@@ -10,8 +10,8 @@ import sys
 
 from fastapi.testclient import TestClient
 
-from server.app import create_app
-from server.settings import Settings
+from quatlab.app import create_app
+from quatlab.settings import Settings
 
 from . import CASES, path
 

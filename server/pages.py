@@ -28,6 +28,7 @@ tree too). This module adds three things:
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 from functools import lru_cache
@@ -39,8 +40,10 @@ from starlette.staticfiles import StaticFiles
 
 from .errors import Refused, error_reply
 
-#: The folder served at ``/``: the repository's ``static/``.
-STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
+#: The folder served at ``/``: the data package ``quatlab.static``, found through the
+#: installed package (inside the wheel, or the checkout's ``static/`` when installed
+#: editable: pyproject.toml maps it), never through a path relative to this file.
+STATIC_DIR = Path(importlib.util.find_spec("quatlab.static").origin).resolve().parent
 
 
 #: The first line of a lesson file: its slug (module and data-lesson) and title.
@@ -85,6 +88,8 @@ class Pages(StaticFiles):
             return
         if scope["type"] == "http" and scope["path"].startswith("/api/"):
             return await error_reply(scope, api_miss(scope))(scope, receive, send)
+        if scope["type"] == "http" and scope["path"].endswith(".py"):  # static/__init__.py marks the package
+            return await error_reply(scope, Refused.one(404, "no page here", loc=("path",)))(scope, receive, send)
         await super().__call__(scope, receive, send)
 
 
