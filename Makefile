@@ -11,6 +11,10 @@ HOST   ?= 127.0.0.1
 PORT   ?= 8000
 # pytest-xdist workers; CI machines here have 2 cores.
 JOBS   ?= 2
+# System requirements by name (scripts/setup.sh holds their apt packages); tests ask
+# for them by these names, and tests/test_setup.py checks each is in TEST_NEEDS.
+SERVE_NEEDS := egl
+TEST_NEEDS  := egl chromium cxx python3 redis nginx
 
 .PHONY: serve test install bench bench-reliability golden clean
 
@@ -31,11 +35,11 @@ $(TEST_STAMP): $(SERVE_STAMP)
 install: $(SERVE_STAMP)
 
 serve: $(SERVE_STAMP)
-	@scripts/setup.sh egl
+	@scripts/setup.sh $(SERVE_NEEDS)
 	$(BIN)/quatlab serve --host $(HOST) --port $(PORT)
 
 test: $(TEST_STAMP)
-	@scripts/setup.sh egl chromium cxx redis
+	@scripts/setup.sh $(TEST_NEEDS)
 	$(BIN)/python -m pytest -n $(JOBS) -q $(PYTEST_ARGS)
 
 bench: $(TEST_STAMP)

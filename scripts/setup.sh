@@ -1,28 +1,57 @@
 #!/usr/bin/env bash
-# Installs what QuatLab needs outside Python: Mesa's EGL (the renderer) and,
-# for the test suite, Debian's Chromium (the browser tests). As root it uses
-# apt; otherwise it says exactly what to install and stops.
-#   scripts/setup.sh egl        # make serve
-#   scripts/setup.sh egl chromium cxx redis  # make test (g++: the C++ example autograder;
-#                                             redis-server: rooms shared across processes)
+# The one list of what QuatLab needs outside Python, by name. Each make target names
+# the requirements it needs (Makefile: SERVE_NEEDS, TEST_NEEDS); tests ask for them by
+# the same names (tests/conftest.py: need("nginx")), and a fast test checks that every
+# name a test asks for is one `make test` installs.
+#   scripts/setup.sh NAME...         install what is missing (apt as root; else say what to run)
+#   scripts/setup.sh --check NAME    exit 0 if NAME is there, 1 if not (installs nothing)
+#   scripts/setup.sh --names         the known names, one a line
 set -euo pipefail
 
-missing=()
-have_egl() { ldconfig -p 2>/dev/null | grep -q 'libEGL\.so\.1' && ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa\.so\.0'; }
-have_chromium() { [ -n "${QUATLAB_CHROMIUM:-}" ] && [ -x "$QUATLAB_CHROMIUM" ] || command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; }
-have_cxx() { command -v c++ >/dev/null 2>&1; }
-have_redis() { command -v redis-server >/dev/null 2>&1; }
-have_venv() { python3 -c 'import ensurepip, venv' >/dev/null 2>&1; }
+# name: apt packages | what it is for
+declare -A PACKAGES=(
+  [venv]="python3-venv"
+  [egl]="libegl1 libegl-mesa0 libgl1-mesa-dri"
+  [chromium]="chromium"
+  [cxx]="g++"
+  [python3]="python3"
+  [redis]="redis-server"
+  [nginx]="nginx"
+)
+declare -A PURPOSE=(
+  [venv]="Python's venv, for .venv"
+  [egl]="Mesa's EGL, the server-side renderer"
+  [chromium]="Debian's Chromium, the browser tests"
+  [cxx]="g++, the C++ submissions of the autograder"
+  [python3]="/usr/bin/python3, the student's Python in the autograder tests"
+  [redis]="redis-server, rooms shared across processes"
+  [nginx]="nginx, the documented reverse proxy (deploy/nginx.conf)"
+)
 
-for want in "$@"; do
-  case "$want" in
-    egl) have_egl || missing+=(libegl1 libegl-mesa0 libgl1-mesa-dri) ;;
-    chromium) have_chromium || missing+=(chromium) ;;
-    venv) have_venv || missing+=(python3-venv) ;;
-    cxx) have_cxx || missing+=(g++); [ -x /usr/bin/python3 ] || missing+=(python3) ;;  # python3: the student's, in the autograder tests
-    redis) have_redis || missing+=(redis-server) ;;
-    *) echo "setup.sh: unknown requirement '$want'" >&2; exit 2 ;;
+have() {
+  case "$1" in
+    venv) python3 -c 'import ensurepip, venv' >/dev/null 2>&1 ;;
+    egl) ldconfig -p 2>/dev/null | grep -q 'libEGL\.so\.1' && ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa\.so\.0' ;;
+    chromium) { [ -n "${QUATLAB_CHROMIUM:-}" ] && [ -x "$QUATLAB_CHROMIUM" ]; } || [ -x /usr/bin/chromium ] \
+                || command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 ;;
+    cxx) command -v c++ >/dev/null 2>&1 ;;
+    python3) [ -x /usr/bin/python3 ] ;;
+    redis) command -v redis-server >/dev/null 2>&1 ;;
+    nginx) [ -x /usr/sbin/nginx ] || command -v nginx >/dev/null 2>&1 ;;
   esac
+}
+
+known() { [ -n "${PACKAGES[$1]+x}" ] || { echo "setup.sh: unknown requirement '$1' (known: ${!PACKAGES[*]})" >&2; exit 2; }; }
+
+case "${1:-}" in
+  --names) printf '%s\n' "${!PACKAGES[@]}" | sort; exit 0 ;;
+  --check) known "${2:?--check NAME}"; have "$2"; exit ;;
+esac
+
+missing=() why=()
+for want in "$@"; do
+  known "$want"
+  have "$want" || { missing+=(${PACKAGES[$want]}); why+=("${PURPOSE[$want]}"); }
 done
 
 [ ${#missing[@]} -eq 0 ] && exit 0
@@ -35,14 +64,13 @@ if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
   exit 0
 fi
 
-cat >&2 <<MSG
-QuatLab needs these system packages, which are not installed:
-    ${missing[*]}
-Install them, then run the command again:
-    sudo apt-get install ${missing[*]}
-(Mesa's EGL is for the server-side renderer; Chromium is for the browser tests;
- g++ builds the C++ submission of the example autograder; redis-server is for the
- tests of rooms shared across processes.
- Set QUATLAB_CHROMIUM=/path/to/chromium to use a Chromium installed elsewhere.)
-MSG
+{
+  echo "QuatLab needs these system packages, which are not installed:"
+  echo "    ${missing[*]}"
+  echo "for:"
+  printf '    %s\n' "${why[@]}"
+  echo "Install them, then run the command again:"
+  echo "    sudo apt-get install ${missing[*]}"
+  echo "(Set QUATLAB_CHROMIUM=/path/to/chromium to use a Chromium installed elsewhere.)"
+} >&2
 exit 1

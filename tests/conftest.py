@@ -7,9 +7,11 @@ there, and ``make test`` installs both first.
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import shutil
 import socket
+import subprocess
 import threading
 import time
 
@@ -53,12 +55,32 @@ def eventually(check, what: str, timeout: float = 15.0) -> None:
         time.sleep(0.02)
 
 
-def need(condition: bool, why: str) -> None:
-    """Skip locally when a system dependency is missing; fail in CI."""
-    if not condition:
-        if IN_CI:
-            pytest.fail(f"{why} (CI=true: nothing may skip; `make test` installs it)")
-        pytest.skip(why)
+SETUP = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts", "setup.sh")
+
+
+@functools.lru_cache(maxsize=None)
+def _installed(requirement: str) -> bool:
+    code = subprocess.run(["bash", SETUP, "--check", requirement], capture_output=True).returncode
+    if code == 2:
+        raise ValueError(f"{requirement!r} is no requirement of scripts/setup.sh")
+    return code == 0
+
+
+def need(requirement: str) -> None:
+    """Skip locally, fail in CI, when the system requirement ``requirement`` is missing.
+
+    The names are scripts/setup.sh's (``egl``, ``chromium``, ``nginx``...), the one list
+    that ``make test`` installs from; tests/test_setup.py checks every name asked for here
+    is in the Makefile's TEST_NEEDS."""
+    if not _installed(requirement):
+        skip_or_fail(f"{requirement} is not installed (`scripts/setup.sh {requirement}` installs it)")
+
+
+def skip_or_fail(why: str) -> None:
+    """Skip locally; fail in CI, where nothing may skip."""
+    if IN_CI:
+        pytest.fail(f"{why} (CI=true: nothing may skip; `make test` installs it)")
+    pytest.skip(why)
 
 
 @pytest.fixture()
@@ -74,7 +96,8 @@ def rclient():
 
     app = create_app(Settings())
     with TestClient(app) as c:
-        need(app.state.renderer.available, f"EGL rendering unavailable: {app.state.renderer.reason}")
+        need("egl")
+        assert app.state.renderer.available, f"EGL is installed, yet rendering is unavailable: {app.state.renderer.reason}"
         yield c
 
 
@@ -132,7 +155,7 @@ def live_server():
 @pytest.fixture(scope="session")
 def browser():
     path = chromium_path()
-    need(path is not None, "Chromium is not installed (apt-get install chromium)")
+    need("chromium")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:

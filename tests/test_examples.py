@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import need
+from tests.conftest import need, skip_or_fail
 
 ROOT = Path(__file__).resolve().parent.parent
 GRADESCOPE = ROOT / "examples" / "gradescope"
@@ -39,8 +39,9 @@ _uids = itertools.count(400000 + (os.getpid() % 100000) * 100)  # a range of its
 
 @pytest.fixture(autouse=True)
 def _as_root():
-    need(os.geteuid() == 0, "the autograders run as root (as on Gradescope and PrairieLearn): run the tests as root")
-    need(os.access("/usr/bin/python3", os.X_OK), "the student's Python, /usr/bin/python3, is missing (apt-get install python3)")
+    if os.geteuid() != 0:
+        skip_or_fail("the autograders run as root (as on Gradescope and PrairieLearn): run the tests as root")
+    need("python3")
 
 
 def uid_processes(uid: int) -> list[int]:
@@ -220,7 +221,7 @@ def test_every_student_and_attempt_gets_cases_of_its_own(grading):
 
 
 def test_cpp_sample_full_marks_and_a_crash_fails_only_its_function(grading):
-    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    need("cxx")
     r = grading.run({"quaternion.cpp": SAMPLE_CPP})
     assert (r["score"], r["max_score"]) == (140, 140)
     crash = SAMPLE_CPP.replace("void ql_inverse(const double* q, double* out) { inv(q, out); }",
@@ -406,7 +407,7 @@ while True:
 
 
 def test_cpp_gets_the_same_treatment(grading, live_server):
-    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    need("cxx")
     results = str(grading.results)
     code = SAMPLE_CPP.replace("void ql_multiply(const double* a, const double* b, double* out) { mul(a, b, out); }",
                               "void ql_multiply(const double* a, const double* b, double* out) { for (;;) {} }")

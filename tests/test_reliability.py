@@ -258,7 +258,8 @@ def _render_body(side=64):
 
 def _renderer_or_skip(app):
     renderer = app.state.renderer
-    need(renderer.available, f"EGL rendering unavailable: {renderer.reason}")
+    need("egl")
+    assert renderer.available, f"EGL is installed, yet rendering is unavailable: {renderer.reason}"
     return renderer
 
 
@@ -415,7 +416,7 @@ def test_behind_the_documented_nginx_slow_headers_are_cut_and_the_api_answers():
     """uvicorn has no header timeout: deploy/nginx.conf's client_header_timeout is the guard (real nginx)."""
     from deploy.check_nginx import NGINX, nginx_in_front, slow_headers_are_cut
 
-    need(Path(NGINX).exists(), "nginx is not installed (apt-get install nginx)")
+    need("nginx")
     with ServeProcess() as server, nginx_in_front([server.port], timeouts_s=1) as (port, _):
         assert slow_headers_are_cut(port, 1)
         status, body = http_once(port, "POST", "/api/v1/quat/norm", {"q": [3, 4, 0, 0]})

@@ -48,7 +48,8 @@ def egl():
     svc = RenderService(Settings())
     ok, reason = svc.available, svc.reason
     run_async(svc.close())
-    need(ok, f"EGL rendering unavailable: {reason}")
+    need("egl")
+    assert ok, f"EGL is installed, yet rendering is unavailable: {reason}"
 
 
 def state_dict(**changes) -> dict:
@@ -430,7 +431,8 @@ def test_interpolation_input_checks(rclient, body, status):
 
 def test_sixteen_concurrent_renders_are_all_correct():
     app = create_app(Settings())
-    need(app.state.renderer.available, f"EGL rendering unavailable: {app.state.renderer.reason}")
+    need("egl")
+    assert app.state.renderer.available, f"EGL is installed, yet rendering is unavailable: {app.state.renderer.reason}"
     states = [state_dict(arcball=False, cube2=rbt_dict((0.3 + 0.15 * i, 0.8 * math.sin(i), -0.25 * i)))
               for i in range(16)]
 
@@ -627,7 +629,8 @@ def fail_first_render(monkeypatch, error: BaseException) -> dict:
 def test_a_failed_render_resets_the_context_and_the_next_one_works(monkeypatch):
     calls = fail_first_render(monkeypatch, RuntimeError("context lost"))
     svc = RenderService(Settings())
-    need(svc.available, f"EGL rendering unavailable: {svc.reason}")
+    need("egl")
+    assert svc.available, f"EGL is installed, yet rendering is unavailable: {svc.reason}"
     state = S.default_state()
 
     async def main():
@@ -648,7 +651,8 @@ def test_a_dead_render_thread_is_replaced(monkeypatch):
     # SystemExit is not an Exception: the render thread itself ends.
     fail_first_render(monkeypatch, SystemExit("the thread goes down"))
     svc = RenderService(Settings())
-    need(svc.available, f"EGL rendering unavailable: {svc.reason}")
+    need("egl")
+    assert svc.available, f"EGL is installed, yet rendering is unavailable: {svc.reason}"
     first_thread = svc._thread
 
     async def main():
@@ -673,7 +677,8 @@ def test_a_hung_renderer_times_out_instead_of_hanging(monkeypatch):
 
     monkeypatch.setattr(GLRenderer, "render", lambda self, frame, buffer, msaa=True: time.sleep(0.6))
     svc = RenderService(Settings())
-    need(svc.available, f"EGL rendering unavailable: {svc.reason}")
+    need("egl")
+    assert svc.available, f"EGL is installed, yet rendering is unavailable: {svc.reason}"
     svc.timeout_s = 0.1
 
     async def main():
@@ -697,7 +702,8 @@ def test_the_service_is_cheap_until_used():
 
 def test_a_closed_service_starts_again_on_the_next_render():
     svc = RenderService(Settings())
-    need(svc.available, f"EGL rendering unavailable: {svc.reason}")
+    need("egl")
+    assert svc.available, f"EGL is installed, yet rendering is unavailable: {svc.reason}"
 
     async def main():
         first = await svc.render(S.default_state(), 24, 24, fmt="rgb")

@@ -24,5 +24,6 @@ schema.config.generation.update(modes=[schemathesis.GenerationMode.POSITIVE, sch
 @schema.parametrize()
 @settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
 def test_render_operations_conform_and_never_fail(case):
-    need(app.state.renderer.available, f"EGL rendering unavailable: {app.state.renderer.reason}")
+    need("egl")
+    assert app.state.renderer.available, f"EGL is installed, yet rendering is unavailable: {app.state.renderer.reason}"
     case.call_and_validate(checks=[not_a_server_error, response_schema_conformance, content_type_conformance])

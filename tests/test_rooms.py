@@ -11,7 +11,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import shutil
 import signal
 import socket
 import subprocess
@@ -66,7 +65,7 @@ def followers_now(p, n, timeout=10):
 
 
 def redis_server():
-    need(shutil.which("redis-server") is not None, "redis-server is not installed (apt-get install redis-server)")
+    need("redis")
     return RedisServer()
 
 
@@ -442,7 +441,7 @@ def test_redis_going_away_is_an_error_message_never_a_1011():
 
 
 def test_quatlab_serve_with_two_workers_and_redis(tmp_path):
-    need(shutil.which("redis-server") is not None, "redis-server is not installed (apt-get install redis-server)")
+    need("redis")
     with redis_server() as redis:
         port = free_port()
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [os.getcwd(), os.environ.get("PYTHONPATH")]))}

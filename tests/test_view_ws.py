@@ -101,10 +101,11 @@ class Client:
 
 @pytest.fixture()
 def view(live_server):
+    need("egl")
     with Client(live_server.ws_url) as c:
         c.send(type="viewport", width=W, height=H, dpr=1)
         first, image = c.until(lambda r, i: r["type"] == "state")
-        need(first["image"] is not None,
+        assert first["image"] is not None, (
              f"the renderer is not available: {first.get('render_error')}")
         yield c
 
