@@ -416,3 +416,30 @@ def test_a_hosted_grader_answers_only_its_token_holder():
                 pass
     with TestClient(create_app(Settings())) as c:  # the default server stays open
         assert c.post(V1 + "/grade/cn", json={"n": 1, "answers": []}).status_code == 200
+
+
+# ---------------------------------------------------------------- every number a message says (issue 22)
+
+@pytest.mark.parametrize("suite", sorted(SUITES))
+@pytest.mark.parametrize("compare", ["exact", "rotation"])
+def test_every_number_in_a_message_is_the_quantity_it_names(api, suite, compare):
+    from tests.messages import assert_numbers_named, wrong_answers
+    cs = cases(api, suite, seed=4, n=2)
+    wrong = {c["id"]: wrong_answers(suite, reference(api, suite, c)) for c in cs}
+    for k in range(len(wrong[cs[0]["id"]])):  # one request per kind of mistake (the ids are unique)
+        g = grade(api, suite, [{"id": i, "output": w[k]} for i, w in wrong.items()], seed=4, n=2,
+                  compare=compare, atol=1e-6, rtol=1e-6)
+        for c in g["cases"]:
+            assert not c["passed"], (suite, c)
+            assert_numbers_named(suite, c["message"], c["expected"], c["got"], 1e-6, 1e-6)
+
+
+def test_an_rbt_with_t_right_and_r_90_degrees_off_is_told_90_degrees_in_both_modes(api):
+    c = cases(api, "do_m_to_o_wrt_a", seed=1, n=1)[0]
+    from tests.messages import wrong_answers
+    e = reference(api, "do_m_to_o_wrt_a", c)
+    out = wrong_answers("do_m_to_o_wrt_a", e)[0]
+    for compare in ("exact", "rotation"):
+        m = grade(api, "do_m_to_o_wrt_a", [{"id": c["id"], "output": out}], n=1, seed=1,
+                  compare=compare)["cases"][0]["message"]
+        assert m.startswith("t is right, r is not: the rotations differ by 90°"), m

@@ -97,9 +97,18 @@ def _neg(q):
     return [-c for c in q]
 
 
+def _length(q) -> float:
+    return math.sqrt(sum(c * c for c in q))
+
+
+def _unit(q):
+    n = _length(q)
+    return [c / n for c in q]
+
+
 def rotation_angle_deg(p, q) -> float | None:
     """The angle between the rotations of two non-zero quaternions, in degrees (q ~ −q)."""
-    np_, nq = math.sqrt(sum(c * c for c in p)), math.sqrt(sum(c * c for c in q))
+    np_, nq = _length(p), _length(q)
     if np_ == 0 or nq == 0 or not (math.isfinite(np_) and math.isfinite(nq)):
         return None
     a = [c / np_ for c in p]
@@ -171,17 +180,35 @@ def _explain(suite, case_input, expected, got, compare, atol, rtol, error) -> st
         return SCALAR_LAST
     tol = f"allowed: {atol:g} + {rtol:g}·|expected| per number"
     if kind == "rbt":
+        # Every number names its own quantity: an angle is the angle between the rotations
+        # (whatever the mode: ``error`` is the largest element-wise difference in exact mode),
+        # a difference of t or r is per number.
         t_ok, t_worst = close(expected["t"], got["t"], atol, rtol)
         r_ok = _match("quat", expected["r"], got["r"], compare, atol, rtol)[0]
+        r_text = _r_text(expected["r"], got["r"], compare)
         if t_ok and not r_ok:
-            return f"t is right, r is not: the rotations differ by {_deg(error)}"
+            return f"t is right, r is not: {r_text}"
         if r_ok and not t_ok:
             return f"r is right, t is off by up to {t_worst:.3g} ({tol})"
-        return f"t and r are both wrong: t off by up to {t_worst:.3g}, rotations {_deg(error)} apart"
+        return f"t and r are both wrong: t is off by up to {t_worst:.3g}, {r_text}"
     if kind == "quat" and compare == "rotation":
+        # Same direction (either sign), another length: say so, not "wrong rotation: 0° away".
+        if error is not None and any(close(_unit(expected), u, atol, rtol)[0]
+                                     for u in (_unit(got), _neg(_unit(got)))):
+            return (f"the right rotation, but the quaternion's length is {_length(got):.6g} where "
+                    f"{_length(expected):.6g} is expected")
         return f"wrong rotation: {_deg(error)} away from the expected one ({tol})"
     worst = close(expected, got, atol, rtol)[1]
     return f"off by up to {worst:.3g} ({tol})"
+
+
+def _r_text(expected_r, got_r, compare) -> str:
+    """What is wrong with an RBT's r: the angle between the rotations, and in exact mode also
+    the largest difference of its numbers (r can be off with no angle: not unit, or −r)."""
+    turn = f"the rotations differ by {_deg(rotation_angle_deg(expected_r, got_r))}"
+    if compare == "rotation":
+        return turn
+    return f"{turn}, and r's numbers by up to {close(expected_r, got_r, 0, 0)[1]:.3g}"
 
 
 def _deg(angle) -> str:
