@@ -55,6 +55,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from . import course_api
+
 DEFAULT_USER = "quatlab-student"
 DEFAULT_SECRET_FILE = "/etc/quatlab/course_secret"
 DEFAULT_PYTHON = "/usr/bin/python3"
@@ -460,21 +462,31 @@ def _json(value) -> str:
 
 
 def grade_function(sandbox: Sandbox, kind: str, suite_name: str, spec: dict, seed: int) -> dict:
-    """Run the student's function of one suite in the sandbox and grade it: {score, max_score, summary, tests}."""
+    """Run the student's function of one suite in the sandbox (or ``check``'s plain runner) and grade
+    it: {score, max_score, summary, tests, load_error}."""
     from .api.grade import GradeBody, cases, grade
     from .api.suites import SUITES
 
     suite, n = SUITES[suite_name], int(spec.get("n", 10))
     inputs = cases(suite, seed, n)
     ids = [c["id"] for c in inputs]
-    rc, timed_out, out, log = sandbox.run(
-        [sandbox.python, "-I", "runner.py", suite_name, kind, "{fd}"], suite_name, json.dumps(inputs).encode())
+    rc, timed_out, out, log = 0, False, "", ""
+    if kind == "course":
+        rc, timed_out, out, log = sandbox.run(["./" + course_api.PROGRAM, suite_name, "{fd}"], suite_name,
+                                              "".join(course_api.case_line(suite_name, c) for c in inputs).encode())
+    else:
+        rc, timed_out, out, log = sandbox.run(
+            [sandbox.python, "-I", "runner.py", suite_name, kind, "{fd}"], suite_name, json.dumps(inputs).encode())
     outputs, errors, load_error = read_answers(out, ids)
     body = GradeBody.model_validate({
         "seed": seed, "n": n, "compare": spec.get("compare", "exact"), "atol": spec.get("atol", 1e-6),
         "rtol": spec.get("rtol", 1e-6), "answers": [{"id": i, "output": o} for i, o in outputs.items()]})
     g = grade(suite, body)
     stopped = rc != 0 or timed_out
+    undefined = course_api.undefined_symbol(log) if kind == "course" and rc == 127 else None
+    crash = (f"your code calls {undefined}, which your headers declare but define nowhere (the grader "
+             f"looked for {course_api.CALLS[suite_name].signature})" if undefined
+             else _crash_text(rc, timed_out, sandbox.limits))
     first_missing = True
     tests = []
     for case, verdict in zip(inputs, g["cases"]):
@@ -484,8 +496,7 @@ def grade_function(sandbox: Sandbox, kind: str, suite_name: str, spec: dict, see
         elif cid in errors:
             message = errors[cid]
         elif cid not in outputs and stopped:
-            message = _crash_text(rc, timed_out, sandbox.limits) if first_missing else \
-                "not run: your code stopped on an earlier case"
+            message = crash if first_missing else "not run: your code stopped on an earlier case"
             first_missing = False
         else:
             message = verdict["message"]
@@ -495,53 +506,107 @@ def grade_function(sandbox: Sandbox, kind: str, suite_name: str, spec: dict, see
                 lines.append(f"your output: {_json(verdict['got'])}")
             lines.append(f"reference: {_json(verdict['expected'])}")
         tests.append({"name": f"{suite_name}: case {cid}", "points": int(verdict["passed"]), "max_points": 1,
-                      "message": "\n".join(lines)[:MAX_FEEDBACK_CHARS]})
+                      "message": "\n".join(lines)[:MAX_FEEDBACK_CHARS], "passed": verdict["passed"],
+                      "id": cid, "input": case["input"], "expected": verdict["expected"],
+                      "got": verdict["got"] if cid in outputs else None, "hint": message})
     log_note = f"\nwhat your code printed (start):\n{log[:1500]}" if log.strip() and (stopped or g["score"] < n) else ""
     if tests and log_note:
         tests[0]["message"] = (tests[0]["message"] + log_note)[:MAX_FEEDBACK_CHARS]
     summary = (f"{suite_name}: {g['score']} of {n} cases passed (compare={body.compare}, "
                f"atol={body.atol:g}, rtol={body.rtol:g})")
-    return {"score": g["score"], "max_score": n, "summary": summary, "tests": tests, "load_error": load_error}
+    return {"score": g["score"], "max_score": n, "summary": summary, "tests": tests, "load_error": load_error,
+            "log": log}
+
+
+#: The kinds of submission, in the order they are looked for.
+KINDS = ("python", "cpp", "course")
+
+
+def submission_kind(folder: Path) -> str | None:
+    """``python`` (quaternion.py), ``cpp`` (quaternion.cpp, extern "C") or ``course`` (the course
+    framework's headers and no QuatLab-specific file); None when none of them is there."""
+    names = os.listdir(folder)
+    if MODULE in names:
+        return "python"
+    if CPP in names:
+        return "cpp"
+    return "course" if course_api.headers(names) else None
+
+
+def answerable(kind: str):
+    """The suites a kind of submission has a function for (Python: any function it defines)."""
+    from .api.suites import SUITES
+    from .autograde_runner import SIGNATURES
+    return {"python": SUITES, "cpp": SIGNATURES, "course": course_api.CALLS}[kind]
+
+
+def graded(exercises: dict, kind: str) -> dict:
+    """The exercises graded for this kind of submission: a suite's ``kinds`` says which, by default
+    every kind that has a function for it (the course's API has no lerp, for one)."""
+    return {s: spec for s, spec in exercises.items()
+            if kind in spec.get("kinds", [k for k in KINDS if s in answerable(k)])}
+
+
+def build(sandbox: Sandbox, kind: str) -> str | None:
+    """Compile a C++ submission as the student, in the sandbox; what to tell the student if it fails."""
+    if kind == "python":
+        return None
+    lim = sandbox.limits
+    cxx = os.environ.get("CXX", "/usr/bin/c++")
+    if kind == "cpp":
+        argv, what = [cxx, "-std=c++17", "-O2", "-shared", "-fPIC", "-o", "libstudent.so", CPP], f"Your {CPP} does"
+    else:
+        names = course_api.headers(os.listdir(sandbox.home))
+        (sandbox.home / course_api.DRIVER).write_text(course_api.driver_source(names))
+        argv, what = course_api.compile_argv(cxx), f"Your headers ({', '.join(names)}), with the grader's driver, do"
+    # The compiler runs as the student, in the sandbox: an error message cannot quote a file the
+    # student may not read (#include "/etc/quatlab/course_secret" finds nothing).
+    rc, timed_out, _, log = sandbox.run(argv, "compile", wall_s=lim.compile_wall_s, cpu_s=lim.compile_cpu_s,
+                                        memory_bytes=lim.compile_memory_bytes)
+    if timed_out:
+        return f"{what} not compile in time ({lim.compile_wall_s:g} s):\n{log[-3000:]}"
+    if rc != 0:
+        return f"{what} not compile:\n{log[-3000:]}"
+    return None
+
+
+def _missing_function(load_error: str) -> bool:
+    """A function the submission lacks (fails its own suite only), not a module that cannot load."""
+    return any(p in load_error for p in ("has no function", "has no extern", "your headers have no"))
 
 
 def autograde(submission: str, exercises: dict, seed: int, sandbox: Sandbox) -> dict:
     """Grade a submission folder: {score, max_score, output, tests: [{name, points, max_points, message}]}."""
-    max_score = sum(int(s.get("n", 10)) for s in exercises.values())
     skipped = copy_submission(submission, sandbox.home, sandbox.uid, sandbox.gid)
     runner = Path(__file__).with_name("autograde_runner.py").read_bytes()
-    (sandbox.home / "runner.py").write_bytes(runner)
     lines = []
     if skipped:
         lines.append(f"ignored (not a plain file, hidden, or over {MAX_SUBMISSION_BYTES} bytes): {', '.join(skipped)}")
-    kind = "python"
-    has_py, has_cpp = (sandbox.home / MODULE).exists(), (sandbox.home / CPP).exists()
-    if has_cpp and not has_py:
-        kind = "cpp"
-        lim = sandbox.limits
-        rc, timed_out, _, log = sandbox.run(
-            [os.environ.get("CXX", "/usr/bin/c++"), "-std=c++17", "-O2", "-shared", "-fPIC", "-o", "libstudent.so", CPP],
-            "compile", wall_s=lim.compile_wall_s, cpu_s=lim.compile_cpu_s, memory_bytes=lim.compile_memory_bytes)
-        if rc != 0 or timed_out:
-            why = "took too long to compile" if timed_out else "does not compile"
-            return {"score": 0, "max_score": max_score, "tests": [],
-                    "output": "\n".join(lines + [f"Your {CPP} {why}:\n{log[-3000:]}"])}
-    elif not has_py:
-        return {"score": 0, "max_score": max_score, "tests": [],
-                "output": "\n".join(lines + [f"Your submission has neither {MODULE} nor {CPP}."])}
+    kind = submission_kind(sandbox.home)
+    (sandbox.home / "runner.py").write_bytes(runner)
+    exercises = graded(exercises, kind or "python")
+    max_score = sum(int(s.get("n", 10)) for s in exercises.values())
+    if kind is None:
+        return {"score": 0, "max_score": max_score, "tests": [], "output": "\n".join(
+            lines + [f"Your submission has neither {MODULE} nor {CPP} nor the course's headers (quat.h, rigtform.h…)."])}
+    problem = build(sandbox, kind)
+    if problem:
+        return {"score": 0, "max_score": max_score, "tests": [], "output": "\n".join(lines + [problem])}
     score, tests, load_errors = 0, [], set()
     for suite_name, spec in exercises.items():
         r = grade_function(sandbox, kind, suite_name, spec, seed)
         score += r["score"]
-        tests += r["tests"]
+        tests += [{k: t[k] for k in ("name", "points", "max_points", "message")} for t in r["tests"]]
         lines.append(r["summary"])
-        if r["load_error"] and "has no function" not in r["load_error"] and "has no extern" not in r["load_error"]:
+        if r["load_error"] and not _missing_function(r["load_error"]):
             load_errors.add(r["load_error"])
     if load_errors:
         lines.insert(0, f"Your {MODULE} could not be loaded:\n" + sorted(load_errors)[0])
     from . import __version__
     from .api.gen import GENERATOR
-    lines.insert(0, f"Graded by QuatLab {__version__} (cases {GENERATOR}, your own: every student has different ones). "
-                    "Each case shows its input, your output and the reference.")
+    what = {"python": MODULE, "cpp": CPP, "course": "the course's API (your headers)"}[kind]
+    lines.insert(0, f"Graded by QuatLab {__version__} (cases {GENERATOR}, your own: every student has different ones), "
+                    f"through {what}. Each case shows its input, your output and the reference.")
     return {"score": score, "max_score": max_score, "output": "\n".join(lines), "tests": tests}
 
 
@@ -604,6 +669,13 @@ def main(args) -> int:
         unknown = [s for s in exercises if s not in SUITES]
         if unknown:
             raise ValueError(f"unknown suites in the exercises: {unknown}")
+        kinds = {k for spec in exercises.values() for k in spec.get("kinds", KINDS)}
+        if not kinds <= set(KINDS):
+            raise ValueError(f"unknown kinds in the exercises: {sorted(kinds - set(KINDS))} (kinds are {KINDS})")
+        unanswerable = sorted(f"{s} ({k})" for s, spec in exercises.items() for k in spec.get("kinds", ())
+                              if s not in answerable(k))
+        if unanswerable:
+            raise ValueError(f"kinds of submission that have no function for these suites: {unanswerable}")
     except (OSError, ValueError, KeyError) as exc:
         return fail(f"The autograder is misconfigured ({exc}); tell the course staff.")
     limits = Limits(**{k: t(v) for k, v, t in (("wall_s", args.wall_s, float), ("cpu_s", args.cpu_s, int))
