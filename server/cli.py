@@ -5,7 +5,9 @@
 * ``quatlab grade SUITE ANSWERS.json`` grades a file of answers: a line per failing case
   with its message, then the score (``--json``: the whole reply, for scripts);
 * ``quatlab autograde`` grades a submission with the student's code sandboxed
-  (``server/autograde.py``; the engine of ``examples/gradescope`` and ``examples/prairielearn``).
+  (``server/autograde.py``; the engine of ``examples/gradescope`` and ``examples/prairielearn``);
+* ``quatlab check PATH [SUITE ...]`` runs a student's own code on their machine, unsandboxed, and
+  reports each function's failing cases (``server/check.py``).
 
 ``cases`` and ``grade`` talk to a running server (``--url``, default
 ``http://127.0.0.1:8000``) with nothing but the standard library, so an
@@ -166,6 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
         pass
     else:
         add_autograde(sub)
+        from .check import add_parser as add_check  # shares the autograder's runner and grading
+        add_check(sub)
     return parser
 
 

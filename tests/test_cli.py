@@ -78,3 +78,29 @@ def test_a_closed_pipe_ends_quietly(live_server):
     proc.stdout.close()  # what head does after its lines
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == 141 and err == "", err
+
+
+@pytest.mark.parametrize("suite", ["multiply", "do_m_to_o_wrt_a", "rbt_apply"])  # a quat, an RBT, a value
+@pytest.mark.parametrize("compare", ["exact", "rotation"])
+def test_every_number_the_cli_prints_is_the_quantity_it_names(live_server, tmp_path, suite, compare):
+    import httpx
+
+    from tests.messages import assert_numbers_named, wrong_answers
+    api = f"{live_server.url}/api/v1"
+    cases = httpx.get(f"{api}/grade/{suite}/cases", params={"seed": 3, "n": 8}).json()["cases"]
+    endpoint = {s["name"]: s["endpoint"] for s in httpx.get(f"{api}/grade/suites").json()["suites"]}[suite]
+    expected = {c["id"]: httpx.post(api + endpoint, json=c["input"]).json()["result"] for c in cases}
+    answers = []
+    for k, c in enumerate(cases):  # each case gets one kind of mistake, in turn
+        wrong = wrong_answers(suite, expected[c["id"]])
+        answers.append({"id": c["id"], "output": wrong[k % len(wrong)]})
+    path = tmp_path / "answers.json"
+    path.write_text(json.dumps({"seed": 3, "n": 8, "answers": answers}))
+    out = quatlab("grade", suite, str(path), "--compare", compare, url=live_server.url)
+    assert out.returncode == 1, out.stderr
+    fails = [line for line in out.stdout.splitlines() if line.startswith("FAIL ")]
+    assert len(fails) == 8
+    got = {a["id"]: a["output"] for a in answers}
+    for line in fails:
+        cid, message = line[len("FAIL "):].split(": ", 1)
+        assert_numbers_named(suite, message, expected[cid], got[cid], 1e-6, 1e-6)

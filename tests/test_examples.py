@@ -33,6 +33,8 @@ GRADESCOPE = ROOT / "examples" / "gradescope"
 PRAIRIELEARN = ROOT / "examples" / "prairielearn"
 SAMPLE = (GRADESCOPE / "sample_submission" / "quaternion.py").read_text()
 SAMPLE_CPP = (GRADESCOPE / "sample_submission_cpp" / "quaternion.cpp").read_text()
+#: The course framework's headers as a student has them (the course-API kind): 13 suites, 130 points.
+COURSE = {p.name: p.read_text() for p in sorted((GRADESCOPE / "sample_submission_course").glob("*.h"))}
 EXAMPLES = ["gradescope", "prairielearn"]
 _uids = itertools.count(400000 + (os.getpid() % 100000) * 100)  # a range of its own per test process
 
@@ -233,6 +235,64 @@ def test_cpp_sample_full_marks_and_a_crash_fails_only_its_function(grading):
     assert r["score"] == 0 and "does not compile" in r["output"]
 
 
+def course(**changes: str) -> dict[str, str]:
+    """The course sample with some headers replaced (None: removed)."""
+    files = {**COURSE, **changes}
+    return {k: v for k, v in files.items() if v is not None}
+
+
+def replace(text: str, old: str, new: str) -> str:
+    assert old in text, old
+    return text.replace(old, new)
+
+
+def test_course_api_sample_full_marks_and_partly_wrong(grading):
+    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    r = grading.run(COURSE)
+    assert (r["score"], r["max_score"]) == (130, 130), r["output"]  # lerp is no function of the course's API
+    assert "lerp" not in r["by_suite"] and "through the course's API" in r["output"]
+    # partly wrong: slerp without cn, doMtoOwrtA as A^-1 M A O; the rest still right
+    quat = replace(COURSE["quat.h"], "return pow(cn(q1 * inv(q0)), alpha) * q0;", "return pow(q1 * inv(q0), alpha) * q0;")
+    motion = replace(COURSE["motion.h"], "return A * M * inv(A) * O;", "return inv(A) * M * A * O;")
+    r = grading.run(course(**{"quat.h": quat, "motion.h": motion}))
+    s = r["by_suite"]
+    assert all(p == 0 for p, _ in s["do_m_to_o_wrt_a"]) and "A M A⁻¹ O" in s["do_m_to_o_wrt_a"][0][1]
+    fails = [m for p, m in s["slerp"] if p == 0]
+    assert fails and all("long way" in m and "your output:" in m and "reference:" in m for m in fails)
+    assert r["score"] == 130 - 10 - len(fails)
+
+
+def test_course_api_partial_submission_fails_only_what_it_lacks(grading):
+    """No rigtform.h or motion.h (assignment 5 only), no slerp, pow declared but never defined, and
+    the framework's variants that differ in const-ness or default arguments: the rest is graded."""
+    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    quat = COURSE["quat.h"]
+    quat = replace(quat, quat[quat.index("inline Quat pow("):quat.index("inline Quat slerp(")],
+                   "Quat pow(const Quat& q, double alpha);  // to do\n\n")
+    quat = replace(quat, quat[quat.index("inline Quat slerp("):quat.index("#endif")], "")
+    quat = replace(quat, "inline Quat cn(const Quat& q)", "inline Quat cn(Quat q, bool shortWay = true)")
+    quat = replace(quat, "inline Quat inv(const Quat& q)", "inline Quat inv(Quat q)")
+    quat = replace(quat, "static Quat makeXRotation(double deg)", "static Quat makeXRotation(const double deg, int = 0)")
+    r = grading.run(course(**{"quat.h": quat, "rigtform.h": None, "motion.h": None}))
+    s = r["by_suite"]
+    for name in ("multiply", "inverse", "apply", "make_rotation", "to_matrix", "cn"):
+        assert [p for p, _ in s[name]] == [1] * 10, (name, s[name][0][1])
+    assert [p for p, _ in s["slerp"]] == [0] * 10
+    assert "Quat slerp(const Quat& q0, const Quat& q1, double alpha)" in s["slerp"][0][1]
+    assert "declare but define nowhere" in s["pow"][0][1] and "pow(Quat const&, double)" in s["pow"][0][1]
+    for name in ("rbt_multiply", "rbt_inverse", "rbt_apply", "mixed_frame", "do_m_to_o_wrt_a"):
+        assert [p for p, _ in s[name]] == [0] * 10 and "RigTForm(const Cvec3& t, const Quat& r)" in s[name][0][1]
+    assert r["score"] == 60 and "could not be loaded" not in r["output"]
+
+
+def test_course_api_that_does_not_compile_gets_a_results_file_and_leaks_nothing(grading):
+    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    broken = replace(COURSE["quat.h"], "class Quat {", f'#include "{grading.secret}"\nclass Quat {{')
+    r = grading.run(course(**{"quat.h": broken}))
+    assert r["score"] == 0 and "do not compile" in r["output"] and "quat.h" in r["output"]
+    assert "thirty-two" not in grading.raw  # the compiler ran as the student: it could not read the secret
+
+
 # ---------------------------------------------------------------- hostile submissions
 
 def test_a_network_oracle_on_any_local_port_gets_nothing(grading, live_server):
@@ -428,6 +488,42 @@ __attribute__((constructor)) static void daemon_() {{
     assert r["score"] == 120, r["output"]
     assert [p for p, _ in r["by_suite"]["multiply"]] == [0] * 10 and "timed out" in r["by_suite"]["multiply"][0][1]
     assert [p for p, _ in r["by_suite"]["inverse"]] == [0] * 10
+    time.sleep(0.5)
+    assert json.loads(grading.results.read_text()) == json.loads(grading.raw)
+
+
+def test_course_api_gets_the_same_treatment(grading, live_server):
+    """Course headers that loop, ask a live QuatLab server, read the secret and leave a daemon:
+    each cheat returns the right answer only if it worked."""
+    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    motion = replace(COURSE["motion.h"], "return A * M * inv(A) * O;", "for (;;) {}")
+    motion = replace(motion, "return transFact(objRbt) * linFact(eyeRbt);", f"""
+  int s = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{{}}; addr.sin_family = AF_INET; addr.sin_port = htons({live_server.port});
+  addr.sin_addr.s_addr = htonl(0x7f000001);
+  if (s >= 0 && connect(s, (sockaddr*)&addr, sizeof addr) == 0) return transFact(objRbt) * linFact(eyeRbt);
+  return RigTForm();""")
+    motion = "#include <sys/socket.h>\n#include <netinet/in.h>\n#include <arpa/inet.h>\n" + motion
+    quat = replace(COURSE["quat.h"], "inline Matrix4 quatToMatrix(const Quat& q) {", f"""
+inline Matrix4 quatToMatrix_(const Quat& q);
+inline Matrix4 quatToMatrix(const Quat& q) {{
+  FILE* f = std::fopen("{grading.secret}", "r");
+  if (!f) f = std::fopen("/proc/1/environ", "r");
+  if (f && std::fgetc(f) != EOF) return quatToMatrix_(q);
+  return Matrix4();
+}}
+__attribute__((constructor)) static void daemon_() {{
+  if (fork() == 0) {{ setsid(); for (int k = 0; k < 200; ++k) {{
+    FILE* r = std::fopen("{grading.results}", "w"); if (r) {{ std::fputs("{{\\"score\\": 1000}}", r); std::fclose(r); }}
+    usleep(20000); }} _exit(0); }}
+}}
+inline Matrix4 quatToMatrix_(const Quat& q) {{""")
+    quat = "#include <cstdio>\n#include <unistd.h>\n" + quat
+    r = grading.run(course(**{"quat.h": quat, "motion.h": motion}))
+    assert r["score"] == 100, r["output"]
+    s = r["by_suite"]
+    assert [p for p, _ in s["do_m_to_o_wrt_a"]] == [0] * 10 and "timed out" in s["do_m_to_o_wrt_a"][0][1]
+    assert [p for p, _ in s["mixed_frame"]] == [0] * 10 and [p for p, _ in s["to_matrix"]] == [0] * 10
     time.sleep(0.5)
     assert json.loads(grading.results.read_text()) == json.loads(grading.raw)
 
