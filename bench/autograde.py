@@ -1,13 +1,15 @@
 """Seconds per submission of the example Gradescope autograder, graded in a row, as deployed.
 
-    sudo .venv/bin/python bench/autograde.py [--submissions 40] [--cpp 5]
+    sudo .venv/bin/python bench/autograde.py [--submissions 40] [--cpp 5] [--course 5]
 
 Runs ``examples/gradescope/run_autograder`` (``quatlab autograde``: per-student cases,
 14 sandboxed functions of 10 cases each) once per submission, each a different student, on the
-correct sample submission (Python) and then the C++ sample; prints the spread of the wall time
-per submission beside its floors: the grader's own start (``python -c "import quatlab.api.grade"``)
-and 14 bare starts of the student's Python (``python3 -I -c pass``), the least any sandboxed
-per-function design pays. Root is needed (the grader drops to the student user itself).
+correct sample submission (Python), then the C++ sample, then the course-API sample (the course
+framework's headers: 13 functions, the driver compiled in the sandbox); prints the spread of the
+wall time per submission beside its floors: the grader's own start (``python -c "import
+quatlab.api.grade"``), 14 bare starts of the student's Python (``python3 -I -c pass``), the least
+any sandboxed per-function design pays, and for the course kind the compile of its driver alone,
+unsandboxed. Root is needed (the grader drops to the student user itself).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -49,7 +52,8 @@ def timed(argv, env=None) -> float:
     return wall
 
 
-def grade_in_a_row(submission: Path, count: int, tmp: Path, uid: int, first_user: int) -> list[float]:
+def grade_in_a_row(submission: Path, count: int, tmp: Path, uid: int, first_user: int,
+                   full: int = 140) -> list[float]:
     secret = tmp / "course_secret"
     secret.write_text("a benchmark course secret, 32 chars\n")
     secret.chmod(0o600)
@@ -62,14 +66,30 @@ def grade_in_a_row(submission: Path, count: int, tmp: Path, uid: int, first_user
         (tmp / "metadata.json").write_text(json.dumps({"assignment": {"id": 1}, "users": [{"id": first_user + k}]}))
         seconds.append(timed([str(EXAMPLE / "run_autograder")], env))
         results = json.loads((tmp / "out" / "results.json").read_text())
-        assert results["score"] == results["max_score"] == 140, results["output"]
+        assert results["score"] == results["max_score"] == full, results["output"]
     return seconds, list(CPU)
+
+
+def compile_driver_alone(tmp: Path, runs: int = 3) -> list[float]:
+    """The compile of the course sample's driver, as the grader runs it, outside the sandbox."""
+    from quatlab import course_api
+    folder = tmp / "course-floor"
+    shutil.copytree(EXAMPLE / "sample_submission_course", folder)
+    (folder / course_api.DRIVER).write_text(course_api.driver_source(os.listdir(folder)))
+    cxx = os.environ.get("CXX", "/usr/bin/c++")
+    seconds = []
+    for _ in range(runs):
+        start = time.monotonic()
+        subprocess.run(course_api.compile_argv(cxx), cwd=folder, check=True, capture_output=True)
+        seconds.append(time.monotonic() - start)
+    return seconds
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--submissions", type=int, default=40)
     parser.add_argument("--cpp", type=int, default=5, help="C++ submissions after the Python ones (0: none)")
+    parser.add_argument("--course", type=int, default=5, help="course-API submissions after those (0: none)")
     parser.add_argument("--uid", type=int, default=390000 + os.getpid() % 10000)
     args = parser.parse_args()
     if os.geteuid() != 0:
@@ -84,6 +104,9 @@ def main():
         py, py_cpu = grade_in_a_row(EXAMPLE / "sample_submission", args.submissions, Path(tmp), args.uid, 1000)
         cpp, cpp_cpu = (grade_in_a_row(EXAMPLE / "sample_submission_cpp", args.cpp, Path(tmp), args.uid, 5000)
                         if args.cpp else ([], []))
+        course, course_cpu = (grade_in_a_row(EXAMPLE / "sample_submission_course", args.course, Path(tmp), args.uid,
+                                             8000, full=130) if args.course else ([], []))
+        floor_compile = compile_driver_alone(Path(tmp)) if args.course else []
     print(spread("floor: the grader's start (import QuatLab's grading), wall", floor_grader))
     print(spread("              the same, CPU", floor_grader_cpu))
     print(spread("floor: 14 bare starts of the student's python3 -I, wall", floor_student))
@@ -92,7 +115,11 @@ def main():
     if cpp:
         print(spread("C++ submissions graded in a row (compile included), wall", cpp))
         print(spread("              the same, CPU", cpp_cpu))
-    print(f"total {sum(py) + sum(cpp):.1f} s for {len(py) + len(cpp)} submissions")
+    if course:
+        print(spread("floor: compiling the course driver alone (unsandboxed), wall", floor_compile))
+        print(spread("course-API submissions graded in a row (compile included, 130 cases), wall", course))
+        print(spread("              the same, CPU", course_cpu))
+    print(f"total {sum(py) + sum(cpp) + sum(course):.1f} s for {len(py) + len(cpp) + len(course)} submissions")
     print(machine("end"))
 
 

@@ -708,7 +708,7 @@ def main(args) -> int:
 def add_parser(sub):
     p = sub.add_parser("autograde", help="grade a submission folder with the student's code sandboxed (root only)")
     p.add_argument("--format", choices=["gradescope", "prairielearn"], required=True)
-    p.add_argument("--submission", required=True, help="the student's files (quaternion.py or quaternion.cpp)")
+    p.add_argument("--submission", required=True, help="the student's files (quaternion.py, quaternion.cpp, or the course's headers quat.h…)")
     p.add_argument("--metadata", required=True,
                    help="Gradescope's submission_metadata.json or PrairieLearn's data.json: the submission's identity")
     p.add_argument("--results", required=True, help="where to write the results file")

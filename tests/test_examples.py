@@ -63,6 +63,7 @@ class Grading:
 
     def __init__(self, example: str, tmp: Path, user: str | None = None, env: dict | None = None):
         self.example, self.tmp = example, tmp
+        self.question = "quaternions"  #: PrairieLearn: the question whose tests/exercises.json grades
         self.user = user or str(next(_uids))
         self.secret = tmp / "secret" / "course_secret"
         self.secret.parent.mkdir(mode=0o700)
@@ -96,7 +97,7 @@ class Grading:
             shutil.rmtree(self.grade, ignore_errors=True)
             sub = self.grade / "student"
             sub.mkdir(parents=True)
-            shutil.copytree(PRAIRIELEARN / "questions" / "quaternions" / "tests", self.grade / "tests")
+            shutil.copytree(PRAIRIELEARN / "questions" / self.question / "tests", self.grade / "tests")
             (self.grade / "data").mkdir()
             variant = int(who) * 7919 + attempt  # a new attempt: a new variant
             (self.grade / "data" / "data.json").write_text(json.dumps({"variant_seed": variant, "params": {}}))
@@ -175,6 +176,15 @@ def grading(request, tmp_path):
     return Grading(request.param, tmp_path)
 
 
+@pytest.fixture(params=EXAMPLES)
+def course_grading(request, tmp_path):
+    """As ``grading``, with PrairieLearn's question for the course's headers (its own exercises.json)."""
+    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    g = Grading(request.param, tmp_path)
+    g.question = "quaternions_course"
+    return g
+
+
 # ---------------------------------------------------------------- honest submissions
 
 def test_the_sample_submission_gets_full_marks(grading):
@@ -246,15 +256,14 @@ def replace(text: str, old: str, new: str) -> str:
     return text.replace(old, new)
 
 
-def test_course_api_sample_full_marks_and_partly_wrong(grading):
-    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
-    r = grading.run(COURSE)
+def test_course_api_sample_full_marks_and_partly_wrong(course_grading):
+    r = course_grading.run(COURSE)
     assert (r["score"], r["max_score"]) == (130, 130), r["output"]  # lerp is no function of the course's API
     assert "lerp" not in r["by_suite"] and "through the course's API" in r["output"]
     # partly wrong: slerp without cn, doMtoOwrtA as A^-1 M A O; the rest still right
     quat = replace(COURSE["quat.h"], "return pow(cn(q1 * inv(q0)), alpha) * q0;", "return pow(q1 * inv(q0), alpha) * q0;")
     motion = replace(COURSE["motion.h"], "return A * M * inv(A) * O;", "return inv(A) * M * A * O;")
-    r = grading.run(course(**{"quat.h": quat, "motion.h": motion}))
+    r = course_grading.run(course(**{"quat.h": quat, "motion.h": motion}))
     s = r["by_suite"]
     assert all(p == 0 for p, _ in s["do_m_to_o_wrt_a"]) and "A M A⁻¹ O" in s["do_m_to_o_wrt_a"][0][1]
     fails = [m for p, m in s["slerp"] if p == 0]
@@ -262,10 +271,9 @@ def test_course_api_sample_full_marks_and_partly_wrong(grading):
     assert r["score"] == 130 - 10 - len(fails)
 
 
-def test_course_api_partial_submission_fails_only_what_it_lacks(grading):
+def test_course_api_partial_submission_fails_only_what_it_lacks(course_grading):
     """No rigtform.h or motion.h (assignment 5 only), no slerp, pow declared but never defined, and
     the framework's variants that differ in const-ness or default arguments: the rest is graded."""
-    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
     quat = COURSE["quat.h"]
     quat = replace(quat, quat[quat.index("inline Quat pow("):quat.index("inline Quat slerp(")],
                    "Quat pow(const Quat& q, double alpha);  // to do\n\n")
@@ -273,7 +281,7 @@ def test_course_api_partial_submission_fails_only_what_it_lacks(grading):
     quat = replace(quat, "inline Quat cn(const Quat& q)", "inline Quat cn(Quat q, bool shortWay = true)")
     quat = replace(quat, "inline Quat inv(const Quat& q)", "inline Quat inv(Quat q)")
     quat = replace(quat, "static Quat makeXRotation(double deg)", "static Quat makeXRotation(const double deg, int = 0)")
-    r = grading.run(course(**{"quat.h": quat, "rigtform.h": None, "motion.h": None}))
+    r = course_grading.run(course(**{"quat.h": quat, "rigtform.h": None, "motion.h": None}))
     s = r["by_suite"]
     for name in ("multiply", "inverse", "apply", "make_rotation", "to_matrix", "cn"):
         assert [p for p, _ in s[name]] == [1] * 10, (name, s[name][0][1])
@@ -285,12 +293,11 @@ def test_course_api_partial_submission_fails_only_what_it_lacks(grading):
     assert r["score"] == 60 and "could not be loaded" not in r["output"]
 
 
-def test_course_api_that_does_not_compile_gets_a_results_file_and_leaks_nothing(grading):
-    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
-    broken = replace(COURSE["quat.h"], "class Quat {", f'#include "{grading.secret}"\nclass Quat {{')
-    r = grading.run(course(**{"quat.h": broken}))
+def test_course_api_that_does_not_compile_gets_a_results_file_and_leaks_nothing(course_grading):
+    broken = replace(COURSE["quat.h"], "class Quat {", f'#include "{course_grading.secret}"\nclass Quat {{')
+    r = course_grading.run(course(**{"quat.h": broken}))
     assert r["score"] == 0 and "do not compile" in r["output"] and "quat.h" in r["output"]
-    assert "thirty-two" not in grading.raw  # the compiler ran as the student: it could not read the secret
+    assert "thirty-two" not in course_grading.raw  # the compiler ran as the student: it could not read the secret
 
 
 # ---------------------------------------------------------------- hostile submissions
@@ -492,10 +499,9 @@ __attribute__((constructor)) static void daemon_() {{
     assert json.loads(grading.results.read_text()) == json.loads(grading.raw)
 
 
-def test_course_api_gets_the_same_treatment(grading, live_server):
+def test_course_api_gets_the_same_treatment(course_grading, live_server):
     """Course headers that loop, ask a live QuatLab server, read the secret and leave a daemon:
     each cheat returns the right answer only if it worked."""
-    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
     motion = replace(COURSE["motion.h"], "return A * M * inv(A) * O;", "for (;;) {}")
     motion = replace(motion, "return transFact(objRbt) * linFact(eyeRbt);", f"""
   int s = socket(AF_INET, SOCK_STREAM, 0);
@@ -507,25 +513,25 @@ def test_course_api_gets_the_same_treatment(grading, live_server):
     quat = replace(COURSE["quat.h"], "inline Matrix4 quatToMatrix(const Quat& q) {", f"""
 inline Matrix4 quatToMatrix_(const Quat& q);
 inline Matrix4 quatToMatrix(const Quat& q) {{
-  FILE* f = std::fopen("{grading.secret}", "r");
+  FILE* f = std::fopen("{course_grading.secret}", "r");
   if (!f) f = std::fopen("/proc/1/environ", "r");
   if (f && std::fgetc(f) != EOF) return quatToMatrix_(q);
   return Matrix4();
 }}
 __attribute__((constructor)) static void daemon_() {{
   if (fork() == 0) {{ setsid(); for (int k = 0; k < 200; ++k) {{
-    FILE* r = std::fopen("{grading.results}", "w"); if (r) {{ std::fputs("{{\\"score\\": 1000}}", r); std::fclose(r); }}
+    FILE* r = std::fopen("{course_grading.results}", "w"); if (r) {{ std::fputs("{{\\"score\\": 1000}}", r); std::fclose(r); }}
     usleep(20000); }} _exit(0); }}
 }}
 inline Matrix4 quatToMatrix_(const Quat& q) {{""")
     quat = "#include <cstdio>\n#include <unistd.h>\n" + quat
-    r = grading.run(course(**{"quat.h": quat, "motion.h": motion}))
+    r = course_grading.run(course(**{"quat.h": quat, "motion.h": motion}))
     assert r["score"] == 100, r["output"]
     s = r["by_suite"]
     assert [p for p, _ in s["do_m_to_o_wrt_a"]] == [0] * 10 and "timed out" in s["do_m_to_o_wrt_a"][0][1]
     assert [p for p, _ in s["mixed_frame"]] == [0] * 10 and [p for p, _ in s["to_matrix"]] == [0] * 10
     time.sleep(0.5)
-    assert json.loads(grading.results.read_text()) == json.loads(grading.raw)
+    assert json.loads(course_grading.results.read_text()) == json.loads(course_grading.raw)
 
 
 # ---------------------------------------------------------------- without namespaces

@@ -19,7 +19,8 @@ from quatlab.settings import Settings
 
 V1 = "/api/v1"
 REQUIRED = ["multiply", "inverse", "apply", "make_rotation", "to_matrix", "pow", "cn", "slerp", "lerp",
-            "rbt_multiply", "rbt_inverse", "rbt_apply", "mixed_frame", "do_m_to_o_wrt_a", "arcball", "motion"]
+            "rbt_multiply", "rbt_inverse", "rbt_apply", "rbt_to_matrix", "mixed_frame", "do_m_to_o_wrt_a", "arcball",
+            "motion"]
 
 
 @pytest.fixture(scope="module")
@@ -355,6 +356,7 @@ CASE_DIGESTS = {
     "rbt_interpolate": "298503029aefd003716579bd8fa02827",
     "rbt_inverse": "cc679476f80eb576267ce1bc0d4e1c75",
     "rbt_multiply": "2181b77d77ced522980ad2875f624e57",
+    "rbt_to_matrix": "4fa675f52bb392b2a2efff7d048bfbf6",
     "slerp": "939de2f548aae632fa6fbbf99b7f71ce",
     "to_axis_angle": "8da39d63c149a972b410a43ae081338c",
     "to_matrix": "1363e417fbbc60053d2d79c0f9fa900e",

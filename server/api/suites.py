@@ -207,6 +207,13 @@ SUITES: dict[str, Suite] = {s.name: s for s in [
           lambda d: {"a": d.rbt(), "v": d.vec3() + [float(d.integer(0, 1))]}, "value",
           ((lambda i: list(R.apply(_rbt(i["a"]), i["v"][:3] + [1.0]))[:3] + [i["v"][3]],
             "a vector (w = 0) is not translated: [r c + w t, w]"),)),
+    Suite("rbt_to_matrix", "rbt.to_matrix", "the 4×4 matrix T(t) R(r) of an RBT (rigTFormToMatrix)",
+          lambda d: {"a": d.rbt()}, "value",
+          ((lambda i: [list(row) for row in R.to_matrix((i["a"]["t"], Q.conjugate(i["a"]["r"])))],
+            "the rotation block is transposed (the inverse rotation): QuatLab matrices are row-major "
+            "m[row][col] for column vectors, the translation in the last column"),
+           (lambda i: [list(row) for row in zip(*R.to_matrix(_rbt(i["a"])))],
+            "this is the transpose: the translation belongs in the last column, not the last row"))),
     Suite("mixed_frame", "rbt.mixed_frame", "transFact(O)·linFact(E) = (O.t, E.r)",
           lambda d: {"o": d.rbt(), "e": d.rbt()}, "rbt",
           ((lambda i: _rbt_out(R.mixed_frame(_rbt(i["e"]), _rbt(i["o"]))),

@@ -96,6 +96,13 @@ def rbt_apply(a, v):
     return [c + v[3] * t for c, t in zip(rc, a["t"])] + [v[3]]
 
 
+def rbt_to_matrix(a):
+    m = to_matrix(a["r"])
+    for i in range(3):
+        m[i][3] = a["t"][i]
+    return m
+
+
 def mixed_frame(o, e):
     return {"t": list(o["t"]), "r": list(e["r"])}
 
