@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+from quatlab.api.suites import SUITES
+
 
 def quatlab(*args, url):
     return subprocess.run([sys.executable, "-m", "quatlab.cli", *args, "--url", url],
@@ -80,11 +82,14 @@ def test_a_closed_pipe_ends_quietly(live_server):
     assert proc.wait(timeout=60) == 141 and err == "", err
 
 
-@pytest.mark.parametrize("suite", ["multiply", "do_m_to_o_wrt_a", "rbt_apply"])  # a quat, an RBT, a value
+@pytest.mark.parametrize("suite", sorted(SUITES))
 @pytest.mark.parametrize("compare", ["exact", "rotation"])
-def test_every_number_the_cli_prints_is_the_quantity_it_names(live_server, tmp_path, suite, compare):
+def test_every_number_the_cli_prints_is_the_quantity_it_names(live_server, tmp_path, capsys, suite, compare):
+    """`quatlab grade`'s summary, for every suite in both modes (in this process: the CLI's own code,
+    over HTTP to the live server; a subprocess per suite would only add Python's start)."""
     import httpx
 
+    from quatlab.cli import main
     from tests.messages import assert_numbers_named, wrong_answers
     api = f"{live_server.url}/api/v1"
     cases = httpx.get(f"{api}/grade/{suite}/cases", params={"seed": 3, "n": 8}).json()["cases"]
@@ -96,9 +101,8 @@ def test_every_number_the_cli_prints_is_the_quantity_it_names(live_server, tmp_p
         answers.append({"id": c["id"], "output": wrong[k % len(wrong)]})
     path = tmp_path / "answers.json"
     path.write_text(json.dumps({"seed": 3, "n": 8, "answers": answers}))
-    out = quatlab("grade", suite, str(path), "--compare", compare, url=live_server.url)
-    assert out.returncode == 1, out.stderr
-    fails = [line for line in out.stdout.splitlines() if line.startswith("FAIL ")]
+    assert main(["grade", suite, str(path), "--compare", compare, "--url", live_server.url]) == 1
+    fails = [line for line in capsys.readouterr().out.splitlines() if line.startswith("FAIL ")]
     assert len(fails) == 8
     got = {a["id"]: a["output"] for a in answers}
     for line in fails:
