@@ -9,7 +9,9 @@ threat model and what each measure stops are in ``docs/grading.md``. In order:
    are computed after the student phase, in this process.
 2. **The student phase**, one sandboxed process per graded function, so a
    crash, a timeout or garbage fails that function only. Each runs
-   ``autograde_runner.py`` under the student's Python, as an unprivileged
+   ``autograde_runner.py`` under the student's Python (a submission of the course
+   framework's headers: the driver ``course_api.py`` generated, compiled here as
+   the student), as an unprivileged
    user, with no supplementary groups, an empty environment and limits on CPU
    time, wall time, memory, processes, open files and file size (output).
    A seccomp filter refuses ``socket()``, ``ptrace`` and the other ways into

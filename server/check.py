@@ -27,7 +27,6 @@ import tempfile
 from pathlib import Path
 
 from . import autograde as ag
-from . import course_api
 
 MAX_SHOWN = 3  #: failing cases printed per function (--json has them all)
 
