@@ -473,7 +473,10 @@ def grade_function(sandbox: Sandbox, kind: str, suite_name: str, spec: dict, see
     inputs = cases(suite, seed, n)
     ids = [c["id"] for c in inputs]
     rc, timed_out, out, log = 0, False, "", ""
-    if kind == "course":
+    if kind == "course" and suite_name not in course_api.CALLS:  # named to `quatlab check`, say why
+        out = json.dumps({"load_error": f"your headers have no {suite_name}: the course framework has no such "
+                                        f"function (this suite is for {MODULE} or {CPP})"})
+    elif kind == "course":
         rc, timed_out, out, log = sandbox.run(["./" + course_api.PROGRAM, suite_name, "{fd}"], suite_name,
                                               "".join(course_api.case_line(suite_name, c) for c in inputs).encode())
     else:

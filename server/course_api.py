@@ -255,8 +255,7 @@ def driver_source(header_names) -> str:
 int main(int argc, char** argv) {{
   if (argc != 3 || !(ql_out = fdopen(std::atoi(argv[2]), "w"))) return 2;
 {dispatch}
-  ql_missing("a function for this exercise (the course API has none)");
-  return 0;
+  return 2;  // a suite the grader never asks for (it checks CALLS first)
 }}
 '''
     return "\n".join(lines) + "\n" + "\n".join(body) + main

@@ -166,6 +166,10 @@ def test_course_headers_are_checked_through_the_course_api(tmp_path):
     assert "lerp" not in scores and scores.pop("slerp") == 0 and set(scores.values()) == {10}
     slerp = next(f for f in report["functions"] if f["suite"] == "slerp")
     assert "Quat slerp(const Quat& q0, const Quat& q1, double alpha)" in slerp["load_error"]
+    # a suite the course's framework has no function for, named: told so, not looked for
+    out = check(folder, "lerp", cwd=tmp_path)
+    assert out.returncode == 1 and "lerp: not checked: your headers have no lerp: the course framework has no such" \
+        in out.stdout, out.stdout
     # not compiling: the compiler's message, exit 1
     (folder / "quat.h").write_text(quat.replace("class Quat {", "class Quat { oops"))
     out = check(folder, cwd=tmp_path)
