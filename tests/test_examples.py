@@ -593,3 +593,22 @@ def test_the_named_student_user_of_setup_sh(tmp_path):
     g = Grading("gradescope", tmp_path, user="quatlab-student")
     g.env.pop("QUATLAB_STUDENT_USER")
     assert g.run({"quaternion.py": SAMPLE})["score"] == 140
+
+
+def test_the_exercises_say_which_kinds_grade_each_suite(tmp_path):
+    from quatlab.autograde import graded
+    exercises = json.loads((GRADESCOPE / "exercises.json").read_text())
+    assert len(graded(exercises, "python")) == len(graded(exercises, "cpp")) == 14
+    assert sorted(set(exercises) - set(graded(exercises, "course"))) == ["lerp"]  # the framework has no lerp
+    pl = json.loads((PRAIRIELEARN / "questions" / "quaternions_course" / "tests" / "exercises.json").read_text())
+    assert graded(pl, "course") == pl
+    # a kind that has no function for a suite it is said to grade is the staff's mistake, told at once
+    bad = tmp_path / "exercises.json"
+    bad.write_text(json.dumps({"lerp": {"compare": "rotation", "kinds": ["course"]}}))
+    g = Grading("gradescope", tmp_path)
+    (tmp_path / "m.json").write_text(json.dumps({"assignment": {"id": 1}, "users": [{"id": 7}]}))
+    r = subprocess.run([sys.executable, "-m", "quatlab.cli", "autograde", "--format", "gradescope", "--submission",
+                        str(GRADESCOPE / "sample_submission"), "--metadata", str(tmp_path / "m.json"), "--results",
+                        str(tmp_path / "out" / "results.json"), "--exercises", str(bad), "--secret-file", str(g.secret)],
+                       capture_output=True, text=True, timeout=120, env=g.env)
+    assert r.returncode == 2 and "misconfigured" in r.stderr and "lerp (course)" in r.stderr, r.stderr
