@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+from quatlab.api.suites import SUITES
+
 
 def quatlab(*args, url):
     return subprocess.run([sys.executable, "-m", "quatlab.cli", *args, "--url", url],
@@ -78,3 +80,31 @@ def test_a_closed_pipe_ends_quietly(live_server):
     proc.stdout.close()  # what head does after its lines
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == 141 and err == "", err
+
+
+@pytest.mark.parametrize("suite", sorted(SUITES))
+@pytest.mark.parametrize("compare", ["exact", "rotation"])
+def test_every_number_the_cli_prints_is_the_quantity_it_names(live_server, tmp_path, capsys, suite, compare):
+    """`quatlab grade`'s summary, for every suite in both modes (in this process: the CLI's own code,
+    over HTTP to the live server; a subprocess per suite would only add Python's start)."""
+    import httpx
+
+    from quatlab.cli import main
+    from tests.messages import assert_numbers_named, wrong_answers
+    api = f"{live_server.url}/api/v1"
+    cases = httpx.get(f"{api}/grade/{suite}/cases", params={"seed": 3, "n": 8}).json()["cases"]
+    endpoint = {s["name"]: s["endpoint"] for s in httpx.get(f"{api}/grade/suites").json()["suites"]}[suite]
+    expected = {c["id"]: httpx.post(api + endpoint, json=c["input"]).json()["result"] for c in cases}
+    answers = []
+    for k, c in enumerate(cases):  # each case gets one kind of mistake, in turn
+        wrong = wrong_answers(suite, expected[c["id"]])
+        answers.append({"id": c["id"], "output": wrong[k % len(wrong)]})
+    path = tmp_path / "answers.json"
+    path.write_text(json.dumps({"seed": 3, "n": 8, "answers": answers}))
+    assert main(["grade", suite, str(path), "--compare", compare, "--url", live_server.url]) == 1
+    fails = [line for line in capsys.readouterr().out.splitlines() if line.startswith("FAIL ")]
+    assert len(fails) == 8
+    got = {a["id"]: a["output"] for a in answers}
+    for line in fails:
+        cid, message = line[len("FAIL "):].split(": ", 1)
+        assert_numbers_named(suite, message, expected[cid], got[cid], 1e-6, 1e-6)
