@@ -17,6 +17,7 @@ declare -A PACKAGES=(
   [python3]="python3"
   [redis]="redis-server"
   [nginx]="nginx"
+  [setpriv]="util-linux"
 )
 declare -A PURPOSE=(
   [venv]="Python's venv, for .venv"
@@ -26,6 +27,7 @@ declare -A PURPOSE=(
   [python3]="/usr/bin/python3, the student's Python in the autograder tests"
   [redis]="redis-server, rooms shared across processes"
   [nginx]="nginx, the documented reverse proxy (deploy/nginx.conf)"
+  [setpriv]="setpriv, to run quatlab check's tests without privileges"
 )
 
 have() {
@@ -38,6 +40,7 @@ have() {
     python3) [ -x /usr/bin/python3 ] ;;
     redis) command -v redis-server >/dev/null 2>&1 ;;
     nginx) [ -x /usr/sbin/nginx ] || command -v nginx >/dev/null 2>&1 ;;
+    setpriv) command -v setpriv >/dev/null 2>&1 ;;
   esac
 }
 

@@ -10,7 +10,7 @@ import re
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from quatlab.api.compare import SCALAR_LAST, SIGN_MESSAGE
+from quatlab.api.compare import SCALAR_LAST, SIGN_ADVICE, SIGN_ADVICE_DEFAULT, SIGN_MESSAGE
 from quatlab.api.suites import SUITES
 
 NUM = r"(-?\d+(?:\.\d+)?(?:e[-+]?\d+)?)"
@@ -36,7 +36,8 @@ def worst(expected, got) -> float:
 
 def fixed_messages(suite: str) -> set[str]:
     """Messages that hold no computed number (the hints, the sign and scalar-last messages)."""
-    return {m for _, m in SUITES[suite].hints} | {SIGN_MESSAGE, SCALAR_LAST}
+    signs = {SIGN_MESSAGE.format(advice=a) for a in (*SIGN_ADVICE.values(), SIGN_ADVICE_DEFAULT)}
+    return {m for _, m in SUITES[suite].hints} | signs | {SCALAR_LAST}
 
 
 def assert_numbers_named(suite: str, message: str, expected, got, atol: float, rtol: float):
@@ -46,7 +47,8 @@ def assert_numbers_named(suite: str, message: str, expected, got, atol: float, r
     kind = SUITES[suite].kind
     rest = message
     claims = [  # (pattern, the true value of what it names, relative precision of its printing)
-        (r"allowed: " + NUM + r" \+ " + NUM + r"·\|expected\| per number", (atol, rtol), 1e-6),
+        (r"each number may be off by up to " + NUM + r" plus " + NUM + r" times its expected size", (atol, rtol), 1e-6)
+        if rtol else (r"each number may be off by up to " + NUM, atol, 1e-6),
     ]
     if kind == "rbt":
         claims += [(r"the rotations differ by " + NUM + "°", angle_deg(expected["r"], got["r"]), 1e-3),

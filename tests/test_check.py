@@ -150,7 +150,7 @@ def cn(q):
 
 
 def test_course_headers_are_checked_through_the_course_api(tmp_path):
-    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to check C++ code")
+    need("cxx")
     folder = tmp_path / "course"
     shutil.copytree(COURSE, folder)
     out = check(folder / "quat.h", "pow", "slerp", "do_m_to_o_wrt_a", cwd=tmp_path)  # a header: its folder
@@ -190,7 +190,7 @@ def test_no_root_is_needed(tmp_path):
     """Run as an unprivileged user where this Python is readable by one; else as uid 0 with every
     capability dropped (no setuid, no namespaces, no chroot, no reading others' files), which is
     all that root's powers are: either way the check runs and passes."""
-    need(shutil.which("setpriv") is not None, "setpriv (util-linux) is needed to drop privileges")
+    need("setpriv")
     nobody = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
     probe = subprocess.run([*nobody, sys.executable, "-c", "import subprocess, sys, quatlab.check; "
                             "subprocess.run([sys.executable, '-c', 'pass'], check=True)"], capture_output=True, cwd="/")

@@ -180,7 +180,7 @@ def grading(request, tmp_path):
 @pytest.fixture(params=EXAMPLES)
 def course_grading(request, tmp_path):
     """As ``grading``, with PrairieLearn's question for the course's headers (its own exercises.json)."""
-    need(shutil.which("c++") is not None, "a C++ compiler (c++) is needed to grade C++ submissions")
+    need("cxx")
     g = Grading(request.param, tmp_path)
     g.question = "quaternions_course"
     return g

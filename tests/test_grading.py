@@ -13,6 +13,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from quatlab.api import gen
+from quatlab.api.compare import SIGN_ADVICE, SIGN_ADVICE_DEFAULT
 from quatlab.api.suites import SUITES
 from quatlab.app import create_app
 from quatlab.settings import Settings
@@ -84,7 +85,14 @@ def test_negated_answers_pass_rotation_and_fail_exact_with_the_sign_message(api,
     assert all(c["error"] is not None and c["error"] < 1e-6 for c in rot["cases"])
     exact = grade(api, suite, answers, seed=5, n=6, compare="exact")
     assert exact["score"] == 0
-    assert all("wrong sign" in c["message"] and "cn" in c["message"] for c in exact["cases"])
+    advice = SIGN_ADVICE.get(suite, SIGN_ADVICE_DEFAULT)
+    assert all("wrong sign" in c["message"] and advice in c["message"] for c in exact["cases"])
+
+
+def test_the_sign_advice_names_cn_only_where_the_book_applies_it():
+    """make_rotation's sign comes from [cos θ/2, sin θ/2 k̂], not from cn (taught later)."""
+    assert "cn" not in SIGN_ADVICE["make_rotation"] and "θ/2" in SIGN_ADVICE["make_rotation"]
+    assert all("cn" in SIGN_ADVICE[s] for s in ("slerp", "rbt_interpolate", "keyframes"))
 
 
 def test_perturbed_answers_fail_and_report_the_angle(api):

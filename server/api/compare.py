@@ -19,7 +19,18 @@ from __future__ import annotations
 import math
 
 SIGN_MESSAGE = ("right rotation, wrong sign: −q is the same rotation as q, but this exercise checks the "
-                "sign (compare=exact); apply cn where the book does, or check your sign convention")
+                "sign (compare=exact); {advice}")
+#: What fixes the sign depends on the operation: cn is the advice only where the book applies it;
+#: a quaternion built from an angle has its sign fixed by [cos θ/2, sin θ/2 k̂] itself.
+SIGN_ADVICE = {
+    "make_rotation": "[cos θ/2, sin θ/2 k̂] fixes the sign: check the half angle θ/2 and the axis's direction",
+    "from_axis_angle": "[cos θ/2, sin θ/2 k̂/|k̂|] fixes the sign: check the half angle θ/2 and the axis's direction",
+    "slerp": "slerp takes cn of q1 q0⁻¹ before the power (the short way)",
+    "rbt_interpolate": "the rotation's slerp takes cn of r1 r0⁻¹ before the power (the short way)",
+    "keyframes": "each slerp takes cn of its quotient before the power (the short way)",
+    "arcball": "the arcball's rotation is [0, v1][0, −v0]: check the order and the sign of v0",
+}
+SIGN_ADVICE_DEFAULT = "check the formula's signs term by term"
 SCALAR_LAST = "looks like [x, y, z, w]: QuatLab writes quaternions scalar first, [w, x, y, z]"
 
 
@@ -167,7 +178,7 @@ def _explain(suite, case_input, expected, got, compare, atol, rtol, error) -> st
     kind = suite.kind
     negated = _negated(kind, expected)
     if compare == "exact" and negated is not None and close(negated, got, atol, rtol)[0]:
-        return SIGN_MESSAGE
+        return SIGN_MESSAGE.format(advice=SIGN_ADVICE.get(suite.name, SIGN_ADVICE_DEFAULT))
     for wrong, message in suite.hints:
         try:
             guess = wrong(case_input)
@@ -178,7 +189,8 @@ def _explain(suite, case_input, expected, got, compare, atol, rtol, error) -> st
     if kind == "quat" and _match(kind, [expected[1], expected[2], expected[3], expected[0]], got,
                                  compare, atol, rtol)[0]:
         return SCALAR_LAST
-    tol = f"allowed: {atol:g} + {rtol:g}·|expected| per number"
+    tol = (f"each number may be off by up to {atol:g}" if rtol == 0 else
+           f"each number may be off by up to {atol:g} plus {rtol:g} times its expected size")
     if kind == "rbt":
         # Every number names its own quantity: an angle is the angle between the rotations
         # (whatever the mode: ``error`` is the largest element-wise difference in exact mode),
