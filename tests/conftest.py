@@ -12,6 +12,7 @@ import os
 import shutil
 import socket
 import subprocess
+import sys
 import threading
 import time
 
@@ -144,6 +145,19 @@ class LiveServer:
     def __exit__(self, *exc):
         self.server.should_exit = True
         self.thread.join(timeout=10)
+
+
+@pytest.fixture(scope="session")
+def quatlab_wheel(tmp_path_factory):
+    """The wheel built from this checkout: what users and the autograders' images install."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    out = tmp_path_factory.mktemp("wheel")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(out), str(root)],
+                   check=True, cwd=out, timeout=300)
+    (built,) = out.glob("quatlab-*.whl")
+    return built
 
 
 @pytest.fixture(scope="session")

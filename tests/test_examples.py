@@ -537,20 +537,18 @@ inline Matrix4 quatToMatrix_(const Quat& q) {{""")
 
 # ---------------------------------------------------------------- without namespaces
 
-def copy_install(target: Path) -> None:
-    """QuatLab's packages copied to ``target``, as an image would install them."""
-    target.mkdir(parents=True, exist_ok=True)
-    skip = shutil.ignore_patterns("__pycache__")
-    shutil.copytree(ROOT / "quat_core", target / "quat_core", ignore=skip)
-    shutil.copytree(ROOT / "server", target / "quatlab", ignore=skip)  # pyproject's package-dir
-    shutil.copytree(ROOT / "static", target / "quatlab" / "static", ignore=skip)
+def wheel_install(wheel: Path, target: Path) -> None:
+    """The wheel installed into ``target``, as the examples' images install it (its
+    dependencies come from the grader's own Python here)."""
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
+                   check=True, timeout=300)
 
 
 @pytest.mark.parametrize("example", EXAMPLES)
-def test_without_namespaces_permissions_seccomp_and_limits_still_hold(example, tmp_path, live_server):
+def test_without_namespaces_permissions_seccomp_and_limits_still_hold(example, tmp_path, live_server, quatlab_wheel):
     """As in a container that forbids namespaces: QuatLab installed root-only (as setup.sh does)."""
     install = tmp_path / "opt" / "quatlab"
-    copy_install(install)
+    wheel_install(quatlab_wheel, install)
     install.parent.chmod(0o700)
     g = Grading(example, tmp_path, env={"PYTHONPATH": str(install), "QUATLAB_NAMESPACES": "off"})
     assert g.run({"quaternion.py": SAMPLE})["score"] == 140
@@ -576,7 +574,7 @@ return json.loads(urllib.request.urlopen(req, timeout=1).read())["result"]
     readable = Path(tempfile.mkdtemp(prefix="quatlab-readable-"))
     try:
         readable.chmod(0o755)
-        copy_install(readable)
+        wheel_install(quatlab_wheel, readable)
         (tmp_path / "readable").mkdir()
         r = Grading(example, tmp_path / "readable", env={"PYTHONPATH": str(readable), "QUATLAB_NAMESPACES": "off"}
                     ).run_raw({"quaternion.py": SAMPLE})

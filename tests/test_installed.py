@@ -31,12 +31,8 @@ PAGES = ["/", "/lessons/", *(f"/lessons/{name}" for name in LESSONS), "/docs", "
 
 
 @pytest.fixture(scope="module")
-def wheel(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("wheel")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(out), str(ROOT)],
-                   check=True, cwd=out, timeout=300)
-    (built,) = out.glob("quatlab-*.whl")
-    return built
+def wheel(quatlab_wheel) -> Path:
+    return quatlab_wheel
 
 
 @pytest.fixture(scope="module")

@@ -1,5 +1,7 @@
-# The PrairieLearn grader image for QuatLab questions. Build it from the repository root:
+# The PrairieLearn grader image for QuatLab questions. Build QuatLab's wheel, then the image,
+# from the repository root:
 #
+#   python3 -m pip wheel --no-deps -w dist .
 #   docker build -f examples/prairielearn/grader/Dockerfile -t yourcourse/quatlab-grader .
 #
 # and name it in the question's info.json (externalGradingOptions.image). A course secret may be
@@ -14,11 +16,9 @@ RUN apt-get update && apt-get install -y --no-install-recommends python3 python3
     && rm -rf /var/lib/apt/lists/*
 # Student code runs as this user: no home, no shell, no groups.
 RUN useradd --system --no-create-home --shell /usr/sbin/nologin quatlab-student
-COPY pyproject.toml README.md LICENSE /tmp/quatlab/
-COPY quat_core /tmp/quatlab/quat_core
-COPY server /tmp/quatlab/server
+COPY dist/quatlab-*.whl /tmp/quatlab/
 # QuatLab (the reference answers) in a venv only root can read; the student's Python cannot import it.
-RUN python3 -m venv /opt/quatlab && /opt/quatlab/bin/pip install --no-cache-dir /tmp/quatlab \
+RUN python3 -m venv /opt/quatlab && /opt/quatlab/bin/pip install --no-cache-dir /tmp/quatlab/quatlab-*.whl \
     && rm -rf /tmp/quatlab && chmod -R go-rwx /opt/quatlab
 RUN --mount=type=secret,id=course_secret,required=false \
     install -d -m 700 /etc/quatlab \

@@ -20,7 +20,7 @@ mkdir -p "$GRADE/results"
 chmod -R go-rwx "$GRADE/serverFilesCourse" "$GRADE/tests" "$GRADE/data" 2>/dev/null || true
 
 status=0
-(cd / && "$QUATLAB_PYTHON" -m quatlab.cli autograde --format prairielearn \
+(cd / && "$QUATLAB_PYTHON" -m quatlab autograde --format prairielearn \
   --submission "$GRADE/student" --metadata "$GRADE/data/data.json" --results "$GRADE/results/results.json" \
   --exercises "$GRADE/tests/exercises.json" --secret-file "$SECRET") || status=$?
 if [[ ! -s "$GRADE/results/results.json" ]]; then
