@@ -33,6 +33,8 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from quat_core.errors import QuatError
 
+from .render.service import RenderBusy, RenderUnavailable
+
 log = logging.getLogger("quatlab")
 
 #: An echoed ``input`` longer than this (as JSON) is left out of a 422 entry.
@@ -94,27 +96,49 @@ class Refused(Exception):
     Raised anywhere below a route (the pipeline, the worker pool, a handler); it
     becomes its reply here, in one shape: ``{"detail": [{"loc", "msg", "type"}]}``."""
 
-    def __init__(self, status: int, detail: list[dict], headers: dict | None = None):
+    def __init__(self, status: int, detail: list[dict], headers: dict | None = None, extra: dict | None = None):
         super().__init__(detail[0]["msg"] if detail else str(status))
         self.status, self.detail, self.headers = status, detail, headers
+        self.extra = extra or {}  # more fields of the body beside "detail" (a 503's "install")
 
     def __reduce__(self):  # raised in a worker process, re-raised here
-        return (Refused, (self.status, self.detail, self.headers))
+        return (Refused, (self.status, self.detail, self.headers, self.extra))
 
     @classmethod
-    def one(cls, status: int, msg: str, type_: str | None = None, loc=(), headers=None) -> "Refused":
+    def one(cls, status: int, msg: str, type_: str | None = None, loc=(), headers=None, extra=None) -> "Refused":
         return cls(status, [{"loc": list(loc), "msg": msg, "type": type_ or STATUS_TYPES.get(status, "error")}],
-                   headers)
+                   headers, extra)
 
     @classmethod
     def domain(cls, exc: QuatError, loc=("body",)) -> "Refused":
         return cls(422, [domain_detail(exc, loc)])
 
     def body(self) -> bytes:
-        return json.dumps({"detail": self.detail}, separators=(",", ":")).encode()
+        return json.dumps({"detail": self.detail, **self.extra}, separators=(",", ":")).encode()
 
     def response(self) -> JSONResponse:
-        return JSONResponse({"detail": self.detail}, status_code=self.status, headers=self.headers)
+        return JSONResponse({"detail": self.detail, **self.extra}, status_code=self.status, headers=self.headers)
+
+
+def render_refusal(exc: RenderUnavailable | RenderBusy) -> Refused:
+    """The one mapping of the renderer's refusals to an HTTP answer, for every route that
+    renders (an exception handler, :func:`install`): 503 ``unavailable`` (no EGL; the body
+    names the packages in ``install``) or 503 ``busy`` with ``Retry-After``."""
+    if isinstance(exc, RenderBusy):
+        return Refused.one(503, f"{exc.reason}; retry in {exc.retry_after} s", "busy",
+                           headers={"Retry-After": str(exc.retry_after)})
+    return Refused.one(503, exc.reason, "unavailable", extra={"install": exc.install} if exc.install else None)
+
+
+def render_error(exc: RenderUnavailable | RenderBusy, retry_s: float | None = None) -> dict:
+    """The live view's ``render_error`` for the same refusal: the same type name after
+    ``render_`` (``render_unavailable``, ``render_busy``: docs/view-protocol.md), and for a
+    busy renderer the seconds ``retry_s`` until the view retries by itself."""
+    type_ = "render_" + render_refusal(exc).detail[0]["type"]
+    if isinstance(exc, RenderBusy):
+        return {"type": type_, "msg": "the renderer is busy; retrying", "retry_after": retry_s}
+    install = f" (install: {exc.install})" if exc.install else ""
+    return {"type": type_, "msg": f"{exc.reason}{install}"}
 
 
 def log_client_error(request_or_scope, status: int, detail) -> None:

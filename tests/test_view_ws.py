@@ -147,12 +147,12 @@ def test_hello_then_a_png_still_of_the_initial_scene_at_the_viewport_size(view, 
 
 
 def test_the_first_frame_is_the_clients_state_at_the_clients_size(live_server, monkeypatch):
-    from quatlab.view import stream
+    from quatlab.view import scheduler
 
     # The server waits FIRST_STILL_DELAY_S (0.1 s) for the viewport, then draws the default
     # size; a loaded machine can take that long to deliver the next message, so the test
     # gives it longer: what is tested is that nothing is drawn before the viewport.
-    monkeypatch.setattr(stream, "FIRST_STILL_DELAY_S", 5.0)
+    monkeypatch.setattr(scheduler, "FIRST_STILL_DELAY_S", 5.0)
     state, _ = scene.key(scene.default_state(), "v")
     with Client(live_server.ws_url) as c:
         c.send(type="state", state=scene.state_to_dict(state))

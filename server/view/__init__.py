@@ -1,9 +1,18 @@
 """The live lecture view: the WebSocket ``/api/v1/view`` (docs/view-protocol.md).
 
-- ``protocol.py`` -- the client messages, checked one by one (pure);
-- ``session.py``  -- one connection's scene: applies drags, keys and states
+One module per job; each talks to the next through a small typed door:
+
+- ``protocol.py``   -- the client messages, checked one by one, the hello, the
+  frame layout and every close code (pure);
+- ``connection.py`` -- the only WebSocket code: a size-checked receive, one
+  ordered send queue and close, behind the ``Outbox`` protocol;
+- ``session.py``    -- one connection's scene: applies drags, keys and states
   with ``quat_core.scene`` (pure);
-- ``stream.py``   -- the connection loop: input merged while a frame is made,
-  one frame in flight, JPEG while moving and a PNG still after;
-- ``routes.py``   -- the endpoint.
+- ``scheduler.py``  -- what to send and when (moving, still, note) and the frame
+  budget (``budget.py``), without sockets;
+- ``stream.py``     -- a viewer's connection: the four above and the renderer;
+- ``rooms.py``      -- presenting: rooms and keys, over an ``Outbox`` and a callback;
+- ``broker.py``     -- the ``Broker`` protocol (in memory or Redis) and ``Post``, data only;
+- ``follow.py``     -- a follower's connection, on the same ``Connection``;
+- ``routes.py``     -- the endpoint.
 """

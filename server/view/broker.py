@@ -28,6 +28,7 @@ import logging
 import secrets
 import struct
 import time
+from typing import Callable, Protocol
 from urllib.parse import urlsplit
 
 from .protocol import pack_frame
@@ -42,6 +43,42 @@ ROOM_LIVE_S = 12 * 3600.0
 MAX_RECORDS = 1024
 #: The kinds of post, in the one byte that starts a post on the wire.
 KINDS = ("frame", "note", "left", "count")
+#: Kinds of post that stay in this process (a follower's own refusals): never encoded.
+LOCAL_KINDS = ("error",)
+
+
+class Broker(Protocol):
+    """What ``server/view/rooms.py`` needs of a broker; ``MemoryBroker`` and ``RedisBroker``
+    are the two implementations. Every method but ``offer`` and ``unsubscribe`` may wait
+    for the broker; those two never do (a slow broker never slows a presenter)."""
+
+    async def start(self, deliver: Callable[[str, Post], None]) -> None:
+        """Connect; ``deliver(room, post)`` gets each post of a subscribed room from another process."""
+
+    async def close(self) -> None: ...
+
+    async def create(self, room: str, digest: str) -> None:
+        """A new room whose key has this SHA-256 ``digest``; its presenter is connected."""
+
+    async def digest(self, room: str) -> str | None:
+        """The room's key digest; None for a room that does not exist (any more)."""
+
+    async def set_present(self, room: str, present: bool) -> None:
+        """The presenter came back (True) or left (False: the room lives ``ROOM_IDLE_S`` more)."""
+
+    async def add_followers(self, room: str, delta: int) -> int:
+        """Add ``delta`` to the room's follower count over all processes; the new count."""
+
+    async def first_posts(self, room: str) -> list[Post]:
+        """What a follower joining now sees first (``remember``)."""
+
+    async def subscribe(self, room: str) -> None:
+        """Receive the room's posts from other processes from now on."""
+
+    def unsubscribe(self, room: str) -> None: ...
+
+    def offer(self, room: str, post: Post) -> None:
+        """Carry ``post`` to the other processes and keep what ``first_posts`` needs; never waits."""
 
 
 def check_url(url: str) -> str:
@@ -52,23 +89,29 @@ def check_url(url: str) -> str:
     return url
 
 
-def make_broker(url: str):
+def make_broker(url: str) -> Broker:
     """The broker for ``settings.broadcast``: in memory when empty, else Redis."""
     check_url(url)
     return RedisBroker(url) if url else MemoryBroker()
 
 
 class Post:
-    """One message of a room to its followers: ``kind``, JSON ``text``, and image bytes for a frame.
+    """One message of a room, as data: ``kind``, JSON ``text``, and image bytes for a frame.
 
     ``frame``: a state message and its image; ``note``: a state message without
     one (a key's message, a refused move); ``left``: the presenter left;
-    ``count``: the number of followers (for the presenter).
+    ``count``: the number of followers (for the presenter). These are the
+    :data:`KINDS` that travel between processes. ``error``
+    (:data:`LOCAL_KINDS`) is a refusal waiting in one follower's ``Mailbox``,
+    newest wins; it never leaves this process. Sending a post is
+    ``server/view/connection.py``'s.
     """
 
     __slots__ = ("kind", "text", "image", "still", "_packed")
 
     def __init__(self, kind: str, text: str, image: bytes | None = None, still: bool = False):
+        if kind not in KINDS and kind not in LOCAL_KINDS:
+            raise ValueError(f"a post is one of {KINDS + LOCAL_KINDS}, not {kind!r}")
         self.kind, self.text, self.image = kind, text, image
         self.still = still  # a frame that is the still (kept in Redis for followers joining later)
         self._packed = None
@@ -80,18 +123,10 @@ class Post:
             self._packed = pack_frame(self.text, self.image)
         return self._packed
 
-    async def send(self, websocket, packed: bool) -> None:
-        """Send it to a view's client: the text, then the image; or a frame as one binary
-        message where the client asked for packed frames (docs/view-protocol.md)."""
-        if self.image is not None and packed:
-            await websocket.send_bytes(self.packed())
-            return
-        await websocket.send_text(self.text)
-        if self.image is not None:
-            await websocket.send_bytes(self.image)
-
     def encode(self, origin: bytes) -> bytes:
         """``origin`` (16 bytes), kind (1), len(text) (4), text, image: one Redis message."""
+        if self.kind not in KINDS:
+            raise ValueError(f"a {self.kind!r} post stays in this process")
         text = self.text.encode()
         return origin + bytes([KINDS.index(self.kind)]) + struct.pack("!I", len(text)) + text + (self.image or b"")
 
@@ -236,7 +271,7 @@ class RedisBroker:
         self.control = self.PREFIX + "control"  # always subscribed: a pub/sub reader needs a channel
         self.deliver = None
         self.confirmed: dict[str, asyncio.Event] = {}  # channel -> set when Redis confirms the subscription
-        self.outboxes: dict[str, object] = {}  # room -> Mailbox of posts not yet published
+        self.unpublished: dict[str, Mailbox] = {}  # room -> posts not yet published, newest wins
         self.tasks: set[asyncio.Task] = set()
         self.reader: asyncio.Task | None = None
         self.logged_at = float("-inf")  # when a failed publish was last logged
@@ -312,20 +347,20 @@ class RedisBroker:
 
     def offer(self, room: str, post: Post) -> None:
         """Publish ``post`` soon, newest wins: a slow Redis never makes the presenter wait."""
-        outbox = self.outboxes.get(room)
-        if outbox is None:
-            outbox = self.outboxes[room] = Mailbox()
-            self._spawn(self._drain(room, outbox))
-        outbox.offer(post)
+        waiting = self.unpublished.get(room)
+        if waiting is None:
+            waiting = self.unpublished[room] = Mailbox()
+            self._spawn(self._drain(room, waiting))
+        waiting.offer(post)
 
     def _spawn(self, coro) -> None:
         task = asyncio.ensure_future(coro)
         self.tasks.add(task)
         task.add_done_callback(self.tasks.discard)
 
-    async def _drain(self, room: str, outbox) -> None:
-        while outbox.posts:
-            for post in await outbox.next():
+    async def _drain(self, room: str, waiting: Mailbox) -> None:
+        while waiting.posts:
+            for post in await waiting.next():
                 try:
                     await self._publish(room, post)
                 except Exception:  # a broker hiccup loses posts, never the presenter
@@ -333,7 +368,7 @@ class RedisBroker:
                     if now - self.logged_at > 10:  # once in a while, not 60 times a second
                         self.logged_at = now
                         log.exception("rooms: could not publish to room %s (more may follow)", room)
-        del self.outboxes[room]  # nothing waiting: the next offer starts a new drain
+        del self.unpublished[room]  # nothing waiting: the next offer starts a new drain
 
     async def _publish(self, room: str, post: Post) -> None:
         data = post.encode(self.origin)

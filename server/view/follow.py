@@ -29,44 +29,44 @@ from quat_core.errors import QuatError
 
 from . import protocol
 from .broker import Mailbox, Post
-from .protocol import ProtocolError
+from .connection import Connection
+from .protocol import Close, ProtocolError, error_message, json_text
 from .rooms import ROOM_PATTERN
-from .rooms import post_text as _text
-from .stream import ViewStream
 
 log = logging.getLogger("quatlab.view.follow")
-
-#: Close code after an unknown room's error message (the 4000s are the application's).
-CLOSE_UNKNOWN_ROOM = 4404
-#: Close code when the room is full or the broker cannot be reached ("try again later").
-CLOSE_TRY_AGAIN = 1013
 
 
 class FollowStream:
     """One follower's connection, until it leaves (``run()`` -> None) or detaches (-> the state)."""
 
-    def __init__(self, websocket, settings, rooms, room: str):
-        self.ws = websocket
+    def __init__(self, connection: Connection, settings, rooms, room: str):
+        self.conn = connection
         self.settings = settings
         self.rooms = rooms
         self.room = room
         self.mailbox = Mailbox()
-        self.packed = protocol.packed_frames(websocket)
 
     async def run(self):
-        hello = ViewStream._hello(self)  # the same hello as any view, plus the room
-        hello["following"] = self.room
-        if not await self._send(Post("hello", _text(hello))):
-            return None
+        try:
+            return await self._follow()
+        finally:
+            await self.conn.stop()
+
+    async def _follow(self):
+        # The same hello as any view, plus the room.
+        self.conn.put(json_text(protocol.hello(self.settings, self.conn.packed, following=self.room)))
         try:
             await self.rooms.join(self.room, self.mailbox)
         except Exception as e:
             if not isinstance(e, ProtocolError):  # the broker failed (Redis down): say so, not 1011
                 log.exception("follow: could not join room %s", self.room)
                 e = ProtocolError("unavailable", "rooms are not available right now; try again in a minute")
-            await self._send(Post("error", _text({"type": "error", "error": e.to_json(), "input": None})))
-            code = CLOSE_UNKNOWN_ROOM if e.type == "unknown_room" else CLOSE_TRY_AGAIN
-            await self._close(code, e.msg)
+            try:
+                await self.conn.send(json_text(error_message(e, None)))
+            except Exception:  # the client is gone already
+                return None
+            code = protocol.CLOSE_UNKNOWN_ROOM if e.type == "unknown_room" else protocol.CLOSE_TRY_AGAIN
+            await self.conn.close(code, e.msg)
             return None
         receiver = asyncio.create_task(self._receive())
         sender = asyncio.create_task(self._send_posts())
@@ -78,7 +78,7 @@ class FollowStream:
             if outcome != "detach":
                 sender.cancel()
                 if outcome is not None:
-                    await self._close(*outcome)
+                    await self.conn.close(*outcome)
                 return None
             # Detach: let the sender finish the post it is sending (a state message
             # is never left without its image), then hand over.
@@ -106,50 +106,39 @@ class FollowStream:
     # ------------------------------------------------------------- receiver
 
     async def _receive(self):
-        """'detach', None (the client left) or (code, reason) to close with."""
-        limit = self.settings.ws_max_message_bytes
+        """'detach', None (the client left) or (code, reason) to close with.
+
+        Every other message is refused through the mailbox (newest refusal wins), so a
+        follower sending a flood of input never builds a queue of refusals."""
         while True:
-            msg = await self.ws.receive()
-            if msg["type"] == "websocket.disconnect":
-                return None
-            text, data = msg.get("text"), msg.get("bytes")
-            size = len(data or b"") if text is None else len(text.encode())
-            if size > limit:
-                return (protocol.CLOSE_TOO_BIG, f"message of {size} bytes; the limit is {limit}")
-            ident = None
             try:
-                if text is None:
-                    raise ProtocolError("bad_message", "send JSON text messages; binary messages are not accepted")
-                m = protocol.parse(text)
-                ident = m.id
-                if m.type == "detach":
-                    return "detach"
-                raise ProtocolError("following", f"this view follows room {self.room}: its {m.type!r} changes "
-                                    "nothing; take a copy (send {\"type\": \"detach\"}) to explore on your own")
-            except ProtocolError as e:
-                self.mailbox.offer(Post("error", _text({"type": "error", "error": e.to_json(), "input": ident})))
+                item = await self.conn.receive()
+            except Close as c:
+                return (c.code, c.reason)
+            if item is None:
+                return None
+            if isinstance(item, ProtocolError):
+                error, ident = item, None
+            elif item.type == "detach":
+                return "detach"
+            else:
+                error, ident = ProtocolError("following", f"this view follows room {self.room}: its {item.type!r} "
+                                             "changes nothing; take a copy (send {\"type\": \"detach\"}) to "
+                                             "explore on your own"), item.id
+            self.mailbox.offer(Post("error", json_text(error_message(error, ident))))
 
     # ------------------------------------------------------------- sender
 
     async def _send_posts(self) -> None:
-        while (posts := await self.mailbox.next()) is not None:
-            for post in posts:
-                if not await self._send(post):
-                    return
-
-    async def _send(self, post: Post) -> bool:
-        """Send one post (``Post.send``); False when the client is gone."""
+        """Send whatever is newest in the mailbox, each batch once the last is sent; ends when the
+        client is gone or the mailbox closes."""
         try:
-            await post.send(self.ws, self.packed)
-            return True
-        except Exception:
-            return False
-
-    async def _close(self, code: int, reason: str) -> None:
-        try:
-            await self.ws.close(code=code, reason=reason.encode()[:123].decode("utf-8", "ignore"))
-        except Exception:  # already gone
-            pass
+            while (posts := await self.mailbox.next()) is not None:
+                for post in posts:
+                    self.conn.put(post)
+                await self.conn.flush()
+        except Exception:  # the client went away
+            return
 
 
 

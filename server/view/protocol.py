@@ -50,13 +50,17 @@ MAX_MATRIX_ENTRY = 1e6
 #: Device pixel ratios outside this range are refused.
 DPR_RANGE = (0.25, 8.0)
 
-# Close codes of this endpoint (RFC 6455 section 7.4.1); see docs/view-protocol.md.
-# The guard in server/security.py adds its own: 1008 for too many messages per
-# second (security.CLOSE_POLICY), 1013 (too many live views on this process) and
-# HTTP 403 (wrong Origin). One name per meaning, whatever the code.
+# Every close code of this endpoint (RFC 6455 section 7.4.1; docs/view-protocol.md and
+# docs/presenting.md), the guard's in server/security.py included (it also refuses a wrong
+# Origin with HTTP 403). One name per meaning, whatever the code.
+CLOSE_POLICY = 1008  # the guard: a rule of this server was broken (message rate, a client that stopped reading)
 CLOSE_BACKLOG = 1008  # more messages waiting than stream.MAX_PENDING: the client floods a stuck server
 CLOSE_TOO_BIG = 1009  # a message larger than settings.ws_max_message_bytes
 CLOSE_INTERNAL = 1011  # a bug: the server logged it
+CLOSE_TRY_AGAIN = 1013  # too many connections, a full room, or the broker unreachable: try again later
+CLOSE_UNKNOWN_ROOM = 4404  # a follower's room does not exist (the 4000s are the application's)
+#: Longest close reason RFC 6455 allows, in UTF-8 bytes (a control frame holds 125, 2 for the code).
+MAX_REASON_BYTES = 123
 
 #: ``/api/v1/view?frames=packed``: each frame comes as one binary message, its state reply
 #: first (:func:`pack_frame`), instead of a text message and a binary one (docs/view-protocol.md).
@@ -66,6 +70,50 @@ PACKED = "packed"
 def packed_frames(websocket) -> bool:
     """Whether the client of this connection asked for packed frames."""
     return websocket.query_params.get("frames") == PACKED
+
+
+def json_text(obj) -> str:
+    """The JSON text of a message to a client (compact, no NaN: a reply holds finite numbers only)."""
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False)
+
+
+def reason_text(reason: str) -> str:
+    """``reason`` cut to what a close frame holds (:data:`MAX_REASON_BYTES`), whole characters only."""
+    return reason.encode()[:MAX_REASON_BYTES].decode("utf-8", "ignore")
+
+
+def hello(settings, packed: bool, following: str | None = None) -> dict:
+    """The server's first message on every connection: the protocol, the limits, the timing,
+    the frame layout, and for a follower (``?follow=ROOM``) the room."""
+    from .scheduler import STILL_DELAY_S  # scheduling is the scheduler's; the hello only reports it
+
+    s = settings
+    out = {
+        "type": "hello",
+        "protocol": PROTOCOL_VERSION,
+        "limits": {"max_message_bytes": s.ws_max_message_bytes,
+                   "max_messages_per_s": s.ws_max_messages_per_s,
+                   "max_side": s.max_image_side},
+        "still_delay_ms": STILL_DELAY_S * 1000,
+        "frame_budget_ms": s.view_frame_budget_ms,
+        "frames": PACKED if packed else "split",
+    }
+    if following is not None:
+        out["following"] = following
+    return out
+
+
+def error_message(error: "ProtocolError", input_id: int | None) -> dict:
+    """The ``error`` message that refuses one client message (``input``: its id, if it had one)."""
+    return {"type": "error", "error": error.to_json(), "input": input_id}
+
+
+class Close(Exception):
+    """The connection must end with this close code and reason (raised by the receive)."""
+
+    def __init__(self, code: int, reason: str):
+        super().__init__(reason)
+        self.code, self.reason = code, reason
 
 
 def pack_frame(text: str, image: bytes) -> bytes:

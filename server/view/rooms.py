@@ -26,13 +26,14 @@ from __future__ import annotations
 import asyncio
 import hashlib
 import hmac
-import json
 import logging
 import re
 import secrets
+from typing import Callable
 
-from .broker import Mailbox, Post, remember
-from .protocol import Message, ProtocolError
+from .broker import Broker, Mailbox, Post, remember
+from .connection import Outbox
+from .protocol import Message, ProtocolError, error_message, json_text
 
 log = logging.getLogger("quatlab.view.rooms")
 
@@ -64,11 +65,6 @@ def key_matches(digest: str, key: str) -> bool:
     return hmac.compare_digest(digest.encode(), key_digest(key).encode())
 
 
-def post_text(obj) -> str:
-    """The JSON text of a message to a client (compact, no NaN)."""
-    return json.dumps(obj, separators=(",", ":"), allow_nan=False)
-
-
 class Hub:
     """One room on this process: its followers' mailboxes, its presenter if here, and
     ``last``, what a follower joining here sees first (``broker.remember``)."""
@@ -92,7 +88,7 @@ class Hub:
 class Rooms:
     """This process's part of the rooms (``app.state.rooms``), over one broker."""
 
-    def __init__(self, broker):
+    def __init__(self, broker: Broker):
         self.broker = broker
         self.hubs: dict[str, Hub] = {}
 
@@ -171,7 +167,7 @@ class Rooms:
         if hub is None or hub.presenter is not presenter:
             return
         hub.presenter = None
-        self.publish(room, Post("left", post_text({"type": "presenter_left"})))
+        self.publish(room, Post("left", json_text({"type": "presenter_left"})))
         self._drop_if_empty(room)
         await self.broker.set_present(room, False)
 
@@ -191,7 +187,7 @@ class Rooms:
         for post in hub.last.values():
             mailbox.offer(post)
         hub.mailboxes.add(mailbox)
-        self.publish(room, Post("count", post_text({"followers": n})))
+        self.publish(room, Post("count", json_text({"followers": n})))
 
     async def part(self, room: str, mailbox: Mailbox) -> None:
         hub = self.hubs.get(room)
@@ -200,43 +196,43 @@ class Rooms:
         hub.mailboxes.discard(mailbox)
         self._drop_if_empty(room)
         n = await self.broker.add_followers(room, -1)
-        self.publish(room, Post("count", post_text({"followers": n})))
-
-
-#: Queued into a ViewStream's pending input when the presenter has something to hear.
-_TELL = Message("presenting_changed")
+        self.publish(room, Post("count", json_text({"followers": n})))
 
 
 class Presenting:
-    """One viewer's side of presenting: the three hooks ``ViewStream`` calls.
+    """One viewer's side of presenting, over its ``Outbox`` and a callback that wakes its worker.
 
-    - ``take(batch)`` (in the worker, before the session applies a batch):
-      handles ``present`` and ``detach`` messages and follower counts, returns
-      the rest; every reply goes through the worker, so it never splits a
-      frame's state message from its image;
-    - ``publish(reply, image)`` (for each state reply, before it is sent):
-      the same reply and bytes go to the room, rendered and encoded once;
+    - ``answer_own(batch)`` (in the worker, before the session applies a batch):
+      answers ``present`` and ``detach`` messages, tells the presenter of a new
+      follower count or of a lost room, and returns the rest of the batch;
+    - ``publish(post)`` (for each state reply, before it is sent): the same
+      post goes to the room, rendered and encoded once;
     - ``close()`` when the connection ends: followers hear ``presenter_left``.
+
+    Replies go through the outbox, after whatever the stream queued before them,
+    so they never split a frame's state message from its image.
     """
 
-    def __init__(self, rooms: Rooms | None, stream):
+    def __init__(self, rooms: Rooms | None, outbox: Outbox, wake: Callable[[], None]):
         self.rooms = rooms
-        self.stream = stream
+        self.outbox = outbox
+        self.wake = wake  # called from the rooms' side: the worker then calls answer_own
         self.room: str | None = None
         self.key: str | None = None
         self.followers = 0
         self.last: Post | None = None  # the stream's last state reply, as a room's post
-        self.told = True  # the presenter has heard the newest count
-        self.taken = False
+        self.count_unheard = False  # the follower count changed since the presenter was told
+        self.lost_unheard = False  # another connection took the room, and this one was not told yet
 
     # -- hooks
 
-    async def take(self, batch: list) -> list:
+    async def answer_own(self, batch: list) -> list:
+        """Answer presenting's messages (and what the rooms have to say); the rest of ``batch``."""
+        if self.lost_unheard or self.count_unheard:
+            await self._tell()
         kept = []
         for item in batch:
-            if item is _TELL:
-                await self._tell()
-            elif isinstance(item, Message) and item.type == "present":
+            if isinstance(item, Message) and item.type == "present":
                 await self._present(item)
             elif isinstance(item, Message) and item.type == "detach":
                 await self._error(item, ProtocolError("not_following", "detach is for a follower; this view is its own"))
@@ -262,17 +258,12 @@ class Presenting:
     # -- from the rooms
 
     def count_changed(self) -> None:
-        self._wake()  # the count itself is read from the broker when the presenter is told
+        self.count_unheard = True  # the count itself is read from the broker when the presenter is told
+        self.wake()
 
     def taken_over(self) -> None:
-        self.room, self.taken = None, True
-        self._wake()
-
-    def _wake(self) -> None:
-        if self.told:
-            self.told = False
-            self.stream.pending.append(_TELL)
-            self.stream.wake.set()
+        self.room, self.lost_unheard = None, True
+        self.wake()
 
     # -- replies
 
@@ -293,15 +284,15 @@ class Presenting:
         except Exception:  # the broker failed (Redis down): an error message, never a 1011
             log.exception("rooms: present failed")
             return await self._error(m, ProtocolError("unavailable", "presenting is not available right now; try again"))
-        self.taken = False
+        self.lost_unheard = False
         await self._send_presenting()
         if self.last is not None:
             self.rooms.publish(self.room, self.last)  # followers see the view at once
 
     async def _tell(self) -> None:
-        self.told = True
-        if self.taken:
-            self.taken = False
+        self.count_unheard = False
+        if self.lost_unheard:
+            self.lost_unheard = False
             await self._error(None, ProtocolError("taken_over", "another connection with this room's key presents it now"))
         elif self.room is not None:
             # Count posts from several processes may arrive out of order: ask the broker.
@@ -312,15 +303,8 @@ class Presenting:
             await self._send_presenting()
 
     async def _send_presenting(self) -> None:
-        await self._send({"type": "presenting", "room": self.room, "key": self.key, "followers": self.followers})
+        await self.outbox.send(json_text({"type": "presenting", "room": self.room, "key": self.key,
+                                          "followers": self.followers}))
 
     async def _error(self, m: Message | None, e: ProtocolError) -> None:
-        await self._send({"type": "error", "error": e.to_json(), "input": m.id if m else None})
-
-    async def _send(self, obj) -> None:
-        # The stream's last frame (state text, then image) is sent by its own task:
-        # let it finish, so this message never lands between the two.
-        sending = getattr(self.stream, "sending", None)
-        if sending is not None and not sending.done():
-            await asyncio.wait([sending])
-        await self.stream._send_json(obj)
+        await self.outbox.send(json_text(error_message(e, m.id if m else None)))

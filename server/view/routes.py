@@ -21,6 +21,7 @@ from fastapi.responses import Response
 
 from ..errors import Refused
 from .budget import MessageBudget
+from .connection import Connection
 from .follow import FollowStream, QrBusy, follow_qr_svg
 from .stream import ViewStream
 
@@ -35,9 +36,12 @@ async def view(websocket: WebSocket) -> None:
     app = websocket.scope["app"]
     settings = app.state.settings
     await websocket.accept()
+    limit = settings.ws_max_message_bytes
     follow = websocket.query_params.get("follow")
+    state = None
     if follow is not None:  # docs/presenting.md: follow until the client detaches
-        state = await FollowStream(websocket, settings, app.state.rooms, follow).run()
+        state = await FollowStream(Connection(websocket, limit, client="follower"), settings,
+                                   app.state.rooms, follow).run()
         if state is None:
             return
     # The key under which the renderer shares its time fairly between viewers.
@@ -47,10 +51,8 @@ async def view(websocket: WebSocket) -> None:
         app.state.view_messages = MessageBudget(settings.view_max_messages_per_s)
     share = app.state.view_messages.join()
     try:
-        stream = ViewStream(websocket, settings, app.state.renderer, client_key, share, app.state.rooms)
-        if follow is not None:
-            stream.session.state = state  # a copy of the room's view, the viewer's own from now on
-        await stream.run()
+        connection = Connection(websocket, limit, admit=share.admit, client=client_key)
+        await ViewStream(connection, settings, app.state.renderer, client_key, app.state.rooms, state).run()
     finally:
         share.leave()
 
