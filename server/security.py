@@ -49,12 +49,9 @@ from starlette.datastructures import Headers
 from starlette.middleware.cors import CORSMiddleware
 
 from .settings import Settings
+from .view.protocol import CLOSE_POLICY, CLOSE_TRY_AGAIN  # every close code of the live view is named there
 
 log = logging.getLogger("quatlab.security")
-
-# WebSocket close codes (RFC 6455 section 7.4.1).
-CLOSE_POLICY = 1008  # a rule of this server was broken (rate)
-CLOSE_TRY_AGAIN = 1013  # too many connections right now
 
 #: A Host header we are willing to copy into the CSP (anything else: only 'self').
 _HOST = re.compile(r"^(?:[A-Za-z0-9.-]+|\[[0-9A-Fa-f:.]+\])(?::[0-9]{1,5})?$")
