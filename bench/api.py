@@ -6,7 +6,7 @@
 One uvicorn worker serves the real app (``create_app()``) plus a bench-only
 route ``POST /bench/bare`` that returns a constant without reading the body:
 the cost of FastAPI and uvicorn themselves. A second server runs the same app
-without ``OpsRouter`` (``server/api/pipeline.py``), so every operation is found
+without ``OpsRoute`` (``server/api/pipeline.py``), so every operation is found
 by FastAPI's router route by route: the measurement behind keeping that router. The client sends the very same
 ``/quat/multiply`` body to it, so the bytes on the wire are alike. The
 endpoints are measured in interleaved rounds (bare, multiply, slerp, bare,
@@ -48,12 +48,12 @@ SLERP = {"q0": [1.0, 0.0, 0.0, 0.0], "q1": [0.7071067811865476, 0.0, 0.707106781
 
 def bench_app(ops_router: bool = True):
     """The real app plus the bench-only bare endpoint (uvicorn factory)."""
-    from quatlab.api.pipeline import OpsRouter
+    from quatlab.api.pipeline import OpsRoute
     from quatlab.app import create_app
 
     app = create_app()
     if not ops_router:  # every operation found by FastAPI's router, route by route
-        app.user_middleware = [m for m in app.user_middleware if m.cls is not OpsRouter]
+        app.router.routes = [r for r in app.router.routes if not isinstance(r, OpsRoute)]
 
     async def bare():
         return {"result": [1.0, 0.0, 0.0, 0.0]}
@@ -64,7 +64,7 @@ def bench_app(ops_router: bool = True):
 
 
 def bench_app_without_router():
-    """The same, without ``OpsRouter`` in front: what the operations router saves."""
+    """The same, without ``OpsRoute`` in front: what the operations router saves."""
     return bench_app(ops_router=False)
 
 
@@ -146,13 +146,13 @@ def batch_body(n=10_000) -> dict:
 
 
 def in_process_batch_ms(body, repeats=5) -> float:
-    from quatlab.api.batch import run
+    from quatlab.api.batch import batch_answer
 
     best = float("inf")
     text = json.dumps(body).encode()
     for _ in range(repeats):
         t0 = time.perf_counter()
-        status, _ = run(text, 10_000)  # what the endpoint (or its worker process) runs
+        status, _ = batch_answer(text, 10_000)  # what the endpoint (or its worker process) runs
         assert status == 200
         best = min(best, time.perf_counter() - t0)
     return best * 1e3

@@ -14,6 +14,9 @@ FastAPI's standard validation body ``{"detail": [{"loc": [...], "msg": "...", "t
   as ``Retry-After`` or ``Allow``), raised anywhere below a route and answered
   here, or a Starlette ``HTTPException`` turned into the same shape.
 
+The renderer's refusals (no EGL, a full queue) are mapped once, by
+:func:`render_refusal` (HTTP) and :func:`render_error` (the live view).
+
 A client's error is one log line (:func:`log_client_error`), never a traceback.
 Anything unexpected is still answered in this shape (500, ``type: internal``)
 without leaking internals, inside the security headers (:class:`CatchAll`); the
@@ -26,7 +29,7 @@ import json
 import logging
 import math
 
-from fastapi import FastAPI, Request
+from fastapi import Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
@@ -184,12 +187,22 @@ def internal_error_body() -> bytes:
                                    "it with the request that caused it", "type": "internal"}]}).encode()
 
 
+async def send_json(send, status: int, body: bytes, headers=(), kind: str = "http") -> None:
+    """The one raw ASGI reply of this server: ``status``, a JSON ``body``, more ``headers``
+    (``(name, value)`` pairs of str); ``kind`` "websocket.http" refuses a WebSocket handshake
+    with an HTTP answer. For middleware and routes that answer below Starlette's responses."""
+    raw = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
+    raw += [(name.lower().encode(), str(value).encode()) for name, value in headers]
+    await send({"type": f"{kind}.response.start", "status": status, "headers": raw})
+    await send({"type": f"{kind}.response.body", "body": body})
+
+
 class CatchAll:
-    """ASGI middleware, innermost: an exception no handler took becomes the JSON 500
-    (one traceback in the log: it is a bug), inside the security headers.
+    """ASGI middleware, the innermost (``create_app``): an exception no handler took becomes
+    the JSON 500 (one traceback in the log: it is a bug), inside the security headers.
 
     Starlette's own handler for ``Exception`` answers from its outermost layer, outside
-    every middleware, so its 500 would lack the headers."""
+    every middleware, so its 500 would lack the headers and be plain text."""
 
     def __init__(self, app):
         self.app = app
@@ -210,17 +223,20 @@ class CatchAll:
             log.exception("unexpected error on %s %s", scope.get("method"), scope.get("path"))
             if started:
                 return  # too late for a reply: the connection ends
-            body = internal_error_body()
-            await send({"type": "http.response.start", "status": 500,
-                        "headers": [(b"content-type", b"application/json"),
-                                    (b"content-length", str(len(body)).encode())]})
-            await send({"type": "http.response.body", "body": body})
+            await send_json(send, 500, internal_error_body())
 
 
-def install(app: FastAPI) -> None:
-    """Register the handlers (schema, quat_core, Refused, HTTP errors) and the catch-all."""
-    app.add_exception_handler(RequestValidationError, _on_validation)
-    app.add_exception_handler(QuatError, _on_domain)
-    app.add_exception_handler(Refused, _on_refused)
-    app.add_exception_handler(StarletteHTTPException, _on_http)
-    app.add_middleware(CatchAll)  # the first added: innermost, inside every other middleware
+async def _on_render(request: Request, exc: RenderUnavailable | RenderBusy):
+    return error_reply(request, render_refusal(exc))
+
+
+#: The exception handlers of the app (``create_app``): schema, quat_core, Refused, HTTP and
+#: render errors, each answered in the one shape.
+HANDLERS = {
+    RequestValidationError: _on_validation,
+    QuatError: _on_domain,
+    Refused: _on_refused,
+    StarletteHTTPException: _on_http,
+    RenderUnavailable: _on_render,
+    RenderBusy: _on_render,
+}

@@ -1,8 +1,6 @@
-"""What every HTTP request passes before a route, as plain ASGI middleware (security
-headers and the WebSocket guard are ``server/security.py``, the catch-all 500 is
-``server/errors.py``).
-
-Outermost first, as ``install`` adds them:
+"""Two layers every HTTP request passes before a route, as plain ASGI middleware. Where
+they sit among the others (security headers, the WebSocket guard, the catch-all 500)
+is said once, in ``create_app``'s middleware list (``server/app.py``).
 
 * :class:`BodyLimit` reads the whole request body before anything else sees it:
   ``413`` for more than ``settings.max_body_bytes`` (at once when
@@ -12,8 +10,6 @@ Outermost first, as ``install`` adds them:
   byte a second cannot hold a connection and a task for ever).
 * :class:`HeadAsGet` answers ``HEAD`` on every API ``GET`` (FastAPI's routes do
   not): the GET's status and headers, no body.
-* ``quatlab.pool.Admission`` remembers the request for the worker pool.
-* ``quatlab.api.pipeline.OpsRouter`` finds a POST operation with one dict lookup.
 
 Idle keep-alive connections are closed by uvicorn (``settings.keep_alive_s``,
 ``uvicorn_options``); a request whose *headers* trickle in never reaches the app
@@ -25,7 +21,7 @@ from __future__ import annotations
 
 import asyncio
 
-from .errors import Refused, log_client_error
+from .errors import Refused, log_client_error, send_json
 
 
 class BodyLimit:
@@ -87,12 +83,7 @@ class BodyLimit:
             refused = Refused.one(408, f"the request body did not arrive within {self.timeout_s:g} s",
                                   "timeout", ("body",))
         log_client_error(scope, refused.status, refused.detail)
-        body = refused.body()
-        await send({"type": "http.response.start", "status": refused.status,
-                    "headers": [(b"content-type", b"application/json"),
-                                (b"content-length", str(len(body)).encode()),
-                                (b"connection", b"close")]})
-        await send({"type": "http.response.body", "body": body})
+        await send_json(send, refused.status, refused.body(), [("connection", "close")])
 
 
 class HeadAsGet:
@@ -114,16 +105,3 @@ class HeadAsGet:
             await send(message)
 
         await self.app({**scope, "method": "GET"}, receive, headers_only)
-
-
-def install(app, settings) -> None:
-    """Add the middleware to ``app``. Each ``add_middleware`` wraps the ones before it,
-    so the last added runs first: the body limit sees every request before the
-    API's operations router answers any."""
-    from .api.pipeline import OpsRouter
-    from .pool import Admission
-
-    app.add_middleware(OpsRouter)
-    app.add_middleware(Admission)
-    app.add_middleware(HeadAsGet)
-    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)

@@ -1,6 +1,6 @@
 """What keeps a classroom server safe from the web it is open to.
 
-``install(app, settings)`` adds three layers, outermost first:
+``layers(settings)`` gives three layers, outermost first (``create_app`` puts them first):
 
 1. :class:`WebSocketGuard` -- for WebSocket connections only: the page that
    opens one must come from this server (its ``Origin`` must name the host the
@@ -46,8 +46,10 @@ import time
 from urllib.parse import urlsplit
 
 from starlette.datastructures import Headers
+from starlette.middleware import Middleware
 from starlette.middleware.cors import CORSMiddleware
 
+from .errors import send_json
 from .settings import Settings
 from .view.protocol import CLOSE_POLICY, CLOSE_TRY_AGAIN  # every close code of the live view is named there
 
@@ -308,10 +310,7 @@ class WebSocketGuard:
         if "websocket.http.response" in scope.get("extensions", {}):
             body = json.dumps({"detail": [{"loc": ["header", "origin"], "type": "origin_not_allowed",
                                            "msg": reason}]}).encode()
-            await send({"type": "websocket.http.response.start", "status": status,
-                        "headers": [(b"content-type", b"application/json"),
-                                    (b"content-length", str(len(body)).encode())]})
-            await send({"type": "websocket.http.response.body", "body": body})
+            await send_json(send, status, body, kind="websocket.http")
         else:  # a close before the accept: the server answers 403
             await send({"type": "websocket.close", "code": CLOSE_POLICY, "reason": _reason(reason)})
 
@@ -321,12 +320,11 @@ def cors_origins(settings) -> list[str]:
     return _split(settings.cors_origins)
 
 
-def install(app, settings) -> None:
-    """Add the security layers to a FastAPI ``app``; call it after the other middleware."""
+def layers(settings) -> list[Middleware]:
+    """The security layers, outermost first: the head of ``create_app``'s middleware list."""
     origins = cors_origins(settings)
-    if origins:
-        app.add_middleware(
-            CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST", "OPTIONS"],
-            allow_headers=["content-type"], expose_headers=["retry-after"], max_age=600)
-    app.add_middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors)
-    app.add_middleware(WebSocketGuard, settings=settings)
+    cors = [Middleware(CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST", "OPTIONS"],
+                       allow_headers=["content-type"], expose_headers=["retry-after"], max_age=600)]
+    return [Middleware(WebSocketGuard, settings=settings),
+            Middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors),
+            *(cors if origins else [])]

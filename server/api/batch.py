@@ -1,7 +1,7 @@
 """POST /batch (many operations in one request) and GET /version.
 
 A batch runs each op exactly as its own endpoint would, without HTTP: through
-the same pipeline (``pipeline.reply``: the same model, handler and checks).
+the same pipeline (``pipeline.op_result``: the same model, handler and checks).
 Each entry of ``results`` is that endpoint's whole reply body, or
 ``{"error": {"type", "msg"}}``; one bad op does not fail the others. A batch
 larger than a few kilobytes runs in a worker process (``server/pool.py``).
@@ -24,7 +24,7 @@ from ..pool import offload
 from ..settings import Settings
 from . import gen
 from ._ops import OPS
-from .pipeline import cost_us, dumps, reply
+from .pipeline import cost_us, json_bytes, op_result
 
 router = APIRouter(tags=["batch and meta"])
 
@@ -58,7 +58,7 @@ def _entry(refused: Refused) -> dict:
     return _error(first["type"], f"{where}{first['msg']}{more}")
 
 
-def run_one(item) -> dict:
+def op_entry(item) -> dict:
     """One op's reply body, or its error entry: the op's own pipeline, without HTTP."""
     if not isinstance(item, dict) or not isinstance(item.get("op"), str):
         return _error("model_type", 'each op must be an object {"op": "quat.multiply", "args": {...}}')
@@ -68,26 +68,26 @@ def run_one(item) -> dict:
         return _error("unknown_op", f"unknown op {op!r}; ops are POST paths with '.' for '/', "
                                     f"e.g. 'quat.multiply' (GET /openapi.json lists them)")
     try:
-        return reply(entry, args, loc=())
+        return op_result(entry, args, loc=())
     except Refused as r:
         return _entry(r)
 
 
-def render(results: list) -> bytes:
+def results_json(results: list) -> bytes:
     """``{"results": [...]}`` as JSON; an op whose reply overflowed becomes its error entry."""
     try:
-        return dumps({"results": results})  # one encoding: much faster than 10,000 small ones
+        return json_bytes({"results": results})  # one encoding: much faster than 10,000 small ones
     except Refused:  # rare: find the op(s) that overflowed, keep the others
         parts = []
         for r in results:
             try:
-                parts.append(dumps(r))
+                parts.append(json_bytes(r))
             except Refused as refused:
-                parts.append(dumps(_entry(refused)))
+                parts.append(json_bytes(_entry(refused)))
         return b'{"results":[' + b",".join(parts) + b"]}"
 
 
-def run(raw: bytes, max_ops: int) -> tuple[int, bytes]:
+def batch_answer(raw: bytes, max_ops: int) -> tuple[int, bytes]:
     """``(status, body)`` of ``POST /batch`` with the JSON body ``raw``: what a worker process runs."""
     # Read by hand rather than through a pydantic envelope model: building 10,000 envelope
     # models would cost as much as running the ops, and a malformed op should fail alone.
@@ -106,7 +106,7 @@ def run(raw: bytes, max_ops: int) -> tuple[int, bytes]:
     if len(ops) > max_ops:
         return _refused(413, "too_large", f"a batch holds at most {max_ops} ops, got {len(ops)}; "
                                           f"split it into several requests", ("body", "ops"))
-    return 200, render([run_one(item) for item in ops])
+    return 200, results_json([op_entry(item) for item in ops])
 
 
 def _refused(status, type_, msg, loc) -> tuple[int, bytes]:
@@ -145,7 +145,7 @@ _BATCH_DOC = f"""Run up to max_batch_ops ({_MAX_OPS} by default) ops in order. `
                             {"result": [1.0, 2.0, 3.0, 1.0]}]}}}}})
 async def batch(request: Request):
     raw = await request.body()
-    status, content = await offload(cost_us(raw), run, raw, request.app.state.settings.max_batch_ops)
+    status, content = await offload(cost_us(raw), batch_answer, raw, request.app.state.settings.max_batch_ops)
     if status != 200:
         log_client_error(request, status, json.loads(content)["detail"])
     return Response(content, status_code=status, media_type="application/json")

@@ -294,9 +294,3 @@ class GraderGate:
                               "need its grader token (Authorization: Bearer <token>)", "unauthorized",
                               ("header", "authorization"), {"WWW-Authenticate": "Bearer"})
         await error_reply(scope, refused)(scope, receive, send)  # the one error shape
-
-
-def install(app, settings) -> None:
-    """Put the gate in front of the API's fast path, when the settings name a grader token."""
-    if settings.grader_token:
-        app.add_middleware(GraderGate, token=settings.grader_token)

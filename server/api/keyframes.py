@@ -35,7 +35,8 @@ from quat_core.errors import OutOfRangeError, QuatError
 
 from ..errors import Refused
 from ..render import drawlist
-from ..render.service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
+from ..render.routes import render_client
+from ..render.service import HTTP_BACKLOG
 from ._ops import operation
 from .models import Body, MatrixOut, Num, Rbt, RbtOut, ex
 
@@ -231,19 +232,14 @@ async def render(body: RenderBody, request: Request):
         except QuatError as exc:
             raise _error(422, str(exc), exc.type)
         renderer = request.app.state.renderer
-        client = ("http", request.client.host if request.client else None)
+        client = render_client(request)
         frames: list = []
-        try:
-            for start in range(0, len(states), RENDER_WINDOW):
-                window = range(start, min(start + RENDER_WINDOW, len(states)))
-                frames += await asyncio.gather(*(renderer.render_frame(
-                    drawlist.scene_frame(states[i], body.width, body.height, None, models and models[i]),
-                    fmt="rgb", client=client, backlog=HTTP_BACKLOG) for i in window))
-        except RenderUnavailable as exc:
-            raise _error(503, exc.reason, "render_unavailable")
-        except RenderBusy as exc:
-            raise _error(503, f"{exc.reason}; retry in {exc.retry_after} s", "busy",
-                          {"Retry-After": str(exc.retry_after)})
+        # No EGL or a full queue: errors.render_refusal answers, as for every render.
+        for start in range(0, len(states), RENDER_WINDOW):
+            window = range(start, min(start + RENDER_WINDOW, len(states)))
+            frames += await asyncio.gather(*(renderer.render_frame(
+                drawlist.scene_frame(states[i], body.width, body.height, None, models and models[i]),
+                fmt="rgb", client=client, backlog=HTTP_BACKLOG) for i in window))
         data = await asyncio.to_thread(_encode, frames, body.width, body.height, body.fps, body.format)
     return Response(data, media_type=_MEDIA[body.format],
                     headers={"Content-Disposition": f'inline; filename="quatlab-animation.{body.format}"',

@@ -71,7 +71,7 @@ def ex(*examples: dict) -> ConfigDict:
 
 # ---------------------------------------------------------------- replies
 # Output numbers are finite by construction: the reply is rendered with
-# allow_nan=False and an overflow becomes a 422 (see _ops.dumps).
+# allow_nan=False and an overflow becomes a 422 (see pipeline.json_bytes).
 
 Out = float
 QuatOut = Annotated[list[Out], Field(min_length=4, max_length=4)]

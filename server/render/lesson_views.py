@@ -23,8 +23,9 @@ from quat_core.errors import QuatError
 from ..api.models import Num
 from .drawlist import lesson_frame, lesson_labels
 from .encode import MEDIA_TYPES
-from .routes import _IMAGE_RESPONSES, Quality, Quat, Side, _busy, _check_sizes, _client, _unavailable, _unprocessable
-from .service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
+from ..errors import Refused
+from .routes import IMAGE_RESPONSES, Quality, Quat, Side, check_sizes, out_of_range, render_client
+from .service import HTTP_BACKLOG
 
 router = APIRouter(tags=["rendering"])
 
@@ -72,36 +73,27 @@ def _check(body: LessonViewBody) -> list:
     for i, p in enumerate(panels):
         for j, c in enumerate(p["cubes"]):
             if max(abs(x) for x in c["t"]) > 10:
-                raise _unprocessable(("panels", i, "cubes", j, "t"), "each coordinate of t must be within ±10",
-                                     "out_of_range")
+                raise out_of_range(("panels", i, "cubes", j, "t"), "each coordinate of t must be within ±10")
         for j, v in enumerate(p["vectors"]):
             if max(abs(x) for x in v) > 6:
-                raise _unprocessable(("panels", i, "vectors", j), "each coordinate of a vector must be within ±6",
-                                     "out_of_range")
+                raise out_of_range(("panels", i, "vectors", j), "each coordinate of a vector must be within ±6")
     return panels
 
 
-@router.post("/render/lesson", response_class=Response, responses=_IMAGE_RESPONSES,
+@router.post("/render/lesson", response_class=Response, responses=IMAGE_RESPONSES,
              summary="Render a lesson's picture: cubes, the axis as an arrow, the angle as an arc")
 async def render_lesson(body: LessonViewBody, request: Request):
     """Panels left to right, each seen from the interpolation panels' camera (moved back as
     far as the cubes need): solid cubes lit with one colour per face, keyframes and
     in-betweens as wire cubes, the axis as an orange arrow and the angle as orange dots
     about it (right-handed, from a fixed start), vectors as arrows."""
-    too_large = _check_sizes(request, body.width, body.height, len(body.panels))
-    if too_large is not None:
-        return too_large
+    check_sizes(request, body.width, body.height, len(body.panels))
     panels = _check(body)
     try:
         frame = lesson_frame(panels, body.width, body.height)
     except QuatError as exc:
-        raise _unprocessable(("panels",), str(exc), exc.type) from None
-    try:
-        data = await request.app.state.renderer.render_frame(
-            frame, fmt=body.format, quality=body.quality, client=_client(request),
-            labels=lesson_labels(frame, panels), backlog=HTTP_BACKLOG)
-    except RenderUnavailable as exc:
-        return _unavailable(exc)
-    except RenderBusy as exc:
-        return _busy(exc)
+        raise Refused.domain(exc, ("body", "panels")) from None
+    data = await request.app.state.renderer.render_frame(
+        frame, fmt=body.format, quality=body.quality, client=render_client(request),
+        labels=lesson_labels(frame, panels), backlog=HTTP_BACKLOG)
     return Response(data, media_type=MEDIA_TYPES[body.format])

@@ -3,8 +3,9 @@
 Thin, as every router: validate, hand the renderer a draw list, send the
 bytes. Sizes are checked here against the settings (16 to
 ``settings.max_image_side`` a side: smaller is a 422 a student can fix, larger
-a 413). Without EGL, or with the queue full, the answer is a 503 that says why
-(and, for a full queue, a ``Retry-After``).
+a 413), each refusal raised as a ``Refused``. Without EGL, or with the queue
+full, the renderer's exception becomes a 503 that says why (and, for a full
+queue, a ``Retry-After``): ``errors.render_refusal``, for every route at once.
 """
 
 from __future__ import annotations
@@ -12,23 +13,23 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Request
-from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse, Response
+from fastapi.responses import Response
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from quat_core import scene as S
 from quat_core.errors import QuatError
-from quat_core.interpolation import METHODS
+from quat_core.interpolation import METHODS, interpolate
 
 from ..api.models import Num
 from ..api.scene import State  # the API's scene-state model: /render refuses a bad state as /scene/drag does
 from ..errors import Refused
 from .drawlist import MIN_SIDE
 from .encode import MEDIA_TYPES
-from .service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
+from .service import HTTP_BACKLOG
 
 router = APIRouter(tags=["rendering"])
 
+IDENTITY = (1.0, 0.0, 0.0, 0.0)
 #: Most panels in one interpolation image.
 MAX_PANELS = 8
 
@@ -64,46 +65,33 @@ class InterpolationBody(BaseModel):
     quality: Quality = 85
 
 
-def _unprocessable(loc, msg, type_):
-    return RequestValidationError([{"loc": ("body", *loc), "msg": msg, "type": type_}])
+def out_of_range(loc: tuple, msg: str) -> Refused:
+    """The 422 of a size (or number) a student can fix, at ``loc`` in the body."""
+    return Refused.one(422, msg, "out_of_range", ("body", *loc))
 
 
-def _check_sizes(request: Request, width: int, height: int, panels: int = 1):
-    """None if the size is fine, else the 413 reply (the 422s are raised)."""
+def check_sizes(request: Request, width: int, height: int, panels: int = 1) -> None:
+    """Refuse a side under MIN_SIDE (or a panel narrower than it: 422) or over max_image_side (413)."""
     max_side = request.app.state.settings.max_image_side
     for name, v in (("width", width), ("height", height)):
         if v < MIN_SIDE:
-            raise _unprocessable((name,), f"{name} must be at least {MIN_SIDE} pixels, got {v}", "out_of_range")
+            raise out_of_range((name,), f"{name} must be at least {MIN_SIDE} pixels, got {v}")
     if width > max_side or height > max_side:
-        return Refused.one(413, f"images are at most {max_side} pixels a side; asked for {width}x{height}",
-                           "too_large", ("body", "width" if width > max_side else "height")).response()
+        raise Refused.one(413, f"images are at most {max_side} pixels a side; asked for {width}x{height}",
+                          "too_large", ("body", "width" if width > max_side else "height"))
     if width // panels < MIN_SIDE:
-        raise _unprocessable(("width",), f"{panels} panels need a width of at least {MIN_SIDE * panels} "
-                                         f"pixels ({MIN_SIDE} each), got {width}", "out_of_range")
-    return None
+        raise out_of_range(("width",), f"{panels} panels need a width of at least {MIN_SIDE * panels} "
+                                    f"pixels ({MIN_SIDE} each), got {width}")
 
 
-def _client(request: Request):
+def render_client(request: Request):
     """The renderer's fair-share key of an HTTP request: its remote host. All of one host's
     requests take one turn between the live views' turns, however many it sends."""
     return ("http", request.client.host if request.client else None)
 
 
-def _unavailable(exc: RenderUnavailable) -> JSONResponse:
-    refused = Refused.one(503, exc.reason, "unavailable")
-    body = {"detail": refused.detail}
-    if exc.install:
-        body["install"] = exc.install
-    return JSONResponse(body, status_code=503)
-
-
-def _busy(exc: RenderBusy) -> JSONResponse:
-    return Refused.one(503, f"{exc.reason}; retry in {exc.retry_after} s", "busy",
-                       headers={"Retry-After": str(exc.retry_after)}).response()
-
-
 _ERROR = {"$ref": "#/components/schemas/HTTPValidationError"}  # the one error shape: {"detail": [...]}
-_IMAGE_RESPONSES = {
+IMAGE_RESPONSES = {
     200: {"content": {"image/png": {}, "image/jpeg": {}}, "description": "the image"},
     413: {"description": "an image side larger than max_image_side",
           "content": {"application/json": {"schema": _ERROR}}},
@@ -116,7 +104,7 @@ _IMAGE_RESPONSES = {
 }
 
 
-@router.post("/render", response_class=Response, responses=_IMAGE_RESPONSES,
+@router.post("/render", response_class=Response, responses=IMAGE_RESPONSES,
              summary="Render the scene: ground, two cubes, the arcball, seen from the eye")
 async def render(body: RenderBody, request: Request):
     """The course's "Hello World 3D" scene for a scene state, from its eye, as PNG or JPEG.
@@ -126,25 +114,18 @@ async def render(body: RenderBody, request: Request):
     one stays 60); each cube is drawn with the modelview matrix ``E^-1 O``. The same
     body gives the same PNG bytes on the same machine.
     """
-    too_large = _check_sizes(request, body.width, body.height)
-    if too_large is not None:
-        return too_large
+    check_sizes(request, body.width, body.height)
     try:
         state = body.state.to_core()
     except QuatError as exc:
-        raise _unprocessable(("state",), str(exc), exc.type) from None
-    try:
-        data = await request.app.state.renderer.render(state, body.width, body.height, fmt=body.format,
-                                                       quality=body.quality, msaa=body.msaa,
-                                                       client=_client(request), backlog=HTTP_BACKLOG)
-    except RenderUnavailable as exc:
-        return _unavailable(exc)
-    except RenderBusy as exc:
-        return _busy(exc)
+        raise Refused.domain(exc, ("body", "state")) from None
+    data = await request.app.state.renderer.render(state, body.width, body.height, fmt=body.format,
+                                                   quality=body.quality, msaa=body.msaa,
+                                                   client=render_client(request), backlog=HTTP_BACKLOG)
     return Response(data, media_type=MEDIA_TYPES[body.format])
 
 
-@router.post("/render/interpolation", response_class=Response, responses=_IMAGE_RESPONSES,
+@router.post("/render/interpolation", response_class=Response, responses=IMAGE_RESPONSES,
              summary="Render one labelled panel per interpolation method")
 async def render_interpolation(body: InterpolationBody, request: Request):
     """Panels left to right in the order of ``methods``, each the cube under that method's
@@ -152,33 +133,23 @@ async def render_interpolation(body: InterpolationBody, request: Request):
     squash (at alpha = 0.5 towards a 180-degree turn the cube flattens to a segment)
     is shown, not repaired. Each label gives the method and the matrix's determinant.
     """
-    too_large = _check_sizes(request, body.width, body.height, len(body.methods))
-    if too_large is not None:
-        return too_large
+    check_sizes(request, body.width, body.height, len(body.methods))
+    # Each end on its own, with the other the identity: a bad one is refused at its own field,
+    # in quat_core's words. Whatever quat_core refuses after that is alpha's doing.
+    for name, ends in (("r0", (body.r0, IDENTITY)), ("r1", (IDENTITY, body.r1))):
+        try:
+            interpolate(*ends, 0.0, "lerp")
+        except QuatError as exc:
+            raise Refused.domain(exc, ("body", name)) from None
     renderer = request.app.state.renderer
     try:
         data = await renderer.render_interpolation(body.r0, body.r1, body.alpha, body.methods,
                                                    body.width, body.height, fmt=body.format,
-                                                   quality=body.quality, client=_client(request),
+                                                   quality=body.quality, client=render_client(request),
                                                    backlog=HTTP_BACKLOG)
     except QuatError as exc:
-        raise _unprocessable(_loc_of(exc), str(exc), exc.type) from None
+        raise Refused.domain(exc, ("body", "alpha")) from None
     except (ArithmeticError, ValueError):  # alpha of 1e308: the methods' arithmetic overflows
-        raise _unprocessable(("alpha",), "alpha is too large to interpolate with (the arithmetic "
-                             "overflowed); use a moderate alpha, e.g. between -10 and 10", "out_of_range") from None
-    except RenderUnavailable as exc:
-        return _unavailable(exc)
-    except RenderBusy as exc:
-        return _busy(exc)
+        raise out_of_range(("alpha",), "alpha is too large to interpolate with (the arithmetic overflowed); "
+                                    "use a moderate alpha, e.g. between -10 and 10") from None
     return Response(data, media_type=MEDIA_TYPES[body.format])
-
-
-def _loc_of(exc: QuatError) -> tuple:
-    """The field a quat_core message names first ("r0", "r1", "alpha"), for the 422's loc."""
-    msg = str(exc)
-    for name in ("r0", "r1", "alpha"):
-        if msg.startswith(name) or f" {name}" in msg[:40]:
-            return (name,)
-    return ()
-
-
