@@ -92,8 +92,8 @@ def batch_answer(raw: bytes, max_ops: int) -> tuple[int, bytes]:
     # Read by hand rather than through a pydantic envelope model: building 10,000 envelope
     # models would cost as much as running the ops, and a malformed op should fail alone.
     try:
-        # pydantic's parser: twice as fast as json.loads here, and it refuses JSON nested
-        # thousands deep with an error rather than a RecursionError. (NaN gets through,
+        # pydantic's parser: it refuses JSON nested thousands deep with an error rather than
+        # a RecursionError, and it is the faster of the two on a batch (bench/api.py times one). (NaN gets through,
         # to be refused by each op's model like any other non-finite number.)
         body = pydantic_core.from_json(raw)
     except ValueError as exc:

@@ -32,29 +32,28 @@ from dataclasses import dataclass
 
 from ..render.drawlist import MIN_SIDE
 
-#: The rungs of a moving frame, best first: (linear scale of the view, 4x MSAA).
-#: MSAA costs llvmpipe 2-3x a frame; without it the edges alias, which is what
-#: separates a moving frame from its still. Full size without MSAA is no rung:
-#: 0.85 of it, scaled up by the browser, is cheaper, smaller and (the bilinear
-#: scaling softens the aliased edges) as close to the still (`bench/render.py
-#: --jpeg`; docs/rendering.md has the figures).
+# Every figure behind these choices is in docs/rendering.md, "Moving frames: size, MSAA and
+# JPEG by measurement" (made by `bench/render.py --jpeg`).
+
+#: The rungs of a moving frame, best first: (linear scale of the view, 4x MSAA). MSAA is what
+#: separates a moving frame from its still, and costs a few times a plain frame, so it is the
+#: first thing given up. Full size without MSAA is no rung: 0.85 of it, scaled up by the
+#: browser, is cheaper, smaller and as close to the still.
 LEVELS = ((1.0, True), (0.85, False), (0.75, False), (0.65, False), (0.5, False))
 #: The readable floor: a moving frame keeps at least half the view's side (as ParaView's
 #: default image reduction factor of 2 while interacting),
 MIN_SCALE = LEVELS[-1][0]
-#: and a small view -- up to a lesson's 640x480 embed -- at least 0.85: it is cheap
-#: already, and shrinking it further would cost more sharpness than it saves time (a
-#: 640x480 view at 0.85 is as close to its still as at full size, 27 dB; at 0.75 it falls
-#: to 26.4). A lecture window's view is larger: a 1280x800 window's 896x734 view at 0.5
-#: takes about two thirds of the time of 0.65 (docs/rendering.md). Between the two sizes
-#: the floor falls in a straight line, so that a window a little smaller than a lecture
-#: window (a 1366x768 laptop's projector view, 758x642) does not get frames twice as large.
+#: and a small view -- up to a lesson's 640x480 embed -- at least 0.85: it is cheap already,
+#: and shrinking it further costs more sharpness than it saves time. A lecture window's view
+#: is larger and gains most from the half side. Between the two sizes the floor falls in a
+#: straight line, so that a view a little smaller than a lecture window's (a 1366x768
+#: laptop's projector view) does not get frames twice as large.
 SMALL_VIEW_PIXELS = 640 * 480
 SMALL_VIEW_SCALE = 0.85
 LARGE_VIEW_PIXELS = 0.6e6
 #: Weight of the newest measurement in the running estimates (about the last 8 frames).
 LEARN = 0.25
-#: First guesses, in ms per megapixel on llvmpipe (2-core machine); replaced within frames.
+#: First guesses, in ms per megapixel (llvmpipe on two cores); replaced within a few frames.
 GUESS_DRAW_MS_PER_MPX = {False: 6.0, True: 15.0}
 GUESS_JPEG_MS_PER_MPX = 4.0
 

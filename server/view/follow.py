@@ -147,7 +147,7 @@ class FollowStream:
 #: Follow links whose QR code is kept (one per room and host name: a few per lecture).
 QR_CACHE_SIZE = 256
 _qr_cache: OrderedDict[str, str] = OrderedDict()
-#: One QR code is made at a time (about 5 ms of pure Python, off the event loop);
+#: One QR code is made at a time (pure Python, off the event loop; its cost: docs/presenting.md);
 #: a request while one is being made gets 503 with Retry-After.
 _qr_slot = threading.Semaphore(1)
 

@@ -28,8 +28,9 @@ STILL_DELAY_S = 0.035
 #: size, or of the default scene a moment before the client's own state, would
 #: only flash by); after this long without one, the default 640x480 is drawn.
 FIRST_STILL_DELAY_S = 0.1
-#: JPEG quality of the frames drawn while the pointer moves: 60 gives a third fewer bytes
-#: than 85 for ~0.3 dB of PSNR against the still (docs/rendering.md, "Moving frames").
+#: JPEG quality of the frames drawn while the pointer moves: above it a moving frame gains
+#: bytes, not fidelity, since its aliased edges, not JPEG, set how far it is from the still
+#: (docs/rendering.md, "Moving frames: size, MSAA and JPEG by measurement").
 JPEG_QUALITY = 60
 #: Pixels of stills a connection may have drawn per second, and saved up: a
 #: 1312x986 projector view gets about six stills a second, a 2048x2048 one two.
