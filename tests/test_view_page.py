@@ -315,7 +315,7 @@ def test_every_button_has_a_label_and_takes_the_keyboard_focus(page, live_server
 # ---------------------------------------------------------------- static files
 
 @pytest.fixture()
-def pages(tmp_path):
+def pages_app(tmp_path):
     from fastapi import FastAPI
 
     (tmp_path / "index.html").write_text("<p>home</p>")
@@ -336,8 +336,8 @@ def _get(app, path):
         return c.get(path, follow_redirects=False)
 
 
-def test_static_serves_index_lessons_and_files_only_inside_the_folder(pages):
-    app = pages
+def test_static_serves_index_lessons_and_files_only_inside_the_folder(pages_app):
+    app = pages_app
     assert _get(app, "/").text == "<p>home</p>"
     assert _get(app, "/lessons/").text == "<p>lessons</p>"
     assert _get(app, "/lessons").status_code in (301, 307)  # to /lessons/

@@ -13,12 +13,10 @@
 //
 // Moves are read from `pointerrawupdate` where the browser has it: it fires as
 // the input arrives, while `pointermove` is aligned to animation frames (up
-// to 16 ms later). Where it is missing, `pointermove` it is.
+// to 16 ms later). Where it is missing, `pointermove` it is. Every move is
+// reported; merging them (a 1000 Hz mouse, a slow server) is dragwindow.js's.
 
 const RAW = "onpointerrawupdate" in window;
-// Messages closer together than this are merged (from the last one sent to the
-// newest position): a 1000 Hz mouse must not flood the server's rate limit.
-const MIN_GAP_MS = 4;
 
 /** The protocol's button for a mouse/pen event's pressed buttons and modifiers, or null. */
 export function buttonOf(event) {
@@ -39,7 +37,7 @@ export function buttonOf(event) {
  * sink.up(timeStamp). Returns a function that removes the listeners.
  */
 export function attachPointerInput(element, sink) {
-  let mouse = null; // {id, button, last: [x, y], queued: {to, button, timeStamp} | null, sentAt, timer}
+  let mouse = null; // {id, button, last: [x, y]}: the pointer down, and where it was last reported
   const touches = new Map(); // pointerId -> [x, y]
   let touchLast = null; // {mid: [x, y], dist} of the two-finger gesture
 
@@ -48,15 +46,9 @@ export function attachPointerInput(element, sink) {
     return [e.clientX - r.left, e.clientY - r.top];
   };
 
-  function flush() {
-    if (!mouse || !mouse.queued) return;
-    clearTimeout(mouse.timer);
-    mouse.timer = null;
-    const q = mouse.queued;
-    mouse.queued = null;
-    sink.drag(q.button, mouse.last, q.to, q.timeStamp);
-    mouse.last = q.to;
-    mouse.sentAt = performance.now();
+  function moveTo(to, button, timeStamp) {
+    sink.drag(button, mouse.last, to, timeStamp);
+    mouse.last = to;
   }
 
   function mouseMove(e) {
@@ -65,14 +57,10 @@ export function attachPointerInput(element, sink) {
     const to = at(e);
     if (to[0] === mouse.last[0] && to[1] === mouse.last[1] && button === mouse.button) return;
     if (button !== mouse.button) {
-      flush();
       mouse.button = button;
       sink.down(button, mouse.last, e.timeStamp); // a new button is a new drag (a new scale)
     }
-    mouse.queued = { to, button, timeStamp: e.timeStamp };
-    const wait = MIN_GAP_MS - (performance.now() - mouse.sentAt);
-    if (wait <= 0) flush();
-    else if (!mouse.timer) mouse.timer = setTimeout(flush, wait);
+    moveTo(to, button, e.timeStamp);
   }
 
   function onDown(e) {
@@ -83,7 +71,7 @@ export function attachPointerInput(element, sink) {
     element.focus({ preventScroll: true });
     if (mouse) return; // a second button on the same pointer arrives as a move
     element.setPointerCapture(e.pointerId);
-    mouse = { id: e.pointerId, button, last: at(e), queued: null, sentAt: -Infinity, timer: null };
+    mouse = { id: e.pointerId, button, last: at(e) };
     sink.down(button, mouse.last, e.timeStamp);
   }
 
@@ -98,9 +86,8 @@ export function attachPointerInput(element, sink) {
     if (e.type === "pointerup" && e.buttons !== 0) return; // one of two buttons released
     if (e.type === "pointerup") {
       const to = at(e); // the release point, if it moved since the last event
-      if (to[0] !== mouse.last[0] || to[1] !== mouse.last[1]) mouse.queued = { to, button: mouse.button, timeStamp: e.timeStamp };
+      if (to[0] !== mouse.last[0] || to[1] !== mouse.last[1]) moveTo(to, mouse.button, e.timeStamp);
     }
-    flush();
     mouse = null;
     sink.up(e.timeStamp);
   }

@@ -4,6 +4,7 @@
 // the view component (view.js), the numbers panel (panel.js), the state in
 // the URL fragment (urlstate.js), the keys, help, "copy link" and "download PNG".
 
+import { downloadBlob } from "../dom.js";
 import { mountView } from "./view.js";
 import { mountFramesPanel } from "./panel.js";
 import { mountPresent, presentOptions } from "./present.js";
@@ -177,14 +178,7 @@ async function downloadPng() {
       say(`The server could not render the picture (${response.status}): ${text.slice(0, 200)}`, "error");
       return;
     }
-    const url = URL.createObjectURL(await response.blob());
-    const a = document.createElement("a");
-    a.href = url;
-    a.download = "quatlab-view.png";
-    document.body.append(a);
-    a.click();
-    a.remove();
-    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    downloadBlob(await response.blob(), "quatlab-view.png");
     say(`Downloaded a ${width}\u00d7${height} PNG.`);
   } catch (e) {
     say(`Download failed: ${e.message}`, "error");

@@ -9,6 +9,8 @@
 // It fills the element with a small definition list and a 4x4 table, styled
 // by the .numbers and .matrix classes of /css/app.css.
 
+import { el } from "../dom.js";
+
 const LABELS = { sky: "sky", cube1: "cube 1", cube2: "cube 2" };
 
 /** A number as the panel shows it: fixed decimals, a real minus sign, no "-0.000". */
@@ -21,18 +23,11 @@ export function fmtVector(v, digits = 3) {
   return "[" + v.map((x) => fmt(x, digits)).join(", ") + "]";
 }
 
-function el(tag, className, text) {
-  const e = document.createElement(tag);
-  if (className) e.className = className;
-  if (text !== undefined) e.textContent = text;
-  return e;
-}
-
 export function mountFramesPanel(element) {
-  const dl = el("dl", "numbers");
+  const dl = el("dl", { class: "numbers" });
   const rows = {};
   const add = (key, term) => {
-    dl.append(el("dt", "", term));
+    dl.append(el("dt", {}, term));
     const dd = el("dd");
     dd.dataset.testid = `frame-${key}`;
     dl.append(dd);
@@ -43,8 +38,8 @@ export function mountFramesPanel(element) {
   add("a", "Auxiliary frame A");
   element.append(dl);
 
-  const caption = el("p", "matrix-caption", "Modelview matrix E\u207b\u00b9 O");
-  const table = el("table", "matrix");
+  const caption = el("p", { class: "matrix-caption" }, "Modelview matrix E\u207b\u00b9 O");
+  const table = el("table", { class: "matrix" });
   table.dataset.testid = "modelview";
   const cells = [];
   const body = el("tbody");
@@ -52,7 +47,7 @@ export function mountFramesPanel(element) {
     const tr = el("tr");
     cells.push([]);
     for (let j = 0; j < 4; j++) {
-      const td = el("td", "", "");
+      const td = el("td");
       tr.append(td);
       cells[i].push(td);
     }

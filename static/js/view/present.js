@@ -16,6 +16,8 @@
 // and a Take a copy button, which detaches: from then on the view is this
 // student's own, starting from what the presenter showed.
 
+import { el } from "../dom.js";
+
 const STORE = "quatlab.present";
 
 function stored() {
@@ -32,16 +34,6 @@ function store(value) {
     if (value) sessionStorage.setItem(STORE, JSON.stringify(value));
     else sessionStorage.removeItem(STORE);
   } catch { /* storage off: no resume after a reload, nothing else lost */ }
-}
-
-function el(tag, attrs = {}, ...children) {
-  const node = document.createElement(tag);
-  for (const [name, value] of Object.entries(attrs)) {
-    if (name === "text") node.textContent = value;
-    else node.setAttribute(name, value);
-  }
-  node.append(...children);
-  return node;
 }
 
 /** The room this page follows (?follow=ROOM), or null. */
@@ -78,18 +70,18 @@ export function mountPresent(view, container, options, { keys = false, say = () 
 
   // --- the presenter's side
   const button = el("button", { type: "button", class: "btn", "data-testid": "present",
-    title: "Let the class follow this view (p)", "aria-keyshortcuts": "p" }, "Present ", el("kbd", { text: "p" }));
+    title: "Let the class follow this view (p)", "aria-keyshortcuts": "p" }, "Present ", el("kbd", {}, "p"));
   const link = el("a", { "data-testid": "follow-link", class: "follow-link" });
-  const copy = el("button", { type: "button", class: "btn", text: "Copy" });
+  const copy = el("button", { type: "button", class: "btn" }, "Copy");
   const qr = el("img", { "data-testid": "qr", class: "qr", alt: "QR code of the follow link", width: "180", height: "180" });
-  const count = el("span", { "data-testid": "followers", "aria-live": "polite", text: "0 following" });
+  const count = el("span", { "data-testid": "followers", "aria-live": "polite" }, "0 following");
   const box = el("div", { class: "present-box", "data-testid": "presenting", hidden: "" },
     el("p", {}, "Follow at ", link, " ", copy), qr, el("p", { class: "follow-count" }, count));
 
   // --- the follower's side
-  const badge = el("span", { class: "following-badge", "data-testid": "following", text: "following" });
-  const note = el("span", { class: "following-note", "data-testid": "following-note", "aria-live": "polite",
-    text: "You see the presenter's view." });
+  const badge = el("span", { class: "following-badge", "data-testid": "following" }, "following");
+  const note = el("span", { class: "following-note", "data-testid": "following-note", "aria-live": "polite" },
+    "You see the presenter's view.");
   const takeCopy = el("button", { type: "button", class: "btn", "data-testid": "take-copy",
     title: "Explore from here on your own: your drags move only your copy" }, "Take a copy");
   const bar = el("div", { class: "following-bar", role: "status" }, badge, " ", note, " ", takeCopy);
@@ -136,25 +128,31 @@ export function mountPresent(view, container, options, { keys = false, say = () 
       const resume = presenting || stored();
       if (resume) ask(resume);
     },
+    /** Presenting's messages; true for an error said here (the page does not say it again). */
     onMessage(reply) {
+      const error = reply.type === "error" ? reply.error.type : null;
       if (reply.type === "presenting") {
         asked = false;
         showPresenting(reply);
-      } else if (reply.type === "error" && ["unknown_room", "wrong_key"].includes(reply.error.type) && view.following) {
+      } else if (["unknown_room", "wrong_key"].includes(error) && view.following) {
         note.textContent = `${reply.error.msg}.`;
         takeCopy.textContent = "Open your own view";
         gone = true;
-        view.destroy(); // the server closes too: nothing to reconnect to
-      } else if (reply.type === "error" && ["unknown_room", "wrong_key", "rooms_full"].includes(reply.error.type) && asked) {
+        view.destroy("not following: no such room"); // the server closes too: nothing to reconnect to
+        return true;
+      } else if (["unknown_room", "wrong_key", "rooms_full"].includes(error) && asked) {
         asked = false;
         stopPresenting(`Presenting: ${reply.error.msg}`);
-      } else if (reply.type === "error" && reply.error.type === "taken_over") {
+        return true;
+      } else if (error === "taken_over") {
         stopPresenting("Another tab or device presents this room now.");
+        return true;
       } else if (reply.type === "presenter_left" && view.following) {
         note.textContent = "The presenter has left; the last picture stays until they are back.";
       } else if (reply.type === "state" && view.following) {
         note.textContent = "You see the presenter's view.";
       }
+      return false;
     },
     onFollowInput() {
       say("You are following the presenter: press Take a copy to explore on your own.");

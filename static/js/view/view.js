@@ -24,7 +24,8 @@
 //               and PageUp/PageDown translate z (10 px drags), for keyboard users
 //   follow      a room to follow (docs/presenting.md): the view shows the
 //               room's frames and sends no input until detach(); present.js
-//   onMessage   (reply) => void, for every server message (presenting, presenter_left...)
+//   onMessage   (reply) => void, for every server message (presenting, presenter_left...);
+//               returning true says it was handled: no onError or onState for it
 //   onOpen      (hello) => void, after each (re)connection's own messages are sent
 //   onFollowInput (message) => void, input not sent because the view follows a room
 //   testid      the canvas's data-testid (default "view")
@@ -36,6 +37,10 @@
 // to fill the view. Frames are decoded and drawn off the main thread where the
 // browser can (drawer.js), so pointer input never waits for pixels. The element
 // needs a size of its own (CSS); the class "view" of /css/app.css gives it one.
+//
+// The pieces, each a module of its own: the connection (connection.js), the
+// outgoing messages and their flow control (dragwindow.js), pointer input
+// (input.js), the drawing of frames (drawer.js) and the figures (stats.js).
 //
 // The returned controller:
 //   key(k)            press a key: "v" eye, "o" object, "m" sky frame, "a" arcball
@@ -50,22 +55,21 @@
 //   reply             the last state reply
 //   size              {width, height} of the last still in device pixels (the view's
 //                     full size; moving frames may be smaller)
-//   stats             timing figures (see ViewStats below), for bench/view.py
+//   stats             timing figures (stats.js), for bench/view.py
 //   canvas            the <canvas>
 //   send(message)     send any protocol message (e.g. {type: "present"}); its id
 //   detach()          stop following: an own view from the room's current state
 //   following         the room followed, or null
-//   destroy()         close the connection and remove the canvas
+//   destroy(why)      close the connection and remove the canvas; `why`, if given, is
+//                     the connection's status from now on (onStatus, kind "error")
 
 import { ViewSocket, defaultViewUrl } from "./connection.js";
 import { frameDrawer } from "./drawer.js";
+import { DragWindow } from "./dragwindow.js";
 import { attachPointerInput } from "./input.js";
+import { ViewStats } from "./stats.js";
 
-// Client-side flow control (docs/view-protocol.md): at most this many messages
-// sent and not yet included in a reply. Drags beyond it wait here and merge
-// (from the last sent position to the newest), so a slow or busy server never
-// has a backlog of input to read: the next frame shows the newest position.
-export const MAX_OUTSTANDING = 8;
+export { MAX_OUTSTANDING } from "./dragwindow.js";
 
 export const VIEW_KEYS = {
   v: "Cycle the eye: sky, cube 1, cube 2",
@@ -75,50 +79,22 @@ export const VIEW_KEYS = {
   r: "Reset the scene",
 };
 
-/**
- * Timing figures of one view, measured in the page (performance.now() clock).
- *   events        drag messages sent (pointer events, after merging)
- *   frames        moving (JPEG) frames drawn
- *   stills        still (PNG) frames drawn
- *   dropped       frames replaced by a newer one before they could be drawn
- *   bytes         image bytes received (all frames)
- *   movingBytes   image bytes of the moving frames received
- *   latencies     ms from each drag's pointer event timeStamp to the frame that showed it
- *   stillDelays   ms from each pointer release (its timeStamp) to the still drawn after it
- *   drawMs        ms from each frame's bytes arriving to it being drawn (decode + draw)
- *   arrivals      ms from each drag's pointer event timeStamp to its frame's bytes arriving
- *                 (the page's send, the network and the server: latencies minus drawing)
- *   serverMs      each moving frame's time in the server, from reading its newest input to
- *                 sending it (image.server_ms; image.render_ms of it is queue + draw + encode)
- *   renderMs      each moving frame's image.render_ms
- *   scales        each moving frame's linear scale of the view (image.scale)
- *   offThread     true when a worker decodes and draws the frames
- */
-class ViewStats {
-  constructor() { this.clear(); }
-  clear() {
-    this.events = 0;
-    this.frames = 0;
-    this.stills = 0;
-    this.dropped = 0;
-    this.bytes = 0;
-    this.movingBytes = 0;
-    this.latencies = [];
-    this.stillDelays = [];
-    this.drawMs = [];
-    this.arrivals = [];
-    this.serverMs = [];
-    this.renderMs = [];
-    this.scales = [];
-  }
-  keep(list, value) {
-    list.push(value);
-    if (list.length > 10000) list.splice(0, list.length - 10000);
-  }
+// Keyboard drags on the focused view, for those who cannot drag: arrows rotate (a
+// 10-pixel left drag at the centre), shift+arrows translate x/y, PageUp / PageDown z.
+const ARROWS = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1], PageUp: [0, -1], PageDown: [0, 1] };
+const KEY_STEP_PX = 10;
+
+/** The down, drag and up of a keyboard drag for `event` on a view of `viewport`, or null. */
+export function keyDrag(event, viewport) {
+  const d = ARROWS[event.key];
+  if (!d || !viewport) return null;
+  const button = event.key.startsWith("Page") ? "middle" : event.shiftKey ? "right" : "left";
+  const from = [viewport.width / 2, viewport.height / 2];
+  const to = [from[0] + d[0] * KEY_STEP_PX, from[1] + d[1] * KEY_STEP_PX];
+  return [{ type: "down", button, at: from }, { type: "drag", button, from, to }, { type: "up" }];
 }
 
-export function mountView(element, options = {}) {
-  const opts = { keys: true, testid: "view", label: "3D view of the scene: drag to move the selected object", ...options };
+function makeCanvas(element, opts) {
   const canvas = document.createElement("canvas");
   canvas.className = "view-canvas";
   canvas.tabIndex = 0;
@@ -128,24 +104,33 @@ export function mountView(element, options = {}) {
   canvas.width = 16;
   canvas.height = 16;
   element.appendChild(canvas);
+  return canvas;
+}
 
+export function mountView(element, options = {}) {
+  const opts = { keys: true, testid: "view", label: "3D view of the scene: drag to move the selected object", ...options };
+  const canvas = makeCanvas(element, opts);
   const stats = new ViewStats();
-  let nextId = 1;
   let initial = opts.state || null; // sent on (re)connection until the server has shown a state
   let lastState = null;
   let lastReply = null;
   let viewport = null;
-  const sent = new Map(); // id -> the pointer events' timeStamps of a drag not yet shown
-  let acked = 0; // the newest "input" of a reply: every message up to it is applied
-  let held = null; // a drag waiting for the window: {button, from, to, stamps}
-  let release = null; // {id, lastDrag, timeStamp} of the last pointer release awaiting its still
   let frameSeq = 0;
   const showing = new Map(); // seq -> {reply, arrived} of the frames handed to the drawer
   let size = { width: 0, height: 0 };
-  let lastDragId = 0;
-  let stillInput = -1; // the input of the last still drawn
   let following = opts.follow || null; // a follower sends nothing but detach (presenting: present.js)
   const ownUrl = opts.url || defaultViewUrl();
+
+  const out = new DragWindow({
+    transmit: (message) => socket.send(message),
+    refuse(message) {
+      if (!following || message.type === "detach") return false;
+      opts.onFollowInput?.(message);
+      return true;
+    },
+    onDragSent: (id, stamps) => stats.dragSent(id, stamps),
+  });
+  const send = (message) => out.send(message);
 
   const socket = new ViewSocket(following ? `${ownUrl}?follow=${encodeURIComponent(following)}` : ownUrl, {
     onOpen(hello) {
@@ -157,9 +142,9 @@ export function mountView(element, options = {}) {
       opts.onOpen?.(hello);
     },
     onMessage(reply, bytes) {
-      opts.onMessage?.(reply);
-      if (reply.input != null && reply.input > acked) acked = reply.input;
-      if (held && nextId - 1 - acked < MAX_OUTSTANDING) flushHeld();
+      const handled = opts.onMessage?.(reply) === true;
+      out.acked(reply.input);
+      if (handled) return;
       if (reply.type === "error") {
         opts.onError?.(reply.error);
         return;
@@ -174,76 +159,23 @@ export function mountView(element, options = {}) {
     onStatus: (text, kind) => opts.onStatus?.(text, kind),
   });
 
-  function send(message) {
-    if (held) flushHeld(); // keep the order: a held drag goes before anything newer
-    return sendNow(message);
-  }
-
-  function sendNow(message) {
-    if (following && message.type !== "detach") {
-      opts.onFollowInput?.(message);
-      return 0;
-    }
-    message.id = nextId++;
-    socket.send(message);
-    return message.id;
-  }
-
-  function flushHeld() {
-    const h = held;
-    held = null;
-    const id = sendNow({ type: "drag", button: h.button, from: h.from, to: h.to });
-    lastDragId = id;
-    sent.set(id, h.stamps);
-    if (sent.size > 1000) sent.delete(sent.keys().next().value);
-  }
-
   function draw(reply, bytes) {
     const seq = ++frameSeq;
     showing.set(seq, { reply, arrived: performance.now() });
-    stats.bytes += bytes.byteLength;
-    if (!reply.image.still) stats.movingBytes += bytes.byteLength;
+    stats.arrived(reply, bytes);
     drawer.show(seq, bytes, `image/${reply.image.format}`);
   }
 
-  function dropped(seq) {
-    showing.delete(seq);
-    stats.dropped++;
-  }
-
-  // A frame is on the canvas: account for the input it shows.
-  function drawn(seq, now) {
+  const drawer = frameDrawer(canvas, (seq, now) => {
     const frame = showing.get(seq);
     if (!frame) return;
     showing.delete(seq);
-    const reply = frame.reply;
-    if (reply.image.still) size = { width: reply.image.width, height: reply.image.height };
-    stats.keep(stats.drawMs, now - frame.arrived);
-    const shown = reply.input ?? -1;
-    for (const [id, stamps] of sent) {
-      if (id > shown) break; // Map keeps insertion (= id) order
-      for (const t of stamps) {
-        stats.keep(stats.latencies, now - t);
-        stats.keep(stats.arrivals, frame.arrived - t);
-      }
-      sent.delete(id);
-    }
-    if (reply.image.still) {
-      stats.stills++;
-      stillInput = shown;
-      if (release && shown >= release.lastDrag) { // a still showing every drag before the release
-        stats.keep(stats.stillDelays, now - release.timeStamp);
-        release = null;
-      }
-    } else {
-      stats.frames++;
-      stats.keep(stats.serverMs, reply.image.server_ms ?? NaN);
-      stats.keep(stats.renderMs, reply.image.render_ms ?? NaN);
-      stats.keep(stats.scales, reply.image.scale ?? 1);
-    }
-  }
-
-  const drawer = frameDrawer(canvas, drawn, dropped);
+    if (frame.reply.image.still) size = { width: frame.reply.image.width, height: frame.reply.image.height };
+    stats.drawn(frame.reply, frame.arrived, now);
+  }, (seq) => {
+    showing.delete(seq);
+    stats.dropped++;
+  });
   stats.offThread = drawer.offThread;
 
   function sendViewport(force = false) {
@@ -270,40 +202,13 @@ export function mountView(element, options = {}) {
     down(button, at) { send({ type: "down", button, at }); },
     drag(button, from, to, timeStamp) {
       stats.events++;
-      if (held && held.button === button) {
-        held.to = to; // merged: from the last position sent to the newest
-        held.stamps.push(timeStamp);
-      } else {
-        if (held) flushHeld();
-        held = { button, from, to, stamps: [timeStamp] };
-      }
-      if (nextId - 1 - acked < MAX_OUTSTANDING) flushHeld();
+      out.drag(button, from, to, timeStamp);
     },
     up(timeStamp) {
-      const id = send({ type: "up" });
-      // The pointer rested before the release: its still is on screen already.
-      if (stillInput >= lastDragId) stats.keep(stats.stillDelays, 0);
-      else release = { id, lastDrag: lastDragId, timeStamp };
+      send({ type: "up" });
+      stats.released(timeStamp);
     },
   });
-
-  // Keyboard drags on the focused view, for those who cannot drag: arrows
-  // rotate (a 10-pixel left drag at the centre), shift+arrows translate x/y,
-  // PageUp / PageDown translate z.
-  const ARROWS = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1], PageUp: [0, -1], PageDown: [0, 1] };
-  const KEY_STEP_PX = 10;
-  function keyDrag(event) {
-    const d = ARROWS[event.key];
-    if (!d || !viewport) return false;
-    event.preventDefault();
-    const button = event.key.startsWith("Page") ? "middle" : event.shiftKey ? "right" : "left";
-    const from = [viewport.width / 2, viewport.height / 2];
-    const to = [from[0] + d[0] * KEY_STEP_PX, from[1] + d[1] * KEY_STEP_PX];
-    send({ type: "down", button, at: from });
-    send({ type: "drag", button, from, to });
-    send({ type: "up" });
-    return true;
-  }
 
   const controller = {
     key(k) {
@@ -325,7 +230,12 @@ export function mountView(element, options = {}) {
     get following() { return following; },
     handleKey(event) {
       if (event.ctrlKey || event.metaKey || event.altKey) return false;
-      if (event.target === canvas && keyDrag(event)) return true;
+      const drag = event.target === canvas ? keyDrag(event, viewport) : null;
+      if (drag) {
+        event.preventDefault();
+        drag.forEach(send);
+        return true;
+      }
       const k = event.key.length === 1 ? event.key.toLowerCase() : "";
       if (!(k in VIEW_KEYS)) return false;
       event.preventDefault();
@@ -337,13 +247,15 @@ export function mountView(element, options = {}) {
     get size() { return size; },
     stats,
     canvas,
-    destroy() {
+    destroy(why) {
       socket.close();
+      out.destroy();
       drawer.destroy();
       resize.disconnect();
       window.removeEventListener("resize", dprWatch);
       detachInput();
       canvas.remove();
+      if (why) opts.onStatus?.(why, "error");
     },
   };
   if (opts.keys) canvas.addEventListener("keydown", (e) => controller.handleKey(e));
