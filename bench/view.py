@@ -14,7 +14,7 @@ view in each of :data:`PAGES` -- a 640x480 view, a 1280x800 window at ``/``,
 a 1920x1080 window at ``/?mode=projector`` -- and drags with the left button,
 one mouse move every 1/60 s for 5 s, then releases; then five short drags,
 each released. The page measures with its own clock (``window.__viewStats``,
-see static/js/view/view.js): the time from each pointer event's ``timeStamp``
+see static/js/view/stats.js): the time from each pointer event's ``timeStamp``
 to the moment the frame that includes it is drawn on the canvas; moving
 frames drawn per second and per input event; input events per second (a busy
 main thread gets fewer than 60); moving-frame bytes per second; and the time

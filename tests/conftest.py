@@ -9,13 +9,13 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
-import socket
 import threading
 import time
 
 import hypothesis
 import pytest
 
+from bench._common import free_port
 from quatlab.app import create_app
 from quatlab.settings import Settings, uvicorn_options
 
@@ -87,19 +87,13 @@ def client(app):
         yield c
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 class LiveServer:
     """uvicorn serving create_app() on a free loopback port, in a thread."""
 
     def __init__(self, settings: Settings | None = None):
         import uvicorn
 
-        self.port = _free_port()
+        self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.ws_url = f"ws://127.0.0.1:{self.port}"
         settings = settings or Settings()

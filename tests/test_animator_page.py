@@ -266,3 +266,66 @@ def test_lesson_13_draws_both_paths_from_the_server_and_opens_the_animation_live
     page.locator('[data-testid="open-live"]').click()
     page.wait_for_function("() => window.__animator && window.__animator.stats.ended >= 1", timeout=20000)
     assert panel(page) == {"count": 5, "current": 3, "playing": "false"}
+
+
+def test_prev_and_next_say_which_keyframe_is_shown(animator):
+    page = animator
+    make_keyframes(page, [0.0, 1.0, 2.0])
+    page.keyboard.press("<")
+    page.wait_for_function("() => document.querySelector('[data-testid=\"message\"]').textContent.includes('Keyframe 1 of 3')")
+    page.keyboard.press(">")
+    page.wait_for_function("() => document.querySelector('[data-testid=\"message\"]').textContent.includes('Keyframe 2 of 3')")
+
+
+# ------------------------------------------------------------------ the units, each on its own
+
+def test_the_play_clock_starts_with_its_samples_in_hand_and_keeps_t_across_a_speed_change(page, live_server):
+    page.goto(live_server.url + "/css/app.css")  # a document of this origin, no page script
+    out = page.evaluate("""async () => {
+        const { PlayClock, FPS } = await import("/js/view/playclock.js");
+        const asked = [];
+        const sample = async (body) => { asked.push(body.t.length); return { result: body.t.map((t) => [t]) }; };
+        const frames = [[], [], [], [], []];   // 5 keyframes: t from 1 to 3
+        const clock = new PlayClock({ frames, method: "linear", ms: 1000, sample });
+        const before = clock.advance(0);       // nothing in hand yet
+        clock.chunk(0);
+        await new Promise((r) => setTimeout(r, 0));
+        const first = clock.advance(100);      // the clock starts now: t = 1
+        const same = clock.advance(101);       // the same frame: nothing new
+        const mid = clock.advance(100 + 1000); // one second later: t = 2
+        clock.setMs(500, 2000);                // faster, from the t shown: new samples asked for
+        const waiting = clock.advance(2000);
+        await new Promise((r) => setTimeout(r, 0));
+        const after = clock.advance(2000);
+        const end = clock.advance(2000 + 500);
+        return { before, first, same, mid, waiting, after, end, asked, count: clock.frameCount, FPS };
+    }""")
+    assert out["before"] is None and out["same"] is None and out["waiting"] is None
+    assert (out["first"]["sample"]["t"], out["first"]["sample"]["rbts"], out["first"]["end"]) == (1, [1], False)
+    assert out["mid"]["sample"]["t"] == 2 and out["after"]["sample"]["t"] == 2
+    assert (out["end"]["sample"]["t"], out["end"]["end"]) == (3, True)
+    # 2 segments at 60 fps: 121 frames at 1000 ms a segment, 61 at 500 ms
+    assert out["FPS"] == 60 and out["count"] == 61 and out["asked"] == [121, 61]
+
+
+def test_the_animation_file_reads_back_what_it_writes_and_says_what_is_wrong(page, live_server):
+    page.goto(live_server.url + "/css/app.css")
+    out = page.evaluate("""async () => {
+        const f = await import("/js/view/animfile.js");
+        const frames = [[{ t: [1, 2, 3], r: [1, 0, 0, 0] }, { t: [0, 0, 0], r: [0, 1, 0, 0] },
+                         { t: [0.5, 0, 0], r: [0, 0, 0, 1] }]];
+        const text = f.formatKeyframes(frames);
+        const back = f.parseKeyframes(text);
+        const errors = [];
+        for (const bad of ["x", "1 2\\n0 0 0 1 0 0 0", "1 3\\n0 0 0 0 0 0 0\\n0 0 0 1 0 0 0\\n0 0 0 1 0 0 0"]) {
+          try { f.parseKeyframes(bad); } catch (e) { errors.push(e.message); }
+        }
+        let big = null;
+        try { await f.readKeyframesFile(new File(["x".repeat(f.MAX_FILE_BYTES + 1)], "big.txt")); }
+        catch (e) { big = e.message; }
+        const read = await f.readKeyframesFile(new File([text], "a.txt"));
+        return { text, same: JSON.stringify(back) === JSON.stringify(frames), errors, big, read: read.length };
+    }""")
+    assert out["text"].splitlines()[:2] == ["1 3", "1 2 3 1 0 0 0"] and out["same"] and out["read"] == 1
+    assert "numFrames numRbts" in out["errors"][0] and "3 objects" in out["errors"][1]
+    assert "quaternion is zero" in out["errors"][2] and "too large" in out["big"]

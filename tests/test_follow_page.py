@@ -136,3 +136,44 @@ def test_a_lessons_view_is_presented_and_followed_the_same_way(page, second, liv
     # The lesson's view size is what the follower gets.
     width = page.evaluate("() => document.querySelector('canvas.view-canvas').width")
     assert second.evaluate("() => window.__view.size.width") == width
+
+
+def contrast(fg: str, bg: str) -> float:
+    """WCAG contrast ratio of two CSS rgb() colours."""
+    def luminance(css):
+        parts = [float(x) / 255 for x in re.findall(r"[\d.]+", css)[:3]]
+        lin = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in parts]
+        return 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2]
+    a, b = sorted((luminance(fg), luminance(bg)), reverse=True)
+    return (a + 0.05) / (b + 0.05)
+
+
+def test_the_present_buttons_key_cap_stays_readable_while_presenting(page, live_server):
+    open_view(page, live_server)
+    start_presenting(page)
+    assert page.get_attribute('[data-testid="present"]', "aria-pressed") == "true"
+    colours = page.eval_on_selector('[data-testid="present"] kbd',
+                                    "k => [getComputedStyle(k).color, getComputedStyle(k).backgroundColor]")
+    assert contrast(*colours) >= 4.5, colours
+
+
+def test_a_follower_sees_no_editing_buttons_until_it_takes_a_copy(page, second, live_server):
+    open_view(page, live_server)
+    link = start_presenting(page)
+    second.goto(link)
+    second.wait_for_function("() => window.__viewStats && window.__viewStats.stills >= 1")
+    for selector in ('[data-key="v"]', '[data-key="r"]', '[data-testid="keyframes"]', '[data-anim="n"]'):
+        assert not second.locator(selector).is_visible(), selector
+    assert second.locator('[data-action="help"]').is_visible()  # help is not an edit
+    second.click('[data-testid="take-copy"]')
+    second.wait_for_function("() => !window.__view.following")
+    for selector in ('[data-key="v"]', '[data-testid="keyframes"]'):
+        assert second.locator(selector).is_visible(), selector
+
+
+def test_an_unknown_room_says_so_once_and_the_status_is_not_connected(second, live_server):
+    second.goto(live_server.url + "/?follow=AAAAAAAAAAAAAAAA")
+    second.wait_for_function("() => document.querySelector('[data-testid=\"following-note\"]').textContent.includes('no room')")
+    second.wait_for_function("() => !document.querySelector('[data-testid=\"status\"]').textContent.startsWith('connect')")
+    assert "not following" in second.inner_text('[data-testid="status"]')
+    assert "no room" not in second.inner_text('[data-testid="message"]')  # said once, in the following bar

@@ -595,3 +595,122 @@ def test_frames_are_drawn_off_the_main_thread_and_moving_frames_fill_the_view(pa
     page.mouse.up()
     page.wait_for_function(f"() => window.__viewStats.frames > {before} && window.__viewStats.stillDelays.length > 0")
     assert page.evaluate("window.__view.size") == {"width": round(box["w"]), "height": round(box["h"])}
+
+
+# ---------------------------------------------------------------- the page's units, each on its own
+
+def in_page(page, live_server, script, arg=None):
+    """Run ``script`` (an async function of the modules' URLs' exports) in a page of this server."""
+    if not page.url.startswith(live_server.url):
+        page.goto(live_server.url + "/css/app.css")  # a document of this origin, no page script
+    return page.evaluate(script, arg)
+
+
+def test_dom_el_builds_attributes_and_children_and_download_hands_over_a_file(page, live_server):
+    built = in_page(page, live_server, """async () => {
+        const { el } = await import("/js/dom.js");
+        const b = el("button", { type: "button", "data-anim": "n" }, "New ", el("kbd", {}, "n"));
+        return b.outerHTML;
+    }""")
+    assert built == '<button type="button" data-anim="n">New <kbd>n</kbd></button>'
+    with page.expect_download() as download:
+        page.evaluate("""async () => {
+            const { downloadBlob } = await import("/js/dom.js");
+            downloadBlob(new Blob(["4 3\\n"], { type: "text/plain" }), "a.txt");
+        }""")
+    assert download.value.suggested_filename == "a.txt"
+    assert open(download.value.path()).read() == "4 3\n"
+
+
+def test_the_drag_window_merges_drags_beyond_the_window_and_keeps_the_order(page, live_server):
+    sent = in_page(page, live_server, """async () => {
+        const { DragWindow } = await import("/js/view/dragwindow.js");
+        const sent = [], drags = [];
+        let now = 1000;
+        const out = new DragWindow({ transmit: (m) => sent.push({ ...m }), maxOutstanding: 2, minGapMs: 0,
+          now: () => now, onDragSent: (id, stamps) => drags.push([id, stamps]) });
+        out.send({ type: "down", button: "left", at: [0, 0] });   // 1
+        out.drag("left", [0, 0], [1, 0], 10);                      // 2: the window is full now
+        out.drag("left", [1, 0], [2, 0], 11);                      // held
+        out.drag("left", [2, 0], [3, 0], 12);                      // merged into it
+        const before = sent.length;
+        out.acked(1);                                              // room for one: the merged drag
+        out.drag("left", [3, 0], [4, 0], 13);                      // held again (2 outstanding)
+        out.send({ type: "up" });                                  // the held drag goes first
+        return { before, sent, drags, outstanding: out.outstanding };
+    }""")
+    assert sent["before"] == 2
+    assert [(m["type"], m.get("from"), m.get("to"), m["id"]) for m in sent["sent"]] == [
+        ("down", None, None, 1), ("drag", [0, 0], [1, 0], 2), ("drag", [1, 0], [3, 0], 3),
+        ("drag", [3, 0], [4, 0], 4), ("up", None, None, 5)]
+    assert sent["drags"] == [[2, [10]], [3, [11, 12]], [4, [13]]]
+    assert sent["outstanding"] == 4
+
+
+def test_the_drag_window_spaces_drags_by_the_gap_and_refuses_a_followers_input(page, live_server):
+    out = in_page(page, live_server, """async () => {
+        const { DragWindow } = await import("/js/view/dragwindow.js");
+        const sent = [];
+        let now = 0;
+        const refused = [];
+        const out = new DragWindow({ transmit: (m) => sent.push(m.to), minGapMs: 4, now: () => now,
+          refuse: (m) => (m.type === "key" ? (refused.push(m), true) : false) });
+        out.drag("left", [0, 0], [1, 0], 0);     // sent at 0
+        now = 1;
+        out.drag("left", [1, 0], [2, 0], 1);     // too soon: waits for the gap
+        out.drag("left", [2, 0], [3, 0], 1);     // merged
+        const soon = sent.length;
+        now = 10;
+        await new Promise((r) => setTimeout(r, 50));
+        const id = out.send({ type: "key", key: "v" });
+        return { soon, sent, id, refused: refused.length };
+    }""")
+    assert out["soon"] == 1 and out["sent"] == [[1, 0], [3, 0]]
+    assert out["id"] == 0 and out["refused"] == 1
+
+
+def test_view_stats_match_each_frame_to_the_input_it_shows(page, live_server):
+    s = in_page(page, live_server, """async () => {
+        const { ViewStats } = await import("/js/view/stats.js");
+        const stats = new ViewStats();
+        stats.dragSent(2, [100, 104]);
+        stats.dragSent(3, [108]);
+        const moving = { input: 2, image: { still: false, server_ms: 3, render_ms: 2, scale: 0.5 } };
+        stats.arrived(moving, new ArrayBuffer(10));
+        stats.drawn(moving, 110, 112);           // shows drag 2 (two pointer events), not 3
+        stats.released(120);                     // drag 3 not shown yet: its still is timed
+        const still = { input: 4, image: { still: true } };
+        stats.arrived(still, new ArrayBuffer(30));
+        stats.drawn(still, 125, 130);
+        stats.released(140);                     // the still is current: 0
+        return { ...stats };
+    }""")
+    assert s["latencies"] == [12, 8, 22] and s["arrivals"] == [10, 6, 17]
+    assert s["frames"] == 1 and s["stills"] == 1 and s["stillDelays"] == [10, 0]
+    assert s["bytes"] == 40 and s["movingBytes"] == 10 and s["scales"] == [0.5] and s["drawMs"] == [2, 5]
+
+
+# ---------------------------------------------------------------- what a student sees
+
+def test_the_buttons_below_the_message_do_not_move_when_a_message_appears(page, live_server):
+    open_view(page, live_server)
+    row = page.locator('[role="group"][aria-label="Scene keys"]')
+    before = row.bounding_box()["y"]
+    page.evaluate("() => window.__view.setState({version: 1, eye: 'nowhere'})")  # refused: a long message
+    page.wait_for_function("() => document.querySelector('[data-testid=\"message\"]').dataset.kind === 'error'")
+    lines = page.evaluate("""() => { const m = document.querySelector('[data-testid="message"]');
+        return Math.round(m.scrollHeight / parseFloat(getComputedStyle(m).lineHeight)); }""")
+    assert lines >= 2, page.inner_text('[data-testid="message"]')  # a message that wraps, as refusals do
+    assert row.bounding_box()["y"] == before, (lines, page.inner_text('[data-testid="message"]'))
+
+
+def test_on_a_phone_the_scene_buttons_are_finger_sized(browser, live_server):
+    context = browser.new_context(viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True)
+    try:
+        page = context.new_page()
+        open_view(page, live_server)
+        heights = page.eval_on_selector_all(".panel .btn", "bs => bs.filter((b) => b.offsetParent)"
+                                            ".map((b) => [b.textContent.trim(), b.getBoundingClientRect().height])")
+        assert heights and all(h >= 44 for _, h in heights), [b for b in heights if b[1] < 44]
+    finally:
+        context.close()
