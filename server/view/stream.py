@@ -119,9 +119,12 @@ class ViewStream:
         try:
             while True:
                 if not self.pending:
+                    # asyncio.timeout, not wait_for: on Python 3.11 wait_for swallows a cancel
+                    # that comes as the event is set, and the worker would outlive its connection.
                     try:
-                        await asyncio.wait_for(self.wake.wait(), plan.wait_s(loop.time()))
-                    except asyncio.TimeoutError:
+                        async with asyncio.timeout(plan.wait_s(loop.time())):
+                            await self.wake.wait()
+                    except TimeoutError:
                         pass
                 self.wake.clear()
                 batch, self.pending = self.pending, []
@@ -161,8 +164,9 @@ class ViewStream:
         job = None if frame.still is None else self._submit(plan, reply, frame)
         if job is not None:  # the previous frame is encoded and sent meanwhile
             try:
-                await asyncio.wait_for(asyncio.shield(job.drawn), self.renderer.timeout_s)
-            except asyncio.TimeoutError:
+                async with asyncio.timeout(self.renderer.timeout_s):  # not wait_for: see _work
+                    await asyncio.shield(job.drawn)
+            except TimeoutError:
                 pass  # a stuck GL thread: the job's result() says so, in _post
         await self.conn.flush()  # raises Disconnected if the previous send failed
         self.conn.put(asyncio.ensure_future(self._post(plan, reply, job, frame, self.batch_read_at)))
