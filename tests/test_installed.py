@@ -23,7 +23,9 @@ from urllib.parse import urljoin, urlparse
 
 import pytest
 
-from .conftest import _free_port, need
+from bench._common import free_port
+
+from .conftest import need
 
 ROOT = Path(__file__).resolve().parent.parent
 LESSONS = sorted(p.name for p in (ROOT / "static" / "lessons").glob("*.html") if p.name != "index.html")
@@ -66,7 +68,7 @@ def test_the_wheel_holds_the_pages_and_every_vendored_asset_under_quatlab(wheel)
 def served(installed, tmp_path_factory):
     """``quatlab serve`` of the fresh virtualenv, run from a folder that has nothing of ours."""
     elsewhere = tmp_path_factory.mktemp("elsewhere")
-    port = _free_port()
+    port = free_port()
     proc = subprocess.Popen([str(installed / "bin" / "quatlab"), "serve", "--host", "127.0.0.1", "--port", str(port)],
                             cwd=elsewhere, env=clean_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     url = f"http://127.0.0.1:{port}"
