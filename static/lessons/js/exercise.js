@@ -29,21 +29,41 @@ function suiteProgress(p, slug, suite) {
   return { solved: Array.isArray(s.solved) ? s.solved : [], tried: Number(s.tried) || 0 };
 }
 
-/** "done" (every exercise solved once), "tried" or "not started", for a lesson's suites. */
+/** The keys a lesson's status counts: its suites, and each concept check
+ *  ("concept:<id>") the lesson page registered when it was opened. */
+function items(progress, slug, suites) {
+  const concepts = Object.keys(progress[slug] || {}).filter((k) => k.startsWith("concept:"));
+  return [...suites, ...concepts];
+}
+
+/** "done" (every exercise and concept check solved once), "tried" or "not started", for a lesson. */
 export function lessonStatus(progress, slug, suites) {
-  const each = suites.map((suite) => suiteProgress(progress, slug, suite));
+  const each = items(progress, slug, suites).map((key) => suiteProgress(progress, slug, key));
   if (each.length && each.every((s) => s.solved.length)) return "done";
   return each.some((s) => s.tried) ? "tried" : "not started";
 }
 
-function saveProgress(slug, suite, seed, passed) {
+function store(slug, key, change) {
   const p = loadProgress();
-  const s = suiteProgress(p, slug, suite);
-  if (passed && !s.solved.includes(seed)) s.solved.push(seed);
-  s.tried += 1;
-  p[slug] = { ...(p[slug] || {}), [suite]: s };
+  const s = suiteProgress(p, slug, key);
+  change(s);
+  p[slug] = { ...(p[slug] || {}), [key]: s };
   localStorage.setItem(PROGRESS_KEY, JSON.stringify(p));
   return s;
+}
+
+/** One try at an item (an exercise's suite, or "concept:<id>"): `token` (the
+ *  question's seed, the concept's choice) is counted solved once when passed. */
+export function recordTry(slug, key, token, passed) {
+  return store(slug, key, (s) => {
+    if (passed && !s.solved.includes(token)) s.solved.push(token);
+    s.tried += 1;
+  });
+}
+
+/** An item the lesson holds, known to the index before it is tried. */
+export function registerItem(slug, key) {
+  if (!((loadProgress()[slug] || {})[key])) store(slug, key, () => {});
 }
 
 // What an answer looks like, per shape: the fields to fill and how to
@@ -214,7 +234,7 @@ function mountOne(el, slug, idx) {
       feedback.textContent = c.passed ? `Right!${extra}` : `Not yet: ${c.message || "that is not the answer"}`;
       feedback.className = `feedback ${c.passed ? "right" : "wrong"}`;
       el.dataset.passed = c.passed ? "1" : "0";
-      saveProgress(slug, suite, seed, c.passed && !shown);
+      recordTry(slug, suite, seed, c.passed && !shown);
       progress();
       tutorLink.hidden = c.passed;
       if (!c.passed) {

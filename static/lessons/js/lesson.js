@@ -6,6 +6,7 @@ import { LESSONS, lessonIndex, lessonUrl } from "./catalog.js";
 import { carriedQuery, getStr } from "./state.js";
 import { typesetAll, scrollableByKeyboard, $$ } from "./fmt.js";
 import { mountExercises } from "./exercise.js";
+import { mountChecks } from "./checks.js";
 
 function steps() {
   return $$("main section.step");
@@ -35,6 +36,7 @@ function showStep(i, scroll = true) {
 
 function pagerHtml(i) {
   const q = carriedQuery();
+  if (i < 0) return `<span></span><a href="/lessons/${q}">All lessons</a><span></span>`; // the glossary
   const prev = LESSONS[i - 1];
   const next = LESSONS[i + 1];
   const a = (l, rel, label) =>
@@ -63,7 +65,8 @@ export function startLesson() {
   }
   for (const nav of $$("nav.pager")) nav.innerHTML = pagerHtml(i);
   const n = document.getElementById("lesson-number");
-  if (n) n.textContent = `Lesson ${i + 1} of ${LESSONS.length}`;
+  if (n) n.textContent = i < 0 ? "QuatLab lessons" : `Lesson ${i + 1} of ${LESSONS.length}`;
+  for (const a of $$("a.glossary-link")) a.href = `/lessons/glossary.html${carriedQuery()}`;
   typesetAll();
   showStep(currentStep(), location.hash !== "");
   window.addEventListener("resize", () => {
@@ -90,8 +93,9 @@ export function startLesson() {
     else if (back && k > 0) showStep(k - 1);
     else {
       const url = neighbour(i, fwd ? 1 : -1);
-      if (url) location.assign(url);
+      if (url && i >= 0) location.assign(url);
     }
   });
   mountExercises(slug);
+  mountChecks(slug);
 }
