@@ -6,7 +6,7 @@
 // after three wrong tries, or on "Show me", the worked solution with its
 // intermediate values. The seed lives in the URL (ex-<suite>=S), so "new
 // question" is bookmarkable too; progress is kept in localStorage.
-import { get, post } from "./api.js";
+import { get, post, results } from "./api.js";
 import { getNum, setState } from "./state.js";
 import { $, $$, tex, texNum, texRow, texRbt, texMatrix } from "./fmt.js";
 import { SOLUTIONS } from "./solutions.js";
@@ -66,6 +66,8 @@ export function registerItem(slug, key) {
   if (!((loadProgress()[slug] || {})[key])) store(slug, key, () => {});
 }
 
+const ROWS = ["row 1", "row 2", "row 3", "row 4"];
+
 // What an answer looks like, per shape: the fields to fill and how to
 // turn their text into the JSON output the grader reads.
 const SHAPES = {
@@ -75,8 +77,8 @@ const SHAPES = {
   quat: { fields: [["[w, x, y, z]", 4]], build: (f) => f["[w, x, y, z]"] },
   rbt: { fields: [["t = [x, y, z]", 3], ["r = [w, x, y, z]", 4]],
     build: (f) => ({ t: f["t = [x, y, z]"], r: f["r = [w, x, y, z]"] }) },
-  matrix4: { fields: [["4×4, row by row", 16]],
-    build: (f) => [0, 1, 2, 3].map((r) => f["4×4, row by row"].slice(4 * r, 4 * r + 4)) },
+  // Sixteen numbers are graded in stages, a row at a time (see checkRows).
+  matrix4: { fields: ROWS.map((r) => [r, 4]), build: (f) => ROWS.map((r) => f[r]), rows: true },
 };
 
 const NUMBER = /[-+]?(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?/gi;
@@ -115,6 +117,10 @@ function mountOne(el, slug, idx) {
   const compare = el.dataset.compare || "exact";
   // Hand-typed answers carry a few decimals, so the grader's 1e-6 default is too strict.
   const atol = Number(el.dataset.atol || "1e-3");
+  // An RBT suite asked and answered as 4×4 matrices (lesson 1 comes before quaternions).
+  const asMatrix = el.dataset.as === "matrix";
+  // The names the lesson uses for the case's inputs ("a:E" shows the input a as E).
+  const names = Object.fromEntries((el.dataset.names || "").split(",").filter(Boolean).map((p) => p.split(":")));
   const key = `ex-${suite}`;
   el.insertAdjacentHTML("beforeend", `
     <dl class="case-input"></dl>
@@ -129,8 +135,8 @@ function mountOne(el, slug, idx) {
     <p class="feedback" role="status" aria-live="polite"></p>
     <p class="tutor-link" hidden></p>
     <div class="solution" data-testid="solution" role="region" aria-label="worked solution" tabindex="0" hidden></div>
-    <p class="meta">suite <code>${suite}</code>, compare <code>${compare}</code>, tolerance <code>${atol}</code>,
-      seed <code class="seed"></code> — <span class="progress"></span></p>`);
+    <p class="meta">graded by the suite <code>${suite}</code> (compare <code>${compare}</code>); each number may be off by
+      up to <code>${atol}</code>; question <code class="seed"></code> — <span class="progress"></span></p>`);
   const form = $("form", el);
   const feedback = $(".feedback", el);
   let current = null;
@@ -141,6 +147,7 @@ function mountOne(el, slug, idx) {
   const solution = $(".solution", el);
   let wrongTries = 0; // on this question
   let shown = false; // the worked solution of this question is on screen
+  let reference = null; // the grader's expected answer to this question, as the fields hold it
 
   const progress = () => {
     const p = suiteProgress(loadProgress(), slug, suite);
@@ -158,14 +165,21 @@ function mountOne(el, slug, idx) {
     solution.replaceChildren();
     wrongTries = 0;
     shown = false;
+    reference = null;
     try {
       const data = await get(`/grade/${suite}/cases?seed=${seed}&n=1`);
       current = data.cases[0];
+      let input = current.input;
+      if (asMatrix) {
+        const ms = await results(Object.values(input).map((a) => ["rbt.to_matrix", { a }]));
+        input = Object.fromEntries(Object.keys(input).map((k, i) => [k, ms[i]]));
+      }
       el.dataset.case = JSON.stringify(current);
+      el.dataset.shown = JSON.stringify(input);
       el.dataset.seed = String(seed);
       $(".seed", el).textContent = String(seed);
-      $(".case-input", el).innerHTML = Object.entries(current.input)
-        .map(([k, v]) => `<dt>${k}</dt><dd><code>${escapeHtml(show(v))}</code></dd>`).join("");
+      $(".case-input", el).innerHTML = Object.entries(input)
+        .map(([k, v]) => `<dt>${escapeHtml(names[k] || k)}</dt><dd>${showHtml(v)}</dd>`).join("");
       for (const input of $$("input", form)) input.value = "";
       el.dataset.ready = "1";
     } catch (e) {
@@ -179,7 +193,8 @@ function mountOne(el, slug, idx) {
     shown = true;
     let rows;
     try {
-      rows = SOLUTIONS[suite] ? await SOLUTIONS[suite](current.input) : await answerOnly();
+      const recipe = SOLUTIONS[asMatrix ? `${suite}_matrix` : suite];
+      rows = recipe ? await recipe(current.input) : await answerOnly();
     } catch (e) {
       shown = false;
       feedback.textContent = `Could not work out the solution: ${e.message}`;
@@ -207,8 +222,53 @@ function mountOne(el, slug, idx) {
 
   /** A suite without a worked recipe still gets the grader's expected answer. */
   async function answerOnly() {
+    return [["\\text{the answer}", await expectedAnswer()]];
+  }
+
+  /** The grader's reference answer (an unanswered case tells it), as a matrix where the exercise asks one. */
+  async function expectedAnswer() {
+    if (reference) return reference;
     const res = await post(`/grade/${suite}`, { seed, n: 1, answers: [{ id: current.id, output: null }] });
-    return [["\\text{the answer}", res.cases[0].expected]];
+    const e = res.cases[0].expected;
+    reference = asMatrix ? (await results([["rbt.to_matrix", { a: e }]]))[0] : e;
+    return reference;
+  }
+
+  /** A matrix answer, a row at a time: the rows typed so far against the reference. Returns
+   *  null when all four rows are right, else the verdict on the first row that is not (or
+   *  on what is still missing). The numbers compared are the server's. */
+  async function checkRows(rows) {
+    const typed = rows.findIndex((r) => r.length === 0);
+    const upto = typed < 0 ? 4 : typed;
+    if (upto === 0) return { stage: true, text: "Type row 1 (four numbers) and check it; then row 2, and so on." };
+    const ref = await expectedAnswer();
+    for (let k = 0; k < upto; k++) {
+      const off = Math.max(...rows[k].map((x, j) => Math.abs(x - ref[k][j])));
+      if (off <= atol) continue;
+      const before = k ? `${k === 1 ? "Row 1 is" : `Rows 1–${k} are`} right, but row` : "Row";
+      return { stage: false, text: `${before} ${k + 1} is not right (a number is off by up to ${+off.toPrecision(3)}).${rowHint(rows[k], k, ref)}` };
+    }
+    if (upto < 4) {
+      return { stage: true, text: `${upto === 1 ? "Row 1 is" : `Rows 1–${upto} are`} right. Now row ${upto + 1}.` };
+    }
+    return null;
+  }
+
+  /** The usual slips in a row, found by comparing it with other parts of the reference. */
+  function rowHint(row, k, ref) {
+    const near = (a, b) => a.every((x, j) => Math.abs(x - b[j]) <= atol);
+    const column = [0, 1, 2].map((j) => ref[j][k]);
+    if (k < 3 && near(row.slice(0, 3), column) && !near(column, ref[k].slice(0, 3))) {
+      return asMatrix
+        ? " Its first three numbers are a row of R: the inverse rotation is the transpose Rᵗ (rows and columns swapped)."
+        : " These are the numbers of column " + (k + 1) + ": rows and columns are swapped (QuatLab matrices are row-major, m[row][col], for column vectors).";
+    }
+    if (asMatrix && k < 3 && near(row.slice(0, 3), ref[k].slice(0, 3))) {
+      const e = JSON.parse(el.dataset.shown);
+      const t = Object.values(e)[0].map((r) => r[3]);
+      if (Math.abs(row[3] + t[k]) <= atol) return " The rotation part is right; the translation is not −t but −Rᵗt.";
+    }
+    return "";
   }
 
   form.addEventListener("submit", async (ev) => {
@@ -217,7 +277,8 @@ function mountOne(el, slug, idx) {
     let problem = null;
     shape.fields.forEach(([label, n], k) => {
       const nums = parseNumbers(form.elements[`f${k}`].value);
-      if (nums.length !== n) problem = `“${label}” needs ${n} number${n > 1 ? "s" : ""}, you gave ${nums.length}.`;
+      const later = shape.rows && nums.length === 0; // a row not typed yet: checked in stages
+      if (nums.length !== n && !later) problem = `“${label}” needs ${n} number${n > 1 ? "s" : ""}, you gave ${nums.length}.`;
       values[label] = nums;
     });
     if (problem) {
@@ -227,26 +288,43 @@ function mountOne(el, slug, idx) {
     }
     const output = shape.build(values);
     try {
+      if (shape.rows) {
+        const stage = await checkRows(output);
+        if (stage && stage.stage) {
+          feedback.textContent = stage.text;
+          feedback.className = "feedback";
+          return;
+        }
+        if (stage || asMatrix) { // a wrong row; or all four right where the reference is the grade
+          await verdict(!stage, stage ? `Not yet: ${stage.text}` : "Right! All four rows match the grader's answer.");
+          return;
+        }
+      }
       const res = await post(`/grade/${suite}`, { seed, n: 1, compare, atol, rtol: 0, answers: [{ id: current.id, output }] });
       const c = res.cases[0];
       // The grader says "correct" on a pass: "Right!" already says it.
-      const extra = c.message && c.message.toLowerCase() !== "correct" ? ` ${c.message}` : "";
-      feedback.textContent = c.passed ? `Right!${extra}` : `Not yet: ${c.message || "that is not the answer"}`;
-      feedback.className = `feedback ${c.passed ? "right" : "wrong"}`;
-      el.dataset.passed = c.passed ? "1" : "0";
-      recordTry(slug, suite, seed, c.passed && !shown);
-      progress();
-      tutorLink.hidden = c.passed;
-      if (!c.passed) {
-        wrongTries += 1;
-        el.dataset.wrongTries = String(wrongTries);
-        if (wrongTries >= 3) await showSolution("after three tries");
-      }
+      const extra = c.message && c.message.toLowerCase() !== "correct" ? ` ${inWords(c.message)}` : "";
+      await verdict(c.passed, c.passed ? `Right!${extra}` : `Not yet: ${inWords(c.message || "that is not the answer")}`);
     } catch (e) {
       feedback.textContent = `Could not grade: ${e.message}`;
       feedback.className = "feedback error";
     }
   });
+  /** Show a verdict, count the try, and after a third wrong one the worked solution. */
+  async function verdict(passed, text) {
+    feedback.textContent = text;
+    feedback.className = `feedback ${passed ? "right" : "wrong"}`;
+    el.dataset.passed = passed ? "1" : "0";
+    recordTry(slug, suite, seed, passed && !shown);
+    progress();
+    tutorLink.hidden = passed;
+    if (!passed) {
+      wrongTries += 1;
+      el.dataset.wrongTries = String(wrongTries);
+      if (wrongTries >= 3) await showSolution("after three tries");
+    }
+  }
+
   $(".show-me", el).addEventListener("click", () => showSolution("you asked"));
   $(".new-question", el).addEventListener("click", () => {
     seed = randomSeed();
@@ -264,6 +342,21 @@ function mountOne(el, slug, idx) {
   }
   progress();
   load();
+}
+
+/** The grader's tolerance, "(allowed: 0.001 + 0·|expected| per number)", said in words. */
+export function inWords(message) {
+  return message.replace(/allowed: ([^ ]+) \+ ([^·]+)·\|expected\| per number/, (_, a, r) =>
+    Number(r) === 0 ? `each number may be off by up to ${a}`
+      : `each number may be off by up to ${a} plus ${r} times its size`);
+}
+
+/** A case's input value in the question: a matrix a row per line, anything else as text. */
+function showHtml(v) {
+  if (Array.isArray(v) && v.length > 1 && v.every(isVector) && v[0].length > 2) {
+    return `<code class="matrix">${v.map((r) => escapeHtml(show(r))).join("<br>")}</code>`;
+  }
+  return `<code>${escapeHtml(show(v))}</code>`;
 }
 
 function texValue(v) {

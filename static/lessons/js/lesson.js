@@ -21,6 +21,7 @@ function currentStep() {
 
 function showStep(i, scroll = true) {
   const all = steps();
+  if (!all.length) return; // the glossary: one page, no steps
   all.forEach((s, k) => {
     s.classList.toggle("current", k === i);
     s.setAttribute("aria-current", k === i ? "step" : "false");

@@ -26,7 +26,18 @@ export const SOLUTIONS = {
     return [
       ["r^{-1} = [w, -x, -y, -z]", rinv],
       ["r^{-1}t = \\big(r^{-1}[0, t]\\,r\\big)_{xyz}", rt],
-      ["A^{-1} = (-r^{-1}t,\\ r^{-1})", { t: scale(-1, rt), r: rinv }],
+      ["(t, r)^{-1} = (-r^{-1}t,\\ r^{-1})", { t: scale(-1, rt), r: rinv }],
+    ];
+  },
+  /** Lesson 1, with matrices: E = [R t; 0 1], E⁻¹ = [Rᵗ −Rᵗt; 0 1]. */
+  async rbt_inverse_matrix({ a }) {
+    const [e, einv] = await results([["rbt.to_matrix", { a }], ["rbt.to_matrix", { a: await op("rbt.inverse", { a }) }]]);
+    const rt = einv.slice(0, 3).map((row) => row.slice(0, 3));
+    return [
+      ["E", e],
+      ["R^t\\ (\\text{the rows of } R \\text{ as columns})", rt],
+      ["-R^t t", einv.slice(0, 3).map((row) => row[3])],
+      ["E^{-1} = \\begin{bmatrix}R^t & -R^t t\\\\ 0 & 1\\end{bmatrix}", einv],
     ];
   },
   async mixed_frame({ o, e }) {
