@@ -21,9 +21,11 @@ import httpx
 import pytest
 
 from tests.test_accessibility import AXE, violations
+from tests.conftest import eventually
 from tests.test_lessons import LESSONS, STATIC, open_lesson, settle, wait_js
 
 PROJECTOR = (1920, 1080)
+LAPTOP_TEXT = 17  # px: lessons.css's body text at a desk; a projector step is never smaller
 GLOSSARY_TERMS = [
     "antipode", "conjugate", "conjugate-by", "stereographic", "de-casteljau", "bezier", "great-circle", "s3",
     "rbt", "frame", "left-invariant", "homogeneous", "unit", "pure", "half-angle", "slerp", "lerp", "cn",
@@ -234,6 +236,11 @@ def test_concept_checks_give_each_choices_feedback_and_count_in_progress(page, l
     assert item.get_attribute("data-status") == "tried", "an unsolved concept check keeps the lesson from done"
 
 
+def fitted(page) -> bool:
+    return page.evaluate("""() => { const s = document.querySelector('section.step.current');
+        return s.getBoundingClientRect().height <= innerHeight; }""")
+
+
 def answer_all(page) -> None:
     """Every prediction guessed and every concept check answered right: their longest state."""
     page.evaluate("""() => {
@@ -262,7 +269,8 @@ def test_the_widgets_answered_have_no_accessibility_violations(browser, live_ser
 @pytest.mark.parametrize("slug", LESSONS)
 def test_every_step_fits_a_1920x1080_projector(browser, live_server, slug):
     """A clicker cannot scroll: in projector mode each step, with its predictions revealed, its
-    concept checks answered and its pictures drawn, is at most 1080 px tall and 1920 px wide."""
+    concept checks answered and its pictures drawn, is at most 1080 px tall and 1920 px wide. The
+    page may scale a step down to fit, but never below a laptop's text size."""
     w, h = PROJECTOR
     context = browser.new_context(viewport={"width": w, "height": h})
     page = context.new_page()
@@ -270,7 +278,7 @@ def test_every_step_fits_a_1920x1080_projector(browser, live_server, slug):
         open_checks(page, live_server, slug, "?mode=projector")
         answer_all(page)
         n = page.locator("main section.step").count()
-        too_big = []
+        too_big, too_small = [], []
         for k in range(n):
             if k:
                 page.keyboard.press("PageDown")
@@ -278,12 +286,20 @@ def test_every_step_fits_a_1920x1080_projector(browser, live_server, slug):
             settle(page)
             wait_js(page, """() => [...document.querySelectorAll('section.step.current img.panels')]
                 .every((i) => i.complete && i.naturalWidth > 0)""")
+            # The page scales a tall step down (CSS zoom) once its pictures arrived: wait for that.
+            eventually(lambda: fitted(page), "the step scaled to fit", 10)
             box = page.evaluate("""() => { const s = document.querySelector('section.step.current');
                 const r = s.getBoundingClientRect();
-                return {h: r.height, w: Math.max(r.width, s.scrollWidth), page: document.documentElement.scrollWidth,
-                        id: s.id}; }""")
+                const text = parseFloat(getComputedStyle(s.querySelector('p') || s).fontSize);
+                return {h: r.height, w: s.scrollWidth > s.clientWidth + 1 ? Infinity : r.width,
+                        page: document.documentElement.scrollWidth,
+                        id: s.id, zoom: Number(s.style.zoom || 1), text}; }""")
             if box["h"] > h or box["w"] > w or box["page"] > w:
-                too_big.append(f"step {k + 1} ({box['id']}): {box['w']:.0f}×{box['h']:.0f} px")
+                too_big.append(f"step {k + 1} ({box['id']}): {box['w']:.0f}×{box['h']:.0f} px, page {box['page']} px wide")
+            if box["zoom"] * box["text"] < LAPTOP_TEXT:
+                too_small.append(f"step {k + 1} ({box['id']}): text at {box['zoom'] * box['text']:.1f} px "
+                                 f"(scaled by {box['zoom']:.2f} to fit)")
         assert too_big == [], f"steps larger than {w}×{h}: " + "; ".join(too_big)
+        assert too_small == [], f"steps whose text is smaller than a laptop's {LAPTOP_TEXT} px: " + "; ".join(too_small)
     finally:
         context.close()

@@ -1,8 +1,10 @@
-// Lesson 3: the unit table and composing two rotations in both orders.
+// Lesson 3: complex numbers turn the plane, the unit table, and each unit as a
+// quarter turn of 4D space in two planes at once.
 import { startLesson } from "./lesson.js";
 import { results, latest } from "./api.js";
-import { slider, select, reporter } from "./controls.js";
-import { tex, texQuat, texCol, num, $ } from "./fmt.js";
+import { slider, select, setSlider, reporter } from "./controls.js";
+import { tex, texQuat, num, $ } from "./fmt.js";
+import { planePlot } from "./plane.js";
 import { getStr, setState } from "./state.js";
 
 startLesson();
@@ -60,31 +62,52 @@ function pick(r, c, write = true) {
 
 latest(buildTable, reporter("table-status"))();
 
-const aAxis = select("a-axis", () => order());
-const bAxis = select("b-axis", () => order());
-const aDeg = slider("a-angle", () => order(), 0);
-const bDeg = slider("b-angle", () => order(), 0);
+// --- complex numbers turn the plane -----------------------------------------
+// a + bi is the quaternion [a, b, 0, 0]: the server's quat.multiply is complex multiplication there.
+const P = [2, 1, 0, 0];
+const phi = slider("phi", () => turnPlane(), 0);
+$("#phi-i").addEventListener("click", () => setSlider("phi", 90));
 
-const order = latest(async () => {
-  const { a, b } = await results({
-    a: ["quat.make_rotation", { axis: aAxis(), angle_deg: aDeg() }],
-    b: ["quat.make_rotation", { axis: bAxis(), angle_deg: bDeg() }],
-  });
-  const { ab, ba } = await results({
-    ab: ["quat.multiply", { a, b }],
-    ba: ["quat.multiply", { a: b, b: a }],
-  });
-  const { vab, vba } = await results({
-    vab: ["quat.apply", { q: ab, v: [1, 0, 0, 0] }],
-    vba: ["quat.apply", { q: ba, v: [1, 0, 0, 0] }],
-  });
-  tex($("#q-a"), `A = ${texQuat(a)}`, a);
-  tex($("#q-b"), `B = ${texQuat(b)}`, b);
-  tex($("#q-ab"), `AB = ${texQuat(ab)}`, ab);
-  tex($("#q-ba"), `BA = ${texQuat(ba)}`, ba);
-  tex($("#v-ab"), `AB\\,[1,0,0] = ${texCol(vab.slice(0, 3))}`, vab);
-  tex($("#v-ba"), `BA\\,[1,0,0] = ${texCol(vba.slice(0, 3))}`, vba);
-  $("#order-status").textContent =
-    `The two orders ${ab.every((x, i) => num(x) === num(ba[i])) ? "agree here (try two different axes)" : "disagree"}.`;
-}, reporter("order-status"));
-order();
+const complexFmt = (q) => `${num(q[0], 3)} ${q[1] < 0 ? "-" : "+"} ${num(Math.abs(q[1]), 3)}\\,i`;
+
+const turnPlane = latest(async () => {
+  const f = phi();
+  // z = cos φ + i sin φ, as [cos φ, sin φ, 0, 0]: the half-angle form of a turn by 2φ about x.
+  const [zq] = await results([["quat.make_rotation", { axis: "x", angle_deg: 2 * f }]]);
+  const [zp, np] = await results([["quat.multiply", { a: zq, b: P }], ["quat.norm", { q: P }]]);
+  tex($("#complex-values"), `z = ${complexFmt(zq)},\\quad p = ${complexFmt(P)},\\quad z\\,p = ${complexFmt(zp)}`, { z: zq, zp });
+  planePlot($("#complex-plot"), [{ xy: P, cls: "c0" }, { xy: zp, cls: "c1" }], np);
+  $("#complex-status").textContent = "";
+}, reporter("complex-status"));
+turnPlane();
+
+// --- each unit a quarter turn of 4D space ----------------------------------------
+const Q = [1, 0.5, -1, 1.5];
+const unit = select("unit", () => quarter());
+// The two planes a unit turns: (1, u) and the other two units, in the order u maps the first to the second.
+const PLANES = { i: [[0, 1], [2, 3]], j: [[0, 2], [3, 1]], k: [[0, 3], [1, 2]] };
+const LABEL = ["1", "i", "j", "k"];
+
+const quarter = latest(async () => {
+  const u = unit();
+  const uq = UNITS[u];
+  const [up] = await results([["quat.multiply", { a: uq, b: Q }]]);
+  const [uup, pbar] = await results([["quat.multiply", { a: uq, b: up }], ["quat.conjugate", { q: Q }]]);
+  const [u4p, nq, nup, dot] = await results([
+    ["quat.multiply", { a: uq, b: (await results([["quat.multiply", { a: uq, b: uup }]]))[0] }],
+    ["quat.norm", { q: Q }], ["quat.norm", { q: up }], ["quat.multiply", { a: pbar, b: up }]]);
+  // p·(up) is the scalar part of p̄ (up).
+  tex($("#quarter-values"),
+    `\\begin{gathered}p = ${texQuat(Q)},\\  ${u}\\,p = ${texQuat(up)},\\  ${u}^2 p = ${texQuat(uup)},\\  ${u}^4 p = ${texQuat(u4p)}` +
+    `\\\\ |p| = ${num(nq)},\\quad |${u}\\,p| = ${num(nup)},\\quad p\\cdot(${u}\\,p) = ${num(dot[0])}\\end{gathered}`,
+    { up, uup, u4p, norm: [nq, nup], dot: dot[0] });
+  const [a, b] = PLANES[u];
+  const pick = (q, [m, n]) => [q[m], q[n]];
+  planePlot($("#plane-1u"), [{ xy: pick(Q, a), cls: "c0" }, { xy: pick(up, a), cls: "c1" }], Math.hypot(...pick(Q, a)));
+  planePlot($("#plane-rest"), [{ xy: pick(Q, b), cls: "c0" }, { xy: pick(up, b), cls: "c1" }], Math.hypot(...pick(Q, b)));
+  $("#plane-caption").textContent = `Left: the plane of 1 and ${u} (${LABEL[a[0]]} across, ${LABEL[a[1]]} up). ` +
+    `Right: the plane of ${LABEL[b[0]]} and ${LABEL[b[1]]} (${LABEL[b[0]]} across, ${LABEL[b[1]]} up). ` +
+    `Blue is p, orange ${u} p: a quarter turn counter-clockwise in both.`;
+  $("#quarter-status").textContent = "";
+}, reporter("quarter-status"));
+quarter();

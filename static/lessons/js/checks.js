@@ -6,7 +6,20 @@
 //   n-th <template data-feedback> belongs to the n-th button). It counts in
 //   the lesson's progress like an exercise, as "concept:<data-id>".
 // Both are plain buttons with aria-pressed; the feedback is a polite live
-// region, so a screen reader hears it.
+// region, so a screen reader hears it. The markup:
+//   <div class="predict" data-testid="predict" data-id="l05-which-way">
+//     <p class="question"><strong>Predict:</strong> …</p>
+//     <div class="choices" role="group" aria-label="your prediction">
+//       <button type="button" data-choice="a">…</button> …</div>
+//     <p class="reveal" hidden>Now try it below. (Answer: … .)</p></div>
+//   <div class="concept" data-testid="concept" data-id="l05-minus-q">
+//     <p class="question"><strong>Check:</strong> …</p>
+//     <div class="choices" role="group" aria-label="answers">
+//       <button type="button" data-correct>…</button> <button type="button">…</button></div>
+//     <template data-feedback>Right: …</template> <template data-feedback>Not quite: …</template>
+//     <p class="feedback" role="status" aria-live="polite"></p></div>
+// A lesson's first step opens with <p class="goal" data-testid="goal">, its last is
+// <section class="step" id="summary" data-testid="summary"> (ul, p.keep, p.next).
 import { typesetAll, $, $$ } from "./fmt.js";
 import { recordTry, registerItem } from "./exercise.js";
 
@@ -18,6 +31,22 @@ function loadPredictions() {
     return p && typeof p === "object" ? p : {};
   } catch {
     return {};
+  }
+}
+
+/** A choice that is only a formula gets its TeX source as its name (KaTeX's visible
+ *  glyphs are hidden from screen readers, and Chromium reads no name from its MathML). */
+function nameFormulas(buttons) {
+  for (const b of buttons) {
+    if (b.hasAttribute("aria-label")) continue;
+    const copy = b.cloneNode(true);
+    copy.querySelectorAll(".katex").forEach((k) => {
+      const src = k.querySelector('annotation[encoding="application/x-tex"]');
+      k.replaceWith(src ? src.textContent : k.textContent);
+    });
+    const plain = b.cloneNode(true);
+    plain.querySelectorAll(".tex").forEach((t) => t.remove());
+    if (!plain.textContent.trim()) b.setAttribute("aria-label", copy.textContent.replace(/\s+/g, " ").trim());
   }
 }
 
@@ -64,6 +93,7 @@ function mountConcept(el, slug) {
 
 /** Wire every prediction and concept check of the page. */
 export function mountChecks(slug) {
+  nameFormulas($$(".predict .choices button, .concept .choices button"));
   for (const el of $$(".predict")) mountPredict(el);
   for (const el of $$(".concept")) mountConcept(el, slug);
 }

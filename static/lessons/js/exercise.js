@@ -302,6 +302,9 @@ function mountOne(el, slug, idx) {
       }
       const res = await post(`/grade/${suite}`, { seed, n: 1, compare, atol, rtol: 0, answers: [{ id: current.id, output }] });
       const c = res.cases[0];
+      // A lesson may say the wrong-sign slip in its own words (lesson 5 has not taught cn yet).
+      if (!c.passed && el.dataset.signMessage && Array.isArray(output) && output.length === c.expected.length
+          && output.every((x, i) => Math.abs(x + c.expected[i]) <= atol)) c.message = el.dataset.signMessage;
       // The grader says "correct" on a pass: "Right!" already says it.
       const extra = c.message && c.message.toLowerCase() !== "correct" ? ` ${inWords(c.message)}` : "";
       await verdict(c.passed, c.passed ? `Right!${extra}` : `Not yet: ${inWords(c.message || "that is not the answer")}`);

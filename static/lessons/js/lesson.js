@@ -32,8 +32,40 @@ function showStep(i, scroll = true) {
   // Formulas typeset while their step was hidden (projector mode) get their width now.
   if (all[i]) for (const el of all[i].querySelectorAll(".value, .tex.display")) scrollableByKeyboard(el);
   history.replaceState(history.state, "", `${location.pathname}${location.search}#step-${i + 1}`);
+  fitStep();
   if (scroll && all[i]) all[i].scrollIntoView({ block: "start" });
 }
+
+/** Projector mode: a clicker cannot scroll, so a step taller than the screen is set in two
+ *  columns and, if it still is, scaled down (CSS zoom) until it fits; back when it shrinks. Its text stays at least as
+ *  large as a laptop's (tests/test_lesson_checks.py checks both). */
+function fitStep() {
+  const s = document.querySelector("main section.step.current");
+  if (!s || !document.body.classList.contains("projector")) return;
+  const room = window.innerHeight - 16; // the step's scroll margin
+  // Text reflows under zoom (a zoomed step is wider), so the height is no straight line of
+  // it: find the largest zoom that fits by bisection.
+  const fits = (z) => {
+    s.style.zoom = z === 1 ? "" : String(z);
+    return s.getBoundingClientRect().height <= room;
+  };
+  s.classList.remove("two-col");
+  if (fits(1)) return;
+  // First lay it out in two columns (the screen is wide), then scale down what is still too tall.
+  s.classList.add("two-col");
+  if (fits(1)) return;
+  let lo = 0.3, hi = 1;
+  for (let k = 0; k < 8; k++) {
+    const mid = (lo + hi) / 2;
+    if (fits(mid)) lo = mid;
+    else hi = mid;
+  }
+  fits(lo);
+}
+
+// A step grows and shrinks as its widgets answer (a picture arrives, a solution opens):
+// refit then, a frame later (changing a size inside a ResizeObserver callback loops).
+const refit = new ResizeObserver(() => requestAnimationFrame(fitStep));
 
 function pagerHtml(i) {
   const q = carriedQuery();
@@ -70,8 +102,10 @@ export function startLesson() {
   for (const a of $$("a.glossary-link")) a.href = `/lessons/glossary.html${carriedQuery()}`;
   typesetAll();
   showStep(currentStep(), location.hash !== "");
+  if (document.body.classList.contains("projector")) for (const s of steps()) refit.observe(s);
   window.addEventListener("resize", () => {
     for (const el of $$(".value, .tex.display")) scrollableByKeyboard(el);
+    fitStep();
   });
   // A link to a step (the tutor's "the formula is in step N") shows that step.
   window.addEventListener("hashchange", () => showStep(currentStep()));
