@@ -440,9 +440,14 @@ export function mountAnimator(element, view, options = {}) {
     current = frames.length ? 0 : -1;
     changed();
     if (anim.play && frames.length >= MIN_KEYFRAMES) {
-      const begin = () => (view.state ? startPlay() : setTimeout(begin, 50));
+      // A link opens before the scene arrives: the playback starts later, and the
+      // panel (Stop, data-playing) is drawn when it does, not before.
+      const begin = () => {
+        if (!view.state) return setTimeout(begin, 50);
+        startPlay();
+        changed();
+      };
       begin();
-      render();
     }
   }
 

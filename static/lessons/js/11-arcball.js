@@ -3,10 +3,11 @@
 import { startLesson } from "./lesson.js";
 import { post, results, latest } from "./api.js";
 import { reporter } from "./controls.js";
-import { tex, texQuat, texCol, num, $ } from "./fmt.js";
+import { tex, texQuat, texCol, num, $, $$ } from "./fmt.js";
 import { svgEl } from "./plot.js";
 import { getList, setState } from "./state.js";
 import { embedView } from "./view-embed.js";
+import { closeTo, readNumbers, verdict } from "./checked.js";
 
 startLesson();
 const SIZE = 400;
@@ -171,6 +172,101 @@ const closedLoop = latest(async () => {
     { before, after: q, diff_deg: deg, plain, plain_diff_deg: plainDeg });
 }, reporter("loop-status"));
 $("#run-loop").addEventListener("click", () => closedLoop());
+
+// --- the exercise in stages: c_gl, v0 and v1 of the question the arcball exercise
+// shows (its data-case), each checked against the server's POST /arcball for it;
+// stage 4, q itself, is that exercise, graded by the arcball suite.
+const stages = $("#arcball-stages");
+const STAGES = ["c_gl", "v0", "v1", "q"];
+let reference = null; // {c_gl, v0, v1, slips: {stage: [[value, message]]}} of the question shown
+
+function showStage(name) {
+  const at = STAGES.indexOf(name);
+  for (const el of $$(".stage", stages)) el.hidden = STAGES.indexOf(el.dataset.stage) > at;
+  stages.dataset.stage = name;
+}
+
+async function loadStages(input) {
+  stages.dataset.ready = "0";
+  const { width: w, height: h } = input.viewport;
+  const flip = ([x, y]) => [x, h - 1 - y];
+  // The slip of a mouse y read as GL's: the server's answer for the pixels flipped.
+  const [ball, unflipped] = await post("/batch", { ops: [
+    { op: "arcball", args: input },
+    { op: "arcball", args: { ...input, from: flip(input.from), to: flip(input.to) } },
+  ] }).then((r) => r.results);
+  const c = ball.center_px;
+  reference = c && {
+    c_gl: flip(c), v0: ball.v0, v1: ball.v1,
+    slips: {
+      c_gl: [[c, "that is the pixel counted from the top; GL's y grows upwards: y_gl = h − 1 − y"],
+        [[c[0] + 0.5, h - 1 - c[1] + 0.5], "half a pixel off: the window's centre is ((w − 1)/2, (h − 1)/2), not (w/2, h/2)"]],
+      v0: [[unflipped.v0, "the mouse pixel's y is not flipped: y_gl = h − 1 − y"]],
+      v1: [[unflipped.v1, "the mouse pixel's y is not flipped: y_gl = h − 1 − y"]],
+    },
+  };
+  $(".case-input", stages).innerHTML = [["viewport", `${w} × ${h}`], ["eye", `t = ${list3(input.eye.t)}, r = ${list3(input.eye.r)}`],
+    ["center", list3(input.center)], ["from", list3(input.from)], ["to", list3(input.to)]]
+    .map(([k, v]) => `<dt>${k}</dt><dd><code>${v}</code></dd>`).join("");
+  for (const el of $$(".stage", stages)) {
+    const f = $(".feedback", el);
+    if (f) { f.textContent = ""; f.className = "feedback"; }
+    const i = $("input", el);
+    if (i) i.value = "";
+    delete el.dataset.passed;
+  }
+  showStage("c_gl");
+  if (!reference) $(".feedback", stages).textContent = "The centre is behind the eye: the rotation is the identity.";
+  stages.dataset.reference = JSON.stringify(reference);
+  stages.dataset.ready = "1";
+}
+
+const list3 = (v) => `[${v.map((x) => +x.toPrecision(6)).join(", ")}]`;
+const next = (name) => STAGES[STAGES.indexOf(name) + 1];
+
+for (const el of $$(".stage[data-stage]", stages)) {
+  const name = el.dataset.stage;
+  const form = $("form", el);
+  if (!form) continue;
+  const feedback = $(".feedback", el);
+  const n = name === "c_gl" ? 2 : 3;
+  form.addEventListener("submit", (ev) => {
+    ev.preventDefault();
+    if (!reference) return;
+    const { nums, problem } = readNumbers($("input", el), n, name);
+    if (problem) return verdict(el, feedback, false, problem);
+    const want = reference[name];
+    if (closeTo(nums, want)) {
+      verdict(el, feedback, true, name === "v1" ? "On to stage 4, in the next step." : "On to the next stage.");
+      return showStage(next(name));
+    }
+    const slip = reference.slips[name].find(([v]) => closeTo(nums, v));
+    const len = Math.hypot(...nums);
+    const unnormalized = n === 3 && Math.abs(len - 1) > 1e-3 && len > 0 && closeTo(nums.map((x) => x / len), want);
+    verdict(el, feedback, false, slip ? slip[1] : unnormalized ? `its length is ${num(len, 4)}: normalize it`
+      : name === "c_gl" ? "check rules 1 to 4: c_e = r⁻¹(c − t), then the projection, then clip to GL pixels"
+        : "check rules 5 and 6: d = p_gl − c_gl, then the ball's z = √(ρ² − |d|²) inside it, 0 outside, then normalize");
+  });
+  $(".show-me", el).addEventListener("click", () => {
+    if (!reference) return;
+    feedback.className = "feedback";
+    feedback.textContent = `The server's ${name}: ${list3(reference[name])} (this stage is not counted as solved).`;
+    el.dataset.passed = "0";
+    showStage(next(name));
+  });
+}
+
+// Each new question of the arcball exercise (its data-case) gives the stages theirs.
+const qExercise = $('.exercise[data-suite="arcball"]');
+const restage = () => {
+  const c = qExercise.dataset.case;
+  if (c && c !== stages.dataset.case) {
+    stages.dataset.case = c;
+    loadStages(JSON.parse(c).input).catch((e) => { $(".feedback", stages).textContent = e.message; });
+  }
+};
+new MutationObserver(restage).observe(qExercise, { attributes: true, attributeFilter: ["data-case"] });
+restage();
 
 latest(drawCube, reporter("ball-status"))();
 embedView($("#view"), { status: $("#view-status") });

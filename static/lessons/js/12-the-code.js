@@ -4,7 +4,7 @@ import { startLesson } from "./lesson.js";
 import { post, latest } from "./api.js";
 import { parseNumbers } from "./exercise.js";
 import { getStr, setState } from "./state.js";
-import { list, $ } from "./fmt.js";
+import { list, tex, texRow, $ } from "./fmt.js";
 
 startLesson();
 
@@ -20,6 +20,7 @@ const ROWS = [
 ];
 
 const FIELDS = { q1: 4, q2: 4, c: 4, alpha: 1 };
+const CURL_ROWS = ["quat.multiply", "quat.slerp"];
 
 function readInputs() {
   const v = {};
@@ -78,36 +79,56 @@ const run = latest(async () => {
     "",
     ...ROWS.map((r) => `print(${r.py})`),
   ].join("\n");
-  $("#curl-code").firstChild.textContent = ROWS.map((r) =>
+  // Two single calls (the product, and slerp built on it), then every row in one request.
+  $("#curl-code").firstChild.textContent = ROWS.filter((r) => CURL_ROWS.includes(r.op)).map((r) =>
     `curl -s -X POST ${host}/api/v1/${r.op.replace(".", "/")} \\\n  -H 'Content-Type: application/json' \\\n  -d '${JSON.stringify(r.args(v))}'`,
   ).join("\n\n") + "\n\n# all of them in one request\n" +
     `curl -s -X POST ${host}/api/v1/batch \\\n  -H 'Content-Type: application/json' \\\n  -d '${JSON.stringify({ ops: ROWS.map((r) => ({ op: r.op, args: r.args(v) })) })}'`;
+  await ends(v);
 }, (e) => { $("#code-status").textContent = e.message; });
 
+/** slerp's start and finish, by the server, for the inputs of step 1: q1 at 0, ±q2 at 1. */
+async function ends(v) {
+  const reply = await post("/batch", { ops: [0, 1].map((alpha) => ({ op: "quat.slerp", args: { q0: v.q1, q1: v.q2, alpha } })) });
+  const el = $("#ends-value");
+  const bad = reply.results.find((r) => r.error);
+  if (bad) {
+    el.textContent = `slerp: ${bad.error.type}: ${bad.error.msg}`;
+    delete el.dataset.value;
+    return;
+  }
+  const [start, finish] = reply.results.map((r) => r.result);
+  const negated = finish.some((x, i) => Math.abs(x + v.q2[i]) < Math.abs(x - v.q2[i]) - 1e-12);
+  tex(el, `\\begin{aligned}\\operatorname{slerp}(q_1, q_2, 0) &= ${texRow(start)} = q_1\\\\ \\operatorname{slerp}(q_1, q_2, 1) &= ${texRow(finish)} = ${negated ? "-" : ""}q_2\\end{aligned}`,
+    { start, finish, negated });
+}
+
+// The student's own pow and slerp, graded by the server: the functions are named
+// and called as the suites' inputs name them, as quatlab check calls them too.
 $("#grade-code").firstChild.textContent = `import json, urllib.request
+
+import quaternion  # your quaternion.py: pow(q, alpha), slerp(q0, q1, alpha)
 
 BASE = "${location.origin}/api/v1"
 SEED, N = 2024, 10
 
-def my_multiply(a, b):
-    """Your implementation of the book's product [w1 w2 - c1.c2, w1 c2 + w2 c1 + c1 x c2]."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return [w1*w2 - x1*x2 - y1*y2 - z1*z2,
-            w1*x2 + x1*w2 + y1*z2 - z1*y2,
-            w1*y2 - x1*z2 + y1*w2 + z1*x2,
-            w1*z2 + x1*y2 - y1*x2 + z1*w2]
 
-cases = json.load(urllib.request.urlopen(f"{BASE}/grade/multiply/cases?seed={SEED}&n={N}"))["cases"]
-answers = [{"id": c["id"], "output": my_multiply(**c["input"])} for c in cases]
-req = urllib.request.Request(f"{BASE}/grade/multiply", method="POST",
-                             data=json.dumps({"seed": SEED, "n": N, "answers": answers}).encode(),
-                             headers={"Content-Type": "application/json"})
-report = json.load(urllib.request.urlopen(req))
-print(report["score"], "/", report["max_score"])
-for case in report["cases"]:
-    if not case["passed"]:
-        print(case["id"], case["message"])`;
+def call(path, body=None):  # GET, or POST with a JSON body
+    data = None if body is None else json.dumps(body).encode()
+    request = urllib.request.Request(BASE + path, data=data,
+                                     headers={"Content-Type": "application/json"})
+    return json.load(urllib.request.urlopen(request))
+
+
+for suite in ("pow", "slerp"):
+    mine = getattr(quaternion, suite)
+    cases = call(f"/grade/{suite}/cases?seed={SEED}&n={N}")["cases"]
+    answers = [{"id": c["id"], "output": list(mine(**c["input"]))} for c in cases]
+    report = call(f"/grade/{suite}", {"seed": SEED, "n": N, "answers": answers})
+    print(suite, report["score"], "/", report["max_score"])
+    for case in report["cases"]:
+        if not case["passed"]:
+            print("  ", case["id"], case["message"])`;
 
 for (const b of document.querySelectorAll("button.copy")) {
   b.addEventListener("click", async () => {
