@@ -328,24 +328,30 @@ def _arc(eye_inv, axis, angle_deg) -> list:
     return draws
 
 
-def _lesson_eye(panels) -> tuple:
-    """The panels' camera: PANEL_EYE_POSITION's direction, far enough back for every cube and vector."""
+def _lesson_eye(panels, direction=None) -> tuple:
+    """The panels' camera: looking at the origin from ``direction`` (PANEL_EYE_POSITION's by
+    default), far enough back for every cube and vector. y is up, unless the camera looks
+    along y (from above or below): then -z is up, so the picture is never undefined."""
     reach = max([float(np.linalg.norm(c["t"])) for p in panels for c in p["cubes"]]
                 + [float(np.linalg.norm(v)) - 1.0 for p in panels for v in p.get("vectors", ())], default=0.0)
-    direction = np.array(PANEL_EYE_POSITION) / np.linalg.norm(PANEL_EYE_POSITION)
+    direction = np.asarray(PANEL_EYE_POSITION if direction is None else direction, dtype=float)
+    direction = direction / np.abs(direction).max()  # first to about 1: a huge or tiny one normalizes too
+    direction = direction / np.linalg.norm(direction)
     distance = max(float(np.linalg.norm(PANEL_EYE_POSITION)),
                    (reach + 1.5) / math.tan(math.radians(PANEL_FOVY_DEG) / 2))
-    eye = look_at(tuple(direction * distance))
+    up = (0.0, 1.0, 0.0) if abs(direction[1]) < 0.99 else (0.0, 0.0, -1.0)
+    eye = look_at(tuple(direction * distance), up=up)
     return eye, _matrix(rbt.inverse(eye))
 
 
-def lesson_frame(panels, width: int, height: int) -> Frame:
+def lesson_frame(panels, width: int, height: int, eye_direction=None) -> Frame:
     """One view per panel, side by side. A panel is a dict: ``cubes`` (each ``{"r": unit
     quaternion, "t": 3-vector, "style": "solid" | "keyframe" | "ghost"}``), optional ``axis``
     (drawn as an arrow) and ``angle_deg`` (an arc about it), ``vectors`` (arrows from the
-    origin). Quaternions are normalized here (a zero one is an error of the request)."""
+    origin). Quaternions are normalized here (a zero one is an error of the request).
+    ``eye_direction``: where the camera looks from (see ``_lesson_eye``)."""
     with np.errstate(all="ignore"):
-        eye, eye_inv = _lesson_eye(panels)
+        eye, eye_inv = _lesson_eye(panels, eye_direction)
         lights = _eye_lights(eye_inv, PANEL_LIGHTS)
         views = []
         for (x, w), p in zip(panel_layout(width, len(panels)), panels):

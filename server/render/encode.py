@@ -32,9 +32,12 @@ import io
 import struct
 import zlib
 from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
+
+from ..pages import STATIC_DIR
 
 #: zlib level of PNGs: 1 is several times faster than the default 6 and only
 #: slightly larger on these flat-shaded frames; fixed, so the bytes are too.
@@ -138,11 +141,15 @@ def encode(buffer, width: int, height: int, fmt: str = "png", quality: int = 85,
     return encode_image(im, fmt, quality)
 
 
-def _font(size: int):
-    try:
-        return ImageFont.load_default(size=size)  # Pillow >= 10.1 with FreeType: a scalable font
-    except TypeError:  # pragma: no cover - older Pillow: the fixed bitmap font
-        return ImageFont.load_default()
+#: The labels' font: DejaVu Sans, vendored with the pages (static/vendor/fonts/, its licence
+#: beside it) and found through the installed package, never the checkout. Pillow's default
+#: font has no Greek: "θ = 60°" came out as an empty box (tofu) in the lesson pictures.
+LABEL_FONT = STATIC_DIR / "vendor" / "fonts" / "DejaVuSans.ttf"
+
+
+@lru_cache(maxsize=16)
+def _font(size: int) -> ImageFont.FreeTypeFont:
+    return ImageFont.truetype(str(LABEL_FONT), size)
 
 
 def draw_labels(im: Image.Image, labels) -> None:

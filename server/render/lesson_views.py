@@ -3,17 +3,26 @@
 A lesson sends what its sliders produced (quaternions the server computed):
 cubes (solid, a keyframe's wire, an in-between's ghost), the axis k̂ as an
 arrow with the angle as an arc about it, vectors as arrows, in one to four
-labelled panels side by side (the long way and the short way). The cost is
+labelled panels side by side (the long way and the short way), all seen by
+one camera. The cost is
 known before anything runs: at most 4 panels of 16 cubes, 4 vectors and an
 arc of at most 720° (96 dots), sizes checked as for POST /render, and the
 job goes through the same RenderService queue, so its fairness and its 503s
 apply to the lessons too.
+
+The camera looks at the origin from ``eye`` when the lesson gives it (a lesson
+that turns about one axis looks at that axis from the side). Otherwise it
+looks from the panels' usual direction, except when a panel shows two vectors
+that span a plane (a vector c and its image q c q⁻¹): then it looks straight
+at that plane, so the two arrows, of equal length, are drawn at equal length
+(seen obliquely, one was foreshortened and c′ looked longer than c).
 """
 
 from __future__ import annotations
 
 from typing import Annotated, Literal, Optional
 
+import numpy as np
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
 from pydantic import BaseModel, ConfigDict, Field
@@ -21,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from quat_core.errors import QuatError
 
 from ..api.models import Num
-from .drawlist import lesson_frame, lesson_labels
+from .drawlist import PANEL_EYE_POSITION, lesson_frame, lesson_labels
 from .encode import MEDIA_TYPES
 from .routes import _IMAGE_RESPONSES, Quality, Quat, Side, _busy, _check_sizes, _client, _unavailable, _unprocessable
 from .service import HTTP_BACKLOG, RenderBusy, RenderUnavailable
@@ -60,6 +69,9 @@ class LessonViewBody(BaseModel):
         {"panels": [{"label": "60° about z", "cubes": [{"r": [0.866, 0, 0, 0.5]}], "axis": [0, 0, 1],
                      "angle_deg": 60}], "width": 480, "height": 360}]})
     panels: Annotated[list[LessonPanel], Field(min_length=1, max_length=MAX_PANELS)]
+    eye: Optional[Vec3] = Field(None, description="where the camera looks at the origin from (a direction, "
+                                "not zero); by default (2.2, 1.8, 3.4), or square on to the plane of a "
+                                "panel's two vectors")
     width: Side
     height: Side
     format: Literal["png", "jpeg"] = "png"
@@ -78,7 +90,26 @@ def _check(body: LessonViewBody) -> list:
             if max(abs(x) for x in v) > 6:
                 raise _unprocessable(("panels", i, "vectors", j), "each coordinate of a vector must be within ±6",
                                      "out_of_range")
+    if body.eye is not None and not np.linalg.norm(body.eye) > 1e-9:
+        raise _unprocessable(("eye",), "eye is a direction: it must not be zero", "out_of_range")
     return panels
+
+
+def eye_direction(body: LessonViewBody, panels: list):
+    """Where the camera looks from: the body's ``eye``; else, for the first panel with two
+    vectors that span a plane, that plane's normal (on the usual camera's side), so both
+    lie square to the view and their lengths read true; else None (the usual direction)."""
+    if body.eye is not None:
+        return body.eye
+    for p in panels:
+        if len(p["vectors"]) >= 2:
+            a, b = (np.asarray(v, dtype=float) for v in p["vectors"][:2])
+            n = np.cross(a, b)
+            size = float(np.linalg.norm(n))
+            if size > 1e-6 * max(1e-300, float(np.linalg.norm(a) * np.linalg.norm(b))):
+                n /= size
+                return (n if n @ np.asarray(PANEL_EYE_POSITION) >= 0 else -n).tolist()
+    return None
 
 
 @router.post("/render/lesson", response_class=Response, responses=_IMAGE_RESPONSES,
@@ -93,7 +124,7 @@ async def render_lesson(body: LessonViewBody, request: Request):
         return too_large
     panels = _check(body)
     try:
-        frame = lesson_frame(panels, body.width, body.height)
+        frame = lesson_frame(panels, body.width, body.height, eye_direction(body, panels))
     except QuatError as exc:
         raise _unprocessable(("panels",), str(exc), exc.type) from None
     try:

@@ -97,10 +97,14 @@ const cycles = latest(async () => {
   const ghosts = (k) => between(8).map((_, i) => ({ r: frames[2 * 5 * (i + 1) + k], style: "ghost" }));
   const keys = [{ r: q0, style: "keyframe" }, { r: q1, style: "keyframe" }];
   // The angle turned at β: β times the transition's signed angle about z (more than 180° the long way).
-  const [aaT, aaCn] = await results([["quat.to_axis_angle", { q: t }], ["quat.to_axis_angle", { q: tcn }]]);
+  // The frame's x axis at α = 1/4, 1/2, 3/4 (samples 10, 20, 30): a fan, wide the long way, narrow the short way.
+  const QUARTERS = [10, 20, 30];
+  const [aaT, aaCn, ...xs] = await results([["quat.to_axis_angle", { q: t }], ["quat.to_axis_angle", { q: tcn }],
+    ...[0, 1].flatMap((k) => QUARTERS.map((i) => ["quat.apply", { q: frames[2 * i + k], v: [1.7, 0, 0, 0] }]))]);
+  const fan = (k) => xs.slice(3 * k, 3 * k + 3).map((v) => v.slice(0, 3));
   cyclesView([
-    { label: "without cn: the long way", cubes: [...keys, ...ghosts(0), { r: fLong }], axis: [0, 0, 1], angle_deg: beta() * aboutZ(aaT) },
-    { label: "with cn: the short way", cubes: [...keys, ...ghosts(1), { r: fShort }], axis: [0, 0, 1], angle_deg: beta() * aboutZ(aaCn) },
+    { label: "without cn: the long way", cubes: [...keys, ...ghosts(0), { r: fLong }], axis: [0, 0, 1], angle_deg: beta() * aboutZ(aaT), vectors: fan(0) },
+    { label: "with cn: the short way", cubes: [...keys, ...ghosts(1), { r: fShort }], axis: [0, 0, 1], angle_deg: beta() * aboutZ(aaCn), vectors: fan(1) },
   ]);
   tex($("#transition"), `q_1 q_0^{-1} = ${texQuat(t)},\\quad \\operatorname{cn}(q_1 q_0^{-1}) = ${texQuat(tcn)}`, { t, cn: tcn });
   tex($("#long"), `(q_1 q_0^{-1})^{\\alpha} q_0 = ${texQuat(fLong)}`, fLong);
@@ -125,7 +129,7 @@ function drawDial(aLong, aShort) {
 }
 
 let playing = null;
-$("#play").addEventListener("click", () => {
+const play = () => {
   if (playing) return;
   let a = 0;
   playing = setInterval(() => {
@@ -133,7 +137,9 @@ $("#play").addEventListener("click", () => {
     setSlider("beta", a.toFixed(2));
     if (a >= 1) { clearInterval(playing); playing = null; }
   }, 50);
-});
+};
+$("#play").addEventListener("click", play);
+$("#play-3d").addEventListener("click", play);
 
 power();
 cycles();

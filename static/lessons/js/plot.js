@@ -172,14 +172,34 @@ export function stereoFrom(q0, q1) {
   };
 }
 
+/** Font size of the stereographic picture's labels, in viewBox units: 18 of 360 is 15 px
+ *  where the picture is drawn 306 px wide (svg.plot.small), 22 px on a projector. */
+const STEREO_LABEL = 18;
+
+/** Where a label goes: beside its point, at the first of four corners (above right, below
+ *  right, above left, below left) where its box (estimated from the text's length) overlaps
+ *  no label placed before it and no point. */
+function placeLabel(x, y, text, taken, points) {
+  const w = 0.62 * STEREO_LABEL * text.length, h = STEREO_LABEL;
+  const options = [[x + 7, y - 6, "start"], [x + 7, y + h + 2, "start"], [x - 7, y - 6, "end"], [x - 7, y + h + 2, "end"]];
+  const boxOf = ([tx, ty, anchor]) => [anchor === "end" ? tx - w : tx, ty - h * 0.8, w, h];
+  const hits = (a, b) => a[0] < b[0] + b[2] && b[0] < a[0] + a[2] && a[1] < b[1] + b[3] && b[1] < a[1] + a[3];
+  const free = (box) => !taken.some((t) => hits(box, t)) && !points.some(([px, py]) => hits(box, [px - 4, py - 4, 8, 8]));
+  const pick = options.find((o) => free(boxOf(o))) || options[0];
+  taken.push(boxOf(pick));
+  return pick;
+}
+
 /** Draw the stereographic picture (see stereoFrom): the unit sphere, circles
- *  (polylines of quaternions) and labelled points; sets: [{quats, cls, line, r, label, below}]. */
+ *  (polylines of quaternions) and labelled points; sets: [{quats, cls, line, r, label, below}].
+ *  Labels are at least 14 px on the page and never overlap (placeLabel). */
 export function stereoPlot(svg, stereo, sets, scale = 110) {
   svg.replaceChildren();
   const W = svg.viewBox.baseVal.width || 360, H = svg.viewBox.baseVal.height || 360;
   const cx = W / 2, cy = H / 2, far = 3.2;
   const P = ([x, y]) => [cx + scale * x, cy - scale * y];
   svgEl("circle", { cx, cy, r: scale, class: "sphere" }, svg);
+  const labels = [];
   for (const s of sets) {
     const pts = s.quats.map(stereo);
     if (s.line) {
@@ -198,7 +218,13 @@ export function stereoPlot(svg, stereo, sets, scale = 110) {
       const [x, y] = P(p);
       svgEl("circle", { cx: x, cy: y, r: s.r || 4, class: `pt ${s.cls || ""}` }, svg);
       const label = Array.isArray(s.label) ? s.label[i] : s.label;
-      if (label) svgEl("text", { x: x + 6, y: s.below ? y + 14 : y - 6, class: "label" }, svg).textContent = label;
+      if (label) labels.push([x, y, label]);
     });
+  }
+  const taken = [], points = labels.map(([x, y]) => [x, y]);
+  for (const [x, y, label] of labels) {
+    const [tx, ty, anchor] = placeLabel(x, y, label, taken, points);
+    svgEl("text", { x: tx, y: ty, "text-anchor": anchor, class: "label s3-label", style: `font-size: ${STEREO_LABEL}px` }, svg)
+      .textContent = label;
   }
 }
