@@ -90,7 +90,7 @@ def _check(body: LessonViewBody) -> list:
             if max(abs(x) for x in v) > 6:
                 raise _unprocessable(("panels", i, "vectors", j), "each coordinate of a vector must be within ±6",
                                      "out_of_range")
-    if body.eye is not None and not np.linalg.norm(body.eye) > 1e-9:
+    if body.eye is not None and max(abs(x) for x in body.eye) == 0:
         raise _unprocessable(("eye",), "eye is a direction: it must not be zero", "out_of_range")
     return panels
 
