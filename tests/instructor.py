@@ -90,6 +90,15 @@ def arcball(i):
     return [float(np.dot(v0, v1)), *np.cross(v0, v1)]
 
 
+def frame_inverse_matrix(e):
+    """Lesson 1, with matrices: E = [R t; 0 1] gives E⁻¹ = [Rᵗ −Rᵗt; 0 1]."""
+    e = np.asarray(e, float)
+    rt = e[:3, :3].T
+    out = np.eye(4)
+    out[:3, :3], out[:3, 3] = rt, -rt @ e[:3, 3]
+    return out.tolist()
+
+
 def _to_matrix(q):
     """Lesson 4's matrix of a unit quaternion."""
     w, x, y, z = q
@@ -164,6 +173,6 @@ def as_fields(shape: str, answer) -> list[str]:
     row = lambda v: ", ".join(f"{x:.6f}" for x in v)  # noqa: E731
     if shape == "rbt":
         return [row(answer["t"]), row(answer["r"])]
-    if shape == "matrix4":
-        return [row(np.ravel(answer))]
+    if shape == "matrix4":  # typed a row at a time
+        return [row(r) for r in np.asarray(answer, float)]
     return [row(answer)]

@@ -164,7 +164,7 @@ def test_moving_things_one_drag_is_a_m_a_inverse_o(page, live_server):
 
 # --- 3: units ------------------------------------------------------------------
 
-def test_unit_table_and_both_orders(page, live_server):
+def test_complex_plane_unit_table_quarter_turns_and_both_orders(page, live_server):
     open_lesson(page, live_server, "03-quaternion-units")
     units = {"1": (1, 0, 0, 0), "i": (0, 1, 0, 0), "j": (0, 0, 1, 0), "k": (0, 0, 0, 1)}
     for r, qr in units.items():
@@ -176,6 +176,21 @@ def test_unit_table_and_both_orders(page, live_server):
     assert value(page, "#cell-formula") == list(quat.multiply(units["k"], units["j"])) == [0, -1, 0, 0]
     wait_query(page, "cell", "k,j")
 
+    # Complex numbers turn the plane: z p for z = cos φ + i sin φ, p = 2 + i.
+    set_range(page, "phi", 90)
+    shown = value(page, "#complex-values")
+    assert same(shown["z"], (0, 1, 0, 0)) and same(shown["zp"], (-1, 2, 0, 0)), "i (2 + i) = -1 + 2i"
+    # Each unit a quarter turn of 4D: u p, u² p = −p, u⁴ p = p, the length kept, u p ⟂ p.
+    p = (1, 0.5, -1, 1.5)
+    for u, qu in (("i", (0, 1, 0, 0)), ("j", (0, 0, 1, 0)), ("k", (0, 0, 0, 1))):
+        set_select(page, "unit", u)
+        shown = value(page, "#quarter-values")
+        up = quat.multiply(qu, p)
+        assert same(shown["up"], up) and same(shown["uup"], [-x for x in p]) and same(shown["u4p"], p), u
+        assert same(shown["norm"], [quat.norm(p)] * 2) and abs(shown["dot"]) < 1e-12, u
+
+    # The order of two rotations (lesson 6, after lesson 5 says unit quaternions are rotations).
+    open_lesson(page, live_server, "06-operations")
     set_range(page, "a-angle", 60)
     set_select(page, "b-axis", "y")
     a, b = quat.make_rotation("z", 60), quat.make_rotation("y", 90)
@@ -266,6 +281,18 @@ def test_operations_composition_inverse_and_the_sandwich(page, live_server):
     assert value(page, "#s3")[3] == 1, "the fourth coordinate is copied"
     assert same(value(page, "#s3"), quat.apply(q1, (*chat, 1)))
     wait_query(page, "point", "1")
+    # The conjugate is not the inverse of a non-unit q.
+    shown = value(page, "#inv-nonunit")
+    assert same(shown["bar"], quat.conjugate((1, 1, 0, 1))) and same(shown["qbar"], (3, 0, 0, 0))
+    assert same(shown["inv"], quat.inverse((1, 1, 0, 1)))
+    # Why the half angle: q [0, c] leaves the pure quaternions and is turned by θ/2; the sandwich comes back.
+    set_range(page, "half-theta", 100)
+    shown = value(page, "#half-values")
+    q = quat.make_rotation("z", 100)
+    assert same(shown["left"], quat.multiply(q, (0, 1, 0, 1))) and abs(shown["left"][0]) > 0.5
+    assert same(shown["both"], quat.multiply(quat.multiply(q, (0, 1, 0, 1)), quat.inverse(q)))
+    assert abs(shown["both"][0]) < 1e-12 and same(shown["both"][1:], quat.apply(q, (1, 0, 1, 0))[:3])
+    assert abs(shown["cos"] - np.cos(np.radians(50))) < 1e-12, "turned by θ/2 in 4D"
 
 
 def test_power_atan2_and_cn(page, live_server):
@@ -518,3 +545,236 @@ def test_lesson_pictures_show_the_axis_angle_keyframes_and_both_ways(page, live_
     for p in (long_way, short_way):
         styles = [c.get("style", "solid") for c in p["cubes"]]
         assert styles.count("keyframe") == 2 and styles.count("ghost") == 7 and styles[-1] == "solid"
+
+
+# --- 11 to 13: the staged arcball, your own pow and slerp, Catmull-Rom ---------------
+
+def stage(page, name: str):
+    return page.locator(f'#arcball-stages .stage[data-stage="{name}"]')
+
+
+def answer_stage(page, name: str, numbers) -> str:
+    s = stage(page, name)
+    s.locator(".feedback").evaluate("el => { el.textContent = ''; }")
+    s.locator("input").fill(", ".join(repr(float(x)) for x in numbers))
+    s.locator("button.check").click()
+    wait_js(page, "(n) => document.querySelector(`#arcball-stages .stage[data-stage='${n}'] .feedback`).textContent", name)
+    return s.locator(".feedback").text_content()
+
+
+def visible_stages(page) -> list:
+    return [s.get_attribute("data-stage") for s in page.locator("#arcball-stages .stage").all() if s.is_visible()]
+
+
+def test_arcball_exercise_in_graded_stages_c_gl_v0_v1_then_q(page, live_server):
+    open_lesson(page, live_server, "11-arcball")
+    q_ex = page.locator('.exercise[data-suite="arcball"]')
+    case = json.loads(q_ex.get_attribute("data-case"))["input"]
+    w, h = case["viewport"]["width"], case["viewport"]["height"]
+    ref = arcball(w, h, as_rbt(case["eye"]), case["center"], case["from"], case["to"])
+    c_gl = (ref.center_px[0], h - 1 - ref.center_px[1])
+    assert visible_stages(page) == ["c_gl"], "one stage at a time"
+    # Stage 1: the pixel counted from the top is named as the slip it is; the right c_gl opens stage 2.
+    told = answer_stage(page, "c_gl", ref.center_px)
+    assert told.startswith("Not yet") and "h − 1 − y" in told
+    assert visible_stages(page) == ["c_gl"]
+    assert answer_stage(page, "c_gl", c_gl).startswith("Right")
+    assert visible_stages(page) == ["c_gl", "v0"]
+    # Stage 2: the mouse's y left unflipped, and a v not normalized, each get their own message.
+    flip = lambda p: (p[0], h - 1 - p[1])  # noqa: E731
+    unflipped = arcball(w, h, as_rbt(case["eye"]), case["center"], flip(case["from"]), flip(case["to"]))
+    if not same(unflipped.v0, ref.v0, 1e-3):
+        assert "not flipped" in answer_stage(page, "v0", unflipped.v0)
+    assert "normalize" in answer_stage(page, "v0", [2 * c for c in ref.v0])
+    assert answer_stage(page, "v0", ref.v0).startswith("Right")
+    # Stage 3 shown by the tutor: the server's v1, not counted, and stage 4 opens.
+    stage(page, "v1").locator("button.show-me").click()
+    wait_js(page, "() => document.querySelector('#arcball-stages').dataset.stage === 'q'")
+    shown = stage(page, "v1").locator(".feedback").text_content()
+    assert all(f"{c:.4g}"[:5] in shown for c in ref.v1) and stage(page, "v1").get_attribute("data-passed") == "0"
+    assert visible_stages(page) == ["c_gl", "v0", "v1", "q"]
+    # Stage 4 is the arcball suite's exercise itself, graded by the server.
+    from .test_lessons import feedback, fill_answer
+    fill_answer(q_ex, ", ".join(repr(c) for c in ref.quat))
+    assert feedback(page, q_ex).startswith("Right")
+    # A new question gives the stages its case, from stage 1 again.
+    q_ex.locator("button.new-question").click()
+    wait_js(page, "(c) => { const s = document.querySelector('#arcball-stages');"
+                  " return s.dataset.ready === '1' && s.dataset.case !== c; }", json.dumps({"input": case}))
+    new = json.loads(q_ex.get_attribute("data-case"))["input"]
+    assert new != case and json.loads(page.locator("#arcball-stages").get_attribute("data-case"))["input"] == new
+    assert visible_stages(page) == ["c_gl"]
+    ref2 = arcball(new["viewport"]["width"], new["viewport"]["height"], as_rbt(new["eye"]), new["center"],
+                   new["from"], new["to"])
+    assert same(json.loads(page.locator("#arcball-stages").get_attribute("data-reference"))["v1"], ref2.v1)
+
+
+def test_code_lesson_grades_your_own_pow_and_slerp(page, live_server, tmp_path):
+    import subprocess
+    import sys
+
+    open_lesson(page, live_server, "12-the-code")
+    assert page.locator("#check-code").text_content() == "quatlab check quaternion.py pow slerp"
+    script = page.locator("#grade-code").text_content()
+    (tmp_path / "grade.py").write_text(script)
+
+    def run(slerp_body: str) -> str:
+        (tmp_path / "quaternion.py").write_text(
+            "from quat_core import quat as Q\n\n"
+            "def pow(q, alpha):\n    return Q.pow(q, alpha)\n\n"
+            f"def slerp(q0, q1, alpha):\n    {slerp_body}\n")
+        done = subprocess.run([sys.executable, "grade.py"], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0, done.stderr
+        return done.stdout
+
+    out = run("return Q.slerp(q0, q1, alpha)")
+    assert "pow 10 / 10" in out and "slerp 10 / 10" in out, out
+    # Without cn (the long way): the server's cases catch it, with the grader's hint.
+    out = run("return Q.multiply(Q.pow(Q.multiply(q1, Q.conjugate(q0)), alpha), q0)")
+    assert "pow 10 / 10" in out and "slerp 10 / 10" not in out and "long way" in out, out
+    # The ends of slerp, by the server, for the inputs of step 1: q1 at 0 and ±q2 at 1.
+    ends = value(page, "#ends-value")
+    q1 = [float(c) for c in page.locator("#in-q1").input_value().split(",")]
+    q2 = [float(c) for c in page.locator("#in-q2").input_value().split(",")]
+    assert same(ends["start"], q1, 1e-12) and same(ends["start"], quat.slerp(q1, q2, 0), 1e-12)
+    assert same(ends["finish"], quat.slerp(q1, q2, 1), 1e-12)
+    assert same(ends["finish"], [-c for c in q2] if ends["negated"] else q2, 1e-9)
+    page.fill("#in-q2", "-0.5, -0.5, -0.5, -0.5")  # the same rotation as q2, the other sign: cn negates
+    page.locator("#in-q2").dispatch_event("change")
+    settle(page)
+    assert value(page, "#ends-value")["negated"] is True
+
+
+def test_a_prepared_animation_opens_playing_and_its_button_says_stop(page, live_server):
+    open_lesson(page, live_server, "13-keyframe-animation", exercises=False)
+    href = page.locator("#open-live").get_attribute("href")
+    state, k = href.split("&k=")
+    anim = json.loads(base64.urlsafe_b64decode(k + "=" * (-len(k) % 4)))
+    assert anim["play"] is True and len(anim["frames"]) == 5 and anim["method"] == "catmull_rom"
+    half = [math.cos(math.pi / 4), 0, math.sin(math.pi / 4), 0]  # cube 2: 90 degrees about y a keyframe
+    assert same(anim["frames"][1][2]["r"], half)
+    anim["ms"] = 10000  # slow, so that the checks below meet it still playing
+    page.goto(live_server.url + state + "&k=" + base64.urlsafe_b64encode(json.dumps(anim).encode()).decode().rstrip("="))
+    panel = "document.querySelector('[data-testid=\"keyframes\"]')"
+    wait_js(page, f"() => {panel} && {panel}.dataset.playing === 'true'", timeout=30)
+    play = page.locator('[data-testid="play"]')
+    assert play.get_attribute("aria-pressed") == "true" and play.text_content().startswith("Stop")
+    play.click()  # stops it (before the fix it started a second playback)
+    wait_js(page, f"() => {panel}.dataset.playing === 'false'")
+    assert play.get_attribute("aria-pressed") == "false" and play.text_content().startswith("Play")
+    assert page.evaluate("() => window.__animator.stats.ended") == 0, "stopped by the button, not played out"
+
+
+def keyframe_positions(page) -> list:
+    k2 = [float(page.locator("#k2x").input_value()), 0.0, float(page.locator("#k2z").input_value())]
+    return [[-3, 0, 1.5], [-1.8, 0, -0.4], k2, [1.8, 0, 0.4], [3, 0, 2]]
+
+
+def test_keyframes_control_points_and_an_animated_de_casteljau(page, live_server):
+    from quat_core import keyframes as K
+
+    open_lesson(page, live_server, "13-keyframe-animation", "?ct=2.3", exercises=False)
+    set_range(page, "k2x", 1.2)
+    c = np.array(keyframe_positions(page), float)
+    shown = value(page, "#controls")
+    assert shown["i"] == 2 and math.isclose(shown["alpha"], 0.3, abs_tol=1e-9)
+    assert same(shown["d"], c[2] + (c[3] - c[1]) / 6) and same(shown["e"], c[3] - (c[4] - c[2]) / 6)
+    check = value(page, "#casteljau-check")
+    [[server]] = K.sample([[(tuple(p), (1, 0, 0, 0))] for p in c], [2.3], "catmull_rom")
+    assert same(check["server"], server.t) and same(check["casteljau"], server.t), "de Casteljau is the curve"
+    assert [len(level) for level in check["levels"]] == [4, 3, 2, 1]
+    # The linear path's velocity jumps at k_2, Catmull-Rom's does not.
+    jumps = value(page, "#speeds")
+    assert jumps["linear"] > 1 and jumps["catmull_rom"] < 1e-3
+    # Animate: t sweeps the segment's samples to t = 3, where the point is c_3.
+    page.click("#animate")
+    assert page.locator("#construction").get_attribute("data-animating") == "true"
+    wait_js(page, "() => document.getElementById('construction').dataset.animating === 'false'", timeout=30)
+    end = value(page, "#casteljau-check")
+    assert same(end["casteljau"], c[3]) and same(end["server"], c[3])
+    assert page.locator("#animate").get_attribute("aria-pressed") == "false"
+
+
+def test_rotations_control_points_angular_speed_and_matrix_lerp(page, live_server):
+    from quat_core import keyframes as K
+
+    open_lesson(page, live_server, "13-keyframe-animation", exercises=False)
+    set_range(page, "q2deg", -100)
+    keys = [quat.from_axis_angle(a, d) for a, d in
+            [((0, 1, 0), 0), ((0, 1, 0), 40), ((1, 0, 0), -100), ((0, 0, 1), 90), ((0, 0, 1), 150)]]
+    q0, q1, q2, q3, _ = keys
+    d = quat.multiply(quat.pow(quat.cn(quat.multiply(q2, quat.inverse(q0))), 1 / 6), q1)
+    e = quat.multiply(quat.inverse(quat.pow(quat.cn(quat.multiply(q3, quat.inverse(q1))), 1 / 6)), q2)
+    assert same(value(page, "#rot-d"), d) and same(value(page, "#rot-e"), e)
+    sixth = value(page, "#rot-sixth")
+    assert math.isclose(sixth["d_angle_deg"] * 6, sixth["transition_deg"], rel_tol=1e-9)
+    wait_js(page, "() => Number(document.getElementById('rot-view').dataset.drawn || 0) > 0")
+    panels = json.loads(page.locator("#rot-view").get_attribute("data-panels"))
+    assert [same(p["cubes"][0]["r"], q) for p, q in zip(panels, [q1, d, e, q2])] == [True] * 4
+    # Angular speed: linear jumps at t = 2, Catmull-Rom does not; both against quat_core's frames.
+    plot = value(page, "#speed-plot")
+    times = plot["t"]
+    for method in ("linear", "catmull_rom"):
+        rs = [row[0].r for row in K.sample([[((0, 0, 0), q)] for q in keys], times, method)]
+        speeds = [rot_deg(a, b) / (times[1] - times[0]) for a, b in zip(rs, rs[1:])]
+        assert same([s for _, s in plot[method]], speeds, 1e-6), method
+    # Across t = 2 a jump is a step much larger than its neighbours' (a smooth speed changes by about as much).
+    mid = (len(times) - 1) // 2
+    steps = {m: [abs(b - a) for (_, a), (_, b) in zip(plot[m][mid - 3:mid + 3], plot[m][mid - 2:mid + 3])]
+             for m in ("linear", "catmull_rom")}
+    assert steps["linear"][2] > 10 and max(steps["linear"][:2] + steps["linear"][3:]) < 1e-6
+    assert steps["catmull_rom"][2] < 1.5 * max(steps["catmull_rom"][1], steps["catmull_rom"][3])
+    jump = value(page, "#speed-jump")
+    assert [jump[m] for m in ("linear", "catmull_rom")] == [[plot[m][mid - 1][1], plot[m][mid][1]] for m in ("linear", "catmull_rom")]
+    # Matrix lerp halfway through a 90-degree turn: det 0.5 (cos^2 45), not flat; flat only at 180.
+    squash = value(page, "#squash")
+    ry = lambda deg: np.asarray(quat.to_matrix(quat.make_rotation("y", deg)))[:3, :3]  # noqa: E731
+    assert math.isclose(squash["quarter"], np.linalg.det((ry(0) + ry(90)) / 2), abs_tol=1e-12)
+    assert math.isclose(squash["quarter"], 0.5, abs_tol=1e-12) and abs(squash["half"]) < 1e-12
+    assert same(np.linalg.svd(np.asarray(squash["quarter_matrix"]))[1], [1, math.cos(math.pi / 4), math.cos(math.pi / 4)])
+
+
+def test_control_point_exercise_and_your_own_catmull_rom(page, live_server):
+    from quat_core import keyframes as K
+
+    open_lesson(page, live_server, "13-keyframe-animation")
+    host = page.locator("#d-exercise")
+    seed = host.get_attribute("data-seed")
+    [case] = httpx_get(live_server, f"/api/v1/grade/keyframes/cases?seed={seed}&n=1")["cases"]
+    q0, q1, q2 = (k[0]["r"] for k in case["input"]["keyframes"][:3])
+    sixth = quat.pow(quat.cn(quat.multiply(q2, quat.inverse(q0))), 1 / 6)
+    d = quat.multiply(sixth, q1)
+
+    def check(host, text: str) -> str:
+        host.locator(".feedback").evaluate("el => { el.textContent = ''; }")
+        host.locator("input, textarea").first.fill(text)
+        host.locator("button.check").click()
+        wait_js(page, "(id) => document.querySelector(`#${id} .feedback`).textContent", host.get_attribute("id"))
+        return host.locator(".feedback").text_content()
+
+    assert "wrong side" in check(host, ", ".join(map(repr, quat.multiply(q1, sixth))))
+    assert "−d₁" in check(host, ", ".join(repr(-c) for c in d))
+    assert check(host, ", ".join(map(repr, d))).startswith("Right")
+    host.locator("button.show-me").click()
+    wait_js(page, "() => document.getElementById('d-exercise').dataset.solution === '1'")
+    rows = host.locator(".solution .value").all()
+    assert same(json.loads(rows[-1].get_attribute("data-value")), d) and same(json.loads(rows[-2].get_attribute("data-value")), sixth)
+    # Your own Catmull-Rom: the suite's case, graded by the server.
+    cr = page.locator("#cr-exercise")
+    [case] = httpx_get(live_server, f"/api/v1/grade/keyframes/cases?seed={cr.get_attribute('data-seed')}&n=1")["cases"]
+    assert json.loads(cr.locator(".case-json").text_content()) == case["input"]
+    assert case["input"]["method"] == "catmull_rom", "the first question is a Catmull-Rom one"
+    frames = [[(a["t"], a["r"]) for a in k] for k in case["input"]["keyframes"]]
+
+    def playback(method):
+        return [[{"t": list(a.t), "r": list(a.r)} for a in row] for row in K.sample(frames, case["input"]["t"], method)]
+
+    assert "not JSON" in check(cr, "[[{t: 1}]")
+    assert "linear interpolation" in check(cr, json.dumps(playback("linear")))
+    assert check(cr, json.dumps(playback("catmull_rom"))).startswith("Right")
+
+
+def httpx_get(server, path: str):
+    import httpx
+
+    return httpx.get(server.url + path).json()

@@ -228,6 +228,8 @@ def test_exercise_answered_right_and_wrong_with_the_graders_message(page, live_s
     assert progress["07-power-and-cycles"]["cn"] == {"solved": [int(cn_ex.get_attribute("data-seed"))], "tried": 3}
     page.evaluate("""localStorage.setItem('quatlab.lessons.progress', JSON.stringify({...JSON.parse(
         localStorage.getItem('quatlab.lessons.progress')), '03-quaternion-units': {multiply: {solved: [], tried: 1}}}))""")
+    # Lesson 7 is done once its concept checks are answered right too (test_lesson_checks.py tests them).
+    page.evaluate("() => document.querySelectorAll('.concept button[data-correct]').forEach((b) => b.click())")
     page.goto(f"{live_server.url}/lessons/")
     items = page.locator("#lesson-list li")
     assert [items.nth(i).get_attribute("data-status") for i in (2, 5, 6)] == ["tried", "not started", "done"]
@@ -249,10 +251,40 @@ def test_rbt_and_matrix_answers_are_read_into_the_right_shape(page, live_server)
     ex = page.locator('.exercise[data-suite="to_matrix"]')
     case = json.loads(ex.get_attribute("data-case"))
     m = np.asarray(quat.to_matrix(case["input"]["q"]), float)
-    fill_answer(ex, " ".join(repr(float(x)) for x in m.ravel()))
+    rows = [as_text(r) for r in m]
+    # Graded in stages: row 1 alone, then rows 1-2 with row 2 wrong, then all four to the grader.
+    fill_answer(ex, rows[0], "", "", "")
+    assert feedback(page, ex) == "Row 1 is right. Now row 2."
+    assert ex.get_attribute("data-passed") is None, "a stage is not a try"
+    fill_answer(ex, rows[0], as_text(m.T[1]), "", "")
+    text = feedback(page, ex)
+    assert text.startswith("Not yet: Row 1 is right, but row 2 is not right"), text
+    assert "rows and columns are swapped" in text, "the hint for a transposed row"
+    fill_answer(ex, rows[0], "1, 2", "", "")
+    assert "needs 4 numbers" in feedback(page, ex)
+    fill_answer(ex, *rows)
     assert feedback(page, ex).startswith("Right")
-    fill_answer(ex, " ".join(repr(float(x)) for x in m.T.ravel()))
+    fill_answer(ex, *[as_text(r) for r in m.T])
     assert feedback(page, ex).startswith("Not yet")
+
+    # Lesson 1 asks for E⁻¹ as a matrix: its input is shown as the matrix E = T(t)R(r).
+    open_lesson(page, live_server, "01-hello-world-3d")
+    ex = page.locator('.exercise[data-suite="rbt_inverse"]')
+    case = json.loads(ex.get_attribute("data-case"))
+    a = as_rbt(case["input"]["a"])
+    e = np.asarray(rbt.to_matrix(a), float)
+    assert same(json.loads(ex.get_attribute("data-shown"))["a"], e)
+    assert ex.locator(".case-input dt").text_content() == "E"
+    assert "{" not in ex.locator(".case-input").text_content()
+    inv = np.asarray(rbt.to_matrix(rbt.inverse(a)), float)
+    wrong_t = inv.copy()
+    wrong_t[:3, 3] = -e[:3, 3]
+    fill_answer(ex, *[as_text(r) for r in wrong_t])
+    text = feedback(page, ex)
+    assert text.startswith("Not yet: Row") and "not −t but −Rᵗt" in text, text
+    fill_answer(ex, *[as_text(r) for r in inv])
+    assert feedback(page, ex).startswith("Right")
+    assert ex.get_attribute("data-passed") == "1"
 
 
 def test_new_question_gives_new_numbers_and_the_seed_is_bookmarkable(page, live_server):
@@ -374,7 +406,7 @@ def test_an_instructors_solutions_from_the_lessons_formulas_pass_for_many_seeds(
     """tests/instructor.py solves each exercise with the formulas its lesson gives (plain numpy).
     In the page for the question shown, then through the grader with the page's own settings
     (compare, tolerance) for 40 seeds each; the arcball's include portrait and landscape windows."""
-    from tests.instructor import as_fields, solve
+    from tests.instructor import as_fields, frame_inverse_matrix, solve
 
     windows = set()
     for slug in LESSONS:
@@ -385,9 +417,19 @@ def test_an_instructors_solutions_from_the_lessons_formulas_pass_for_many_seeds(
             suite, shape = ex.get_attribute("data-suite"), ex.get_attribute("data-shape")
             _, compare, atol, _ = [c.text_content() for c in ex.locator(".meta code").all()]
             case = json.loads(ex.get_attribute("data-case"))
-            fill_answer(ex, *as_fields(shape, solve(suite, case["input"])))
+            as_matrix = ex.get_attribute("data-as") == "matrix"
+            answer = (frame_inverse_matrix(json.loads(ex.get_attribute("data-shown"))["a"]) if as_matrix
+                      else solve(suite, case["input"]))
+            fill_answer(ex, *as_fields(shape, answer))
             assert feedback(page, ex).startswith("Right"), (slug, suite, feedback(page, ex))
             cases = httpx.get(f"{live_server.url}/api/v1/grade/{suite}/cases", params={"seed": 77, "n": 40}).json()["cases"]
+            if as_matrix:  # the lesson's matrix rule against the grader's reference, as the page checks it
+                for c in cases:
+                    mat = lambda a: httpx.post(f"{live_server.url}/api/v1/rbt/to_matrix", json={"a": a}).json()["result"]  # noqa: E731
+                    ref = httpx.post(f"{live_server.url}/api/v1/grade/{suite}", json={
+                        "seed": 77, "n": 40, "answers": [{"id": c["id"], "output": None}]}).json()["cases"][0]["expected"]
+                    assert same(frame_inverse_matrix(mat(c["input"]["a"])), mat(ref), float(atol)), (slug, c["id"])
+                continue
             if suite == "arcball":
                 windows |= {c["input"]["viewport"]["width"] < c["input"]["viewport"]["height"] for c in cases}
             answers = [{"id": c["id"], "output": solve(suite, c["input"])} for c in cases]
@@ -410,9 +452,9 @@ def test_the_tutor_hints_links_the_formula_and_solves_after_three_wrong_tries(pa
     fill_answer(ex, as_text(by_inverse))  # the classic mistake: q⁻¹ [0, c] q
     assert "rotation by q⁻¹" in feedback(page, ex), "the grader's hint for that mistake"
     link = ex.locator(".tutor-link a")
-    assert link.is_visible() and link.get_attribute("href") == "#step-3"
+    assert link.is_visible() and link.get_attribute("href") == "#step-4"
     link.click()
-    wait_js(page, "() => document.body.dataset.step === '3'")
+    wait_js(page, "() => document.body.dataset.step === '4'")
     assert page.locator("section.step.current").get_attribute("id") == "sandwich"
     assert not solution.is_visible()
 
@@ -453,6 +495,8 @@ def test_show_me_gives_the_worked_solution_that_the_grader_expects(page, live_se
             "seed": int(ex.get_attribute("data-seed")), "n": 1,
             "answers": [{"id": case["id"], "output": None}]}).json()["cases"][0]["expected"]
         last = json.loads(rows.last.get_attribute("data-value"))
+        if ex.get_attribute("data-as") == "matrix":  # lesson 1: E⁻¹ as a matrix
+            expected = rbt.to_matrix(as_rbt(expected))
         if isinstance(expected, dict):
             assert same(last["t"], expected["t"]) and same(last["r"], expected["r"]), suite
         else:
