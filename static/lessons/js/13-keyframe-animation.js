@@ -314,7 +314,7 @@ $(".show-me", dHost).addEventListener("click", () => {
 
 const crHost = $id("cr-exercise");
 let crCase = null;
-question(crHost, "ex-cr", 7, async (c, seed) => {
+question(crHost, "ex-cr", 2, async (c, seed) => {
   crCase = { ...c, seed };
   $(".case-json code", crHost).textContent = JSON.stringify(c.input);
   $("textarea", crHost).value = "";
