@@ -360,3 +360,17 @@ def test_the_claims_of_lessons_7_9_and_10_by_computation():
         Q.pow(r, 0.5)
     with pytest.raises(NotUnitError):
         Q.slerp(r, u, 0.5)
+
+
+def test_lesson_10_drift_stretches_only_with_the_conjugate_as_inverse(page, live_server):
+    from .test_lessons import open_lesson, set_range, value
+
+    open_lesson(page, live_server, "10-rigid-body-transforms", exercises=False)
+    set_range(page, "drift", 1.15)
+    d = value(page, "#drift-value")
+    r = [1.15 * c for c in Q.make_rotation("y", 70)]
+    c = np.array([2.0, 0.0, 1.0])
+    assert np.allclose(d["true_inverse"], Q.apply(r, (*c, 0))[:3]) and np.linalg.norm(d["true_inverse"]) == pytest.approx(np.linalg.norm(c))
+    bar = Q.multiply(Q.multiply(r, (0.0, *c)), Q.conjugate(r))[1:]
+    assert np.allclose(d["conjugate"], bar) and np.linalg.norm(bar) == pytest.approx(1.15 ** 2 * np.linalg.norm(c))
+    assert np.allclose(np.cross(d["conjugate"], d["true_inverse"]), 0, atol=1e-9), "the same direction"

@@ -91,4 +91,40 @@ function drawTopView(base, leftBack, rightBack, now, xEnd, zEnd) {
   svgEl("circle", { cx: ox, cy: oy, r: 4, class: "dot" }, svg);
 }
 
+
+// --- drift: a non-unit r, with the true inverse and with the conjugate ----------------------
+const C = [2, 0, 1];
+const drift = slider("drift", () => showDrift());
+
+const showDrift = latest(async () => {
+  const u = (await results([["quat.make_rotation", { axis: "y", angle_deg: 70 }]]))[0];
+  const r = u.map((x) => x * drift());
+  const [trueInv, conj, rc] = await results([
+    ["quat.apply", { q: r, v: [...C, 0] }],
+    ["quat.conjugate", { q: r }],
+    ["quat.multiply", { a: r, b: [0, ...C] }],
+  ]);
+  const bar = (await results([["quat.multiply", { a: rc, b: conj }]]))[0].slice(1);
+  const len = (v) => Math.hypot(...v);
+  const svg = $("#drift-plot");
+  svg.replaceChildren();
+  const c = 130, S = 40; // 40 px per unit; x to the right, z down the page (as the top view above)
+  const P = (v) => [c + S * v[0], c + S * v[2]];
+  svgEl("circle", { cx: c, cy: c, r: S * len(C), class: "marker", fill: "none" }, svg);
+  const arrow = (v, cls, dot) => {
+    const [x, y] = P(v);
+    svgEl("line", { x1: c, y1: c, x2: x, y2: y, class: cls }, svg);
+    svgEl("circle", { cx: x, cy: y, r: 4, class: `pt ${dot}` }, svg);
+  };
+  arrow(C, "edge", "c3");
+  arrow(bar, "axis-x", "c1"); // under the blue one: same direction, longer by |r|²
+  arrow(trueInv.slice(0, 3), "axis-z", "c0");
+  const t = trueInv.slice(0, 3);
+  tex($("#drift-value"), `|\\hat c| = ${num(len(C), 4)},\\quad |r\\,[0,\\hat c]\\,r^{-1}| = ${num(len(t), 4)},`
+    + `\\quad |r\\,[0,\\hat c]\\,\\bar r| = ${num(len(bar), 4)} = |r|^2\\,|\\hat c|`,
+  { c: C, true_inverse: t, conjugate: bar, norm: drift() });
+  $("#drift-status").textContent = "";
+}, reporter("drift-status"));
+
 update();
+showDrift();
