@@ -424,11 +424,11 @@ def test_an_instructors_solutions_from_the_lessons_formulas_pass_for_many_seeds(
             assert feedback(page, ex).startswith("Right"), (slug, suite, feedback(page, ex))
             cases = httpx.get(f"{live_server.url}/api/v1/grade/{suite}/cases", params={"seed": 77, "n": 40}).json()["cases"]
             if as_matrix:  # the lesson's matrix rule against the grader's reference, as the page checks it
+                mat = lambda a: httpx.post(f"{live_server.url}/api/v1/rbt/to_matrix", json={"a": a}).json()["result"]  # noqa: E731
+                refs = {c["id"]: c["expected"] for c in httpx.post(f"{live_server.url}/api/v1/grade/{suite}", json={
+                    "seed": 77, "n": 40, "answers": []}).json()["cases"]}
                 for c in cases:
-                    mat = lambda a: httpx.post(f"{live_server.url}/api/v1/rbt/to_matrix", json={"a": a}).json()["result"]  # noqa: E731
-                    ref = httpx.post(f"{live_server.url}/api/v1/grade/{suite}", json={
-                        "seed": 77, "n": 40, "answers": [{"id": c["id"], "output": None}]}).json()["cases"][0]["expected"]
-                    assert same(frame_inverse_matrix(mat(c["input"]["a"])), mat(ref), float(atol)), (slug, c["id"])
+                    assert same(frame_inverse_matrix(mat(c["input"]["a"])), mat(refs[c["id"]]), float(atol)), (slug, c["id"])
                 continue
             if suite == "arcball":
                 windows |= {c["input"]["viewport"]["width"] < c["input"]["viewport"]["height"] for c in cases}
@@ -544,3 +544,18 @@ def test_one_url_state_codec_reads_the_live_views_link_and_the_lessons_alike(pag
     page.goto(f"{live_server.url}/#s={text}")
     wait_js(page, "() => !!document.querySelector('[data-testid=frame-object]') && "
                   "document.querySelector('[data-testid=frame-object]').textContent.includes('0.250')")
+
+
+def test_grader_messages_in_the_lessons_words(page, live_server):
+    """Lesson 5's wrong sign is told without cn (not taught yet); the tolerance is said in words."""
+    open_lesson(page, live_server, "05-representation")
+    ex = page.locator('.exercise[data-suite="make_rotation"]')
+    case = json.loads(ex.get_attribute("data-case"))
+    q = quat.make_rotation(case["input"]["axis"], case["input"]["angle_deg"])
+    fill_answer(ex, as_text([-c for c in q]))
+    text = feedback(page, ex)
+    assert text.startswith("Not yet: right rotation, wrong sign: this is −q") and "cn" not in text, text
+    fill_answer(ex, as_text([c + 0.3 for c in q]))
+    text = feedback(page, ex)
+    assert "each number may be off by up to 0.001" in text and "|expected|" not in text, text
+    assert "each number may be off by up to" in ex.locator(".meta").text_content()

@@ -135,8 +135,8 @@ function mountOne(el, slug, idx) {
     <p class="feedback" role="status" aria-live="polite"></p>
     <p class="tutor-link" hidden></p>
     <div class="solution" data-testid="solution" role="region" aria-label="worked solution" tabindex="0" hidden></div>
-    <p class="meta">graded by the suite <code>${suite}</code> (compare <code>${asMatrix ? "each entry of the matrix" : compare}</code>); each number may be off by
-      up to <code>${atol}</code>; question <code class="seed"></code> — <span class="progress"></span></p>`);
+    <p class="meta">graded by the suite <code>${suite}</code> (compare <code>${asMatrix ? "each entry of the matrix" : compare}</code>); each number may be off by up to <code>${atol}</code>;
+      question <code class="seed"></code> — <span class="progress"></span></p>`);
   const form = $("form", el);
   const feedback = $(".feedback", el);
   let current = null;

@@ -32,6 +32,10 @@ function showStep(i, scroll = true) {
   // Formulas typeset while their step was hidden (projector mode) get their width now.
   if (all[i]) for (const el of all[i].querySelectorAll(".value, .tex.display")) scrollableByKeyboard(el);
   history.replaceState(history.state, "", `${location.pathname}${location.search}#step-${i + 1}`);
+  if (document.body.classList.contains("projector")) {
+    refit.disconnect();
+    refit.observe(all[i]);
+  }
   fitStep();
   if (scroll && all[i]) all[i].scrollIntoView({ block: "start" });
 }
@@ -55,7 +59,7 @@ function fitStep() {
   s.classList.add("two-col");
   if (fits(1)) return;
   let lo = 0.3, hi = 1;
-  for (let k = 0; k < 8; k++) {
+  for (let k = 0; k < 7; k++) {
     const mid = (lo + hi) / 2;
     if (fits(mid)) lo = mid;
     else hi = mid;
@@ -64,8 +68,13 @@ function fitStep() {
 }
 
 // A step grows and shrinks as its widgets answer (a picture arrives, a solution opens):
-// refit then, a frame later (changing a size inside a ResizeObserver callback loops).
-const refit = new ResizeObserver(() => requestAnimationFrame(fitStep));
+// refit the step shown once its sizes have settled for 100 ms (fitting inside the
+// ResizeObserver callback would loop, and a burst of answers needs one fit, not ten).
+let fitTimer = null;
+const refit = new ResizeObserver(() => {
+  clearTimeout(fitTimer);
+  fitTimer = setTimeout(fitStep, 100);
+});
 
 function pagerHtml(i) {
   const q = carriedQuery();
@@ -102,7 +111,6 @@ export function startLesson() {
   for (const a of $$("a.glossary-link")) a.href = `/lessons/glossary.html${carriedQuery()}`;
   typesetAll();
   showStep(currentStep(), location.hash !== "");
-  if (document.body.classList.contains("projector")) for (const s of steps()) refit.observe(s);
   window.addEventListener("resize", () => {
     for (const el of $$(".value, .tex.display")) scrollableByKeyboard(el);
     fitStep();
