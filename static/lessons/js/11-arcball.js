@@ -250,7 +250,7 @@ for (const el of $$(".stage[data-stage]", stages)) {
   $(".show-me", el).addEventListener("click", () => {
     if (!reference) return;
     feedback.className = "feedback";
-    feedback.textContent = `The server's ${name}: ${list3(reference[name])} (this stage is not counted as solved).`;
+    feedback.textContent = `The server's ${name}: ${list3(reference[name])}. Go on with it to the next stage.`;
     el.dataset.passed = "0";
     showStage(next(name));
   });

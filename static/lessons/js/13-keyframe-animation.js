@@ -253,12 +253,13 @@ function question(host, key, start, show) {
     await show(data.cases[0], seed);
     host.dataset.ready = "1";
   };
+  const reload = () => load().catch((e) => { $(".feedback", host).textContent = `Could not load a question: ${e.message}`; });
   $(".new-question", host).addEventListener("click", () => {
     seed = Math.floor(Math.random() * 2 ** 31);
     setState({ [key]: seed });
-    load();
+    reload();
   });
-  load().catch((e) => { $(".feedback", host).textContent = `Could not load a question: ${e.message}`; });
+  reload();
 }
 
 const dHost = $id("d-exercise");
