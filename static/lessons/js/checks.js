@@ -34,19 +34,25 @@ function loadPredictions() {
   }
 }
 
-/** A choice that is only a formula gets its TeX source as its name (KaTeX's visible
- *  glyphs are hidden from screen readers, and Chromium reads no name from its MathML). */
+/** TeX as plain words for a screen reader: "\\cos 60^\\circ" reads "cos 60°". */
+function spoken(tex) {
+  return tex.replace(/\\circ/g, "°").replace(/\\approx/g, "≈").replace(/\\[,;:! ]/g, " ")
+    .replace(/\\([a-zA-Z]+)/g, "$1").replace(/[{}^_]/g, "").replace(/\s+/g, " ").trim();
+}
+
+/** A choice's formulas get spoken words beside them: KaTeX's glyphs are hidden from screen
+ *  readers, and Chromium takes no button name from its MathML. Hidden spans, not an
+ *  aria-label, so the name still holds the words that are seen (WCAG 2.5.3). */
 function nameFormulas(buttons) {
   for (const b of buttons) {
-    if (b.hasAttribute("aria-label")) continue;
-    const copy = b.cloneNode(true);
-    copy.querySelectorAll(".katex").forEach((k) => {
+    for (const k of b.querySelectorAll(".katex")) {
       const src = k.querySelector('annotation[encoding="application/x-tex"]');
-      k.replaceWith(src ? src.textContent : k.textContent);
-    });
-    const plain = b.cloneNode(true);
-    plain.querySelectorAll(".tex").forEach((t) => t.remove());
-    if (!plain.textContent.trim()) b.setAttribute("aria-label", copy.textContent.replace(/\s+/g, " ").trim());
+      if (!src) continue;
+      const span = document.createElement("span");
+      span.className = "visually-hidden";
+      span.textContent = ` ${spoken(src.textContent)} `;
+      k.after(span);
+    }
   }
 }
 
