@@ -711,6 +711,12 @@ def test_rotations_control_points_angular_speed_and_matrix_lerp(page, live_serve
     wait_js(page, "() => Number(document.getElementById('rot-view').dataset.drawn || 0) > 0")
     panels = json.loads(page.locator("#rot-view").get_attribute("data-panels"))
     assert [same(p["cubes"][0]["r"], q) for p, q in zip(panels, [q1, d, e, q2])] == [True] * 4
+    # De Casteljau with slerp (every slerp the server's) is the animator's Catmull-Rom rotation.
+    set_range(page, "ra", 0.3)
+    rc = value(page, "#rot-casteljau-value")
+    [[frame]] = K.sample([[((0, 0, 0), q)] for q in keys], [1.3], "catmull_rom")
+    assert same(rc["server"], frame.r) and same(rc["result"], frame.r)
+    assert same(rc["levels"][1][0], quat.slerp(q1, d, 0.3)) and same(rc["levels"][0], [q1, d, e, q2])
     # Angular speed: linear jumps at t = 2, Catmull-Rom does not; both against quat_core's frames.
     plot = value(page, "#speed-plot")
     times = plot["t"]

@@ -181,10 +181,36 @@ const rotations = latest(async () => {
     { d_angle_deg: sixth.angle_deg, transition_deg: whole.angle_deg });
   rotView([["q1 (keyframe)", qs[1], "keyframe"], ["d1", d, "solid"], ["e1", e, "solid"], ["q2 (keyframe)", qs[2], "keyframe"]]
     .map(([label, r, style]) => ({ label, cubes: [{ r, style }] })));
-  await speeds(qs);
+  rot = { qs, d, e };
+  await Promise.all([speeds(qs), rotCasteljau()]);
   $id("rot-status").textContent = "";
   $id("rot-status").classList.remove("error");
 }, reporter("rot-status"));
+
+// De Casteljau with slerp on the segment from q_1 to q_2, every slerp the server's,
+// beside the server's own Catmull-Rom at t = 1 + alpha.
+let rot = null; // {qs, d, e} of the keyframes shown
+const ra = slider("ra", () => rotCasteljau(), 2);
+const rotCasteljauView = picture("rot-casteljau-view", "rot-casteljau-status");
+
+const rotCasteljau = latest(async () => {
+  if (!rot) return;
+  const { qs, d, e } = rot;
+  const alpha = ra();
+  const levels = [[qs[1], d, e, qs[2]]];
+  while (levels[levels.length - 1].length > 1) {
+    const prev = levels[levels.length - 1];
+    levels.push(await results(prev.slice(1).map((q, k) => ["quat.slerp", { q0: prev[k], q1: q, alpha }])));
+  }
+  const [server] = (await post("/keyframes/sample", { keyframes: qs.map((r) => [{ t: [0, 0, 0], r }]),
+    method: "catmull_rom", t: [1 + alpha] })).result[0];
+  const [result] = levels[3];
+  tex($id("rot-casteljau-value"), `\\begin{aligned}\\text{de Casteljau with slerp} &= ${texRow(result)}\\\\ \\text{server's Catmull-Rom}(${num(1 + alpha, 2)}) &= ${texRow(server.r)}\\end{aligned}`,
+    { alpha, levels, result, server: server.r });
+  rotCasteljauView([{ label: `t = ${num(1 + alpha, 2)}`, cubes: [
+    { t: [-3, 0, 0], r: qs[1], style: "keyframe" }, { t: [-1.5, 0, 0], r: d, style: "ghost" }, { t: [0, 0, 0], r: result },
+    { t: [1.5, 0, 0], r: e, style: "ghost" }, { t: [3, 0, 0], r: qs[2], style: "keyframe" }] }]);
+}, reporter("rot-casteljau-status"));
 
 const SPEED_TIMES = samples(1, 3, 80);
 
