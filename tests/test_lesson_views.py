@@ -374,3 +374,18 @@ def test_lesson_10_drift_stretches_only_with_the_conjugate_as_inverse(page, live
     bar = Q.multiply(Q.multiply(r, (0.0, *c)), Q.conjugate(r))[1:]
     assert np.allclose(d["conjugate"], bar) and np.linalg.norm(bar) == pytest.approx(1.15 ** 2 * np.linalg.norm(c))
     assert np.allclose(np.cross(d["conjugate"], d["true_inverse"]), 0, atol=1e-9), "the same direction"
+
+
+def test_lesson_9_blend_picture_follows_the_weights(page, live_server):
+    from .test_lessons import open_lesson, set_range, wait_js
+
+    open_lesson(page, live_server, "09-lerp", exercises=False)
+    n0 = len(_panels(page, "blend-view"))
+    set_range(page, "w3", 0.8)
+    wait_js(page, "() => JSON.parse(document.getElementById('blend-view').dataset.panels)[2].label.endsWith('0.80')")
+    panels = _panels(page, "blend-view")
+    quats = [Q.make_rotation(a, 90) for a in "xyz"]
+    assert n0 == len(panels) == 4
+    assert np.allclose(panels[3]["cubes"][-1]["r"], Q.blend(quats, [1, 0.5, 0.8]))
+    axis, angle = Q.to_axis_angle(Q.blend(quats, [1, 0.5, 0.8]))
+    assert np.allclose(panels[3]["axis"], axis) and panels[3]["angle_deg"] == pytest.approx(angle)

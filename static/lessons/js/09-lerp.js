@@ -54,6 +54,8 @@ const update = latest(async () => {
   ]);
 }, reporter("lerp-status"));
 
+const blendView = picture("blend-view", "blend-status");
+const AXES = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
 const w1 = slider("w1", () => blend());
 const w2 = slider("w2", () => blend());
 const w3 = slider("w3", () => blend());
@@ -72,6 +74,12 @@ const blend = latest(async () => {
   tex($("#blend-aa"), aa.axis
     ? `${num(aa.angle_deg, 2)}^\\circ \\text{ about } [${aa.axis.map((x) => num(x)).join(", ")}]`
     : "\\text{the identity}", aa);
+  const I = [1, 0, 0, 0];
+  blendView([
+    ...quats.map((q, i) => ({ label: `q${"₁₂₃"[i]}: 90° about ${"xyz"[i]}, w${"₁₂₃"[i]} = ${num(weights[i], 2)}`,
+      cubes: [{ r: I, style: "ghost" }, { r: q }], axis: AXES[i], angle_deg: 90 })),
+    { label: "the blend", cubes: [{ r: I, style: "ghost" }, { r: b }], ...(aa.axis ? { axis: aa.axis, angle_deg: aa.angle_deg } : {}) },
+  ]);
 }, reporter("blend-status"));
 
 update();
