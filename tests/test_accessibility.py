@@ -78,6 +78,10 @@ def test_projector_mode_has_no_violations(audited, live_server, slug):
         settle(audited)
         assert violations(audited) == [], f"step {k + 1}"
     ex = audited.locator(".exercise[data-suite]").first
+    # The lesson ends on its summary: go back to the exercise's step (a tutor link does the same).
+    ex.evaluate("""(el) => { const all = [...document.querySelectorAll('main section.step')];
+        location.hash = '#step-' + (all.indexOf(el.closest('section.step')) + 1); }""")
+    wait_js(audited, "() => document.querySelector('.exercise[data-suite]').offsetParent !== null")
     ex.locator("button.show-me").click()
     wait_js(audited, "() => document.querySelector('.exercise[data-suite]').dataset.solution === '1'")
     assert violations(audited) == [], "the exercise with its solution"
