@@ -10,8 +10,7 @@ arc of at most 720° (96 dots), sizes checked as for POST /render, and the
 job goes through the same RenderService queue, so its fairness and its 503s
 apply to the lessons too.
 
-The camera looks at the origin from ``eye`` when the lesson gives it (a lesson
-that turns about one axis looks at that axis from the side). Otherwise it
+The camera looks at the origin from ``eye`` when the request gives it. Otherwise it
 looks from the panels' usual direction, except when a panel shows two vectors
 that span a plane (a vector c and its image q c q⁻¹): then it looks straight
 at that plane, so the two arrows, of equal length, are drawn at equal length
@@ -106,7 +105,7 @@ def eye_direction(body: LessonViewBody, panels: list):
             a, b = (np.asarray(v, dtype=float) for v in p["vectors"][:2])
             n = np.cross(a, b)
             size = float(np.linalg.norm(n))
-            if size > 1e-6 * max(1e-300, float(np.linalg.norm(a) * np.linalg.norm(b))):
+            if size > 1e-6 * float(np.linalg.norm(a) * np.linalg.norm(b)):  # not (nearly) parallel; a zero one never
                 n /= size
                 return (n if n @ np.asarray(PANEL_EYE_POSITION) >= 0 else -n).tolist()
     return None
