@@ -389,3 +389,16 @@ def test_lesson_9_blend_picture_follows_the_weights(page, live_server):
     assert np.allclose(panels[3]["cubes"][-1]["r"], Q.blend(quats, [1, 0.5, 0.8]))
     axis, angle = Q.to_axis_angle(Q.blend(quats, [1, 0.5, 0.8]))
     assert np.allclose(panels[3]["axis"], axis) and panels[3]["angle_deg"] == pytest.approx(angle)
+
+
+def test_lesson_10_applies_a_frame_to_a_vector_and_a_point(page, live_server):
+    from .test_lessons import open_lesson, value
+
+    open_lesson(page, live_server, "10-rigid-body-transforms", exercises=False)
+    [p] = _panels(page, "apply-view")
+    a = rbt.RigTForm((1.5, 0.0, -1.0), Q.make_rotation("y", 60))
+    got = value(page, "#apply-view")
+    assert np.allclose(got["vector"], rbt.apply(a, (1.2, 0.6, 0.0, 0.0)))
+    assert np.allclose(got["point"], rbt.apply(a, (1.2, 0.6, 0.0, 1.0)))
+    assert np.allclose(np.array(got["point"][:3]) - got["vector"][:3], a.t), "the point moves by t, the vector does not"
+    assert np.allclose(p["vectors"], [a.t, got["vector"][:3], got["point"][:3]])

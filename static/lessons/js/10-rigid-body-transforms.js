@@ -126,5 +126,21 @@ const showDrift = latest(async () => {
   $("#drift-status").textContent = "";
 }, reporter("drift-status"));
 
+// --- (t, r) applied to a vector and to a point ---------------------------------------------
+const applyView = picture("apply-view", "apply-status");
+
+const showApply = latest(async () => {
+  const r = (await results([["quat.make_rotation", { axis: "y", angle_deg: 60 }]]))[0];
+  const a = { t: [1.5, 0, -1], r };
+  const [vector, point] = await results([
+    ["rbt.apply", { a, v: [1.2, 0.6, 0, 0] }],
+    ["rbt.apply", { a, v: [1.2, 0.6, 0, 1] }],
+  ]);
+  $("#apply-view").dataset.value = JSON.stringify({ vector, point });
+  applyView([{ label: "(t, r) on a vector and a point", cubes: [{ r: [1, 0, 0, 0], style: "ghost" }, { ...a, style: "keyframe" }],
+    vectors: [a.t, vector.slice(0, 3), point.slice(0, 3)] }]);
+}, reporter("apply-status"));
+
 update();
 showDrift();
+showApply();
