@@ -141,8 +141,10 @@ def test_glossary_has_every_term_and_is_framed_but_not_a_lesson(page, live_serve
         assert f"g-{term}" in ids, term
     served = httpx.get(f"{live_server.url}/lessons/glossary.html").text
     assert "<title>Glossary — QuatLab lessons</title>" in served and '<body data-lesson="glossary">' in served
+    page.context.add_init_script(path=str(AXE))
     page.goto(f"{live_server.url}/lessons/glossary.html#g-antipode")
-    wait_js(page, "() => document.querySelectorAll('.glossary .katex').length > 10")
+    wait_js(page, "() => document.querySelectorAll('.glossary .katex').length > 10 && typeof axe === 'object'")
+    assert violations(page) == [], "the glossary passes axe-core"
     assert page.locator(".katex-error").count() == 0
     assert page.locator("#lesson-number").text_content() == "QuatLab lessons"
     assert page.locator("nav.pager a").first.get_attribute("href") == "/lessons/"

@@ -46,8 +46,10 @@ def wait_js(page, fn: str, arg=None, timeout: float = 15.0) -> None:
 
 
 def settle(page, timeout: float = 15.0) -> None:
-    """Wait until every widget update the page started has answered."""
-    wait_js(page, "() => document.documentElement.dataset.pending === '0'", timeout=timeout)
+    """Wait until every widget update the page started has answered (and, in projector
+    mode, the step shown has been fitted to the screen again)."""
+    wait_js(page, "() => document.documentElement.dataset.pending === '0' && !document.body.dataset.fitting",
+            timeout=timeout)
 
 
 def open_lesson(page, server, slug: str, query: str = "", exercises: bool = True) -> None:

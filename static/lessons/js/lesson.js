@@ -46,6 +46,12 @@ function showStep(i, scroll = true) {
 function fitStep() {
   const s = document.querySelector("main section.step.current");
   if (!s || !document.body.classList.contains("projector")) return;
+  fitTo(s);
+  // Two columns or a zoom can make a formula wider than its box: then it scrolls, and takes the focus.
+  for (const el of s.querySelectorAll(".value, .tex.display")) scrollableByKeyboard(el);
+}
+
+function fitTo(s) {
   const room = window.innerHeight - 16; // the step's scroll margin
   // Text reflows under zoom (a zoomed step is wider), so the height is no straight line of
   // it: find the largest zoom that fits by bisection.
@@ -70,10 +76,15 @@ function fitStep() {
 // A step grows and shrinks as its widgets answer (a picture arrives, a solution opens):
 // refit the step shown once its sizes have settled for 100 ms (fitting inside the
 // ResizeObserver callback would loop, and a burst of answers needs one fit, not ten).
+// <body data-fitting> says a fit is due (tests wait for it to go, as for data-pending).
 let fitTimer = null;
 const refit = new ResizeObserver(() => {
   clearTimeout(fitTimer);
-  fitTimer = setTimeout(fitStep, 100);
+  document.body.dataset.fitting = "1";
+  fitTimer = setTimeout(() => {
+    fitStep();
+    delete document.body.dataset.fitting;
+  }, 100);
 });
 
 function pagerHtml(i) {
