@@ -6,6 +6,7 @@ import { LESSONS, lessonIndex, lessonUrl } from "./catalog.js";
 import { carriedQuery, getStr } from "./state.js";
 import { typesetAll, scrollableByKeyboard, $$ } from "./fmt.js";
 import { mountExercises } from "./exercise.js";
+import { mountChecks } from "./checks.js";
 
 function steps() {
   return $$("main section.step");
@@ -20,6 +21,7 @@ function currentStep() {
 
 function showStep(i, scroll = true) {
   const all = steps();
+  if (!all.length) return; // the glossary: one page, no steps
   all.forEach((s, k) => {
     s.classList.toggle("current", k === i);
     s.setAttribute("aria-current", k === i ? "step" : "false");
@@ -30,11 +32,64 @@ function showStep(i, scroll = true) {
   // Formulas typeset while their step was hidden (projector mode) get their width now.
   if (all[i]) for (const el of all[i].querySelectorAll(".value, .tex.display")) scrollableByKeyboard(el);
   history.replaceState(history.state, "", `${location.pathname}${location.search}#step-${i + 1}`);
+  if (document.body.classList.contains("projector")) {
+    refit.disconnect();
+    refit.observe(all[i]);
+  }
+  fitStep();
   if (scroll && all[i]) all[i].scrollIntoView({ block: "start" });
 }
 
+/** Projector mode: a clicker cannot scroll, so a step taller than the screen is set in two
+ *  columns and, if it still is, scaled down (CSS zoom) until it fits; back when it shrinks. Its text stays at least as
+ *  large as a laptop's (tests/test_lesson_checks.py checks both). */
+function fitStep() {
+  const s = document.querySelector("main section.step.current");
+  if (!s || !document.body.classList.contains("projector")) return;
+  fitTo(s);
+  // Two columns or a zoom can make a formula wider than its box: then it scrolls, and takes the focus.
+  for (const el of s.querySelectorAll(".value, .tex.display")) scrollableByKeyboard(el);
+}
+
+function fitTo(s) {
+  const room = window.innerHeight - 16; // the step's scroll margin
+  // Text reflows under zoom (a zoomed step is wider), so the height is no straight line of
+  // it: find the largest zoom that fits by bisection.
+  const fits = (z) => {
+    s.style.zoom = z === 1 ? "" : String(z);
+    return s.getBoundingClientRect().height <= room;
+  };
+  s.classList.remove("two-col");
+  if (fits(1)) return;
+  // First lay it out in two columns (the screen is wide), then scale down what is still too tall.
+  s.classList.add("two-col");
+  if (fits(1)) return;
+  let lo = 0.3, hi = 1;
+  for (let k = 0; k < 7; k++) {
+    const mid = (lo + hi) / 2;
+    if (fits(mid)) lo = mid;
+    else hi = mid;
+  }
+  fits(lo);
+}
+
+// A step grows and shrinks as its widgets answer (a picture arrives, a solution opens):
+// refit the step shown once its sizes have settled for 100 ms (fitting inside the
+// ResizeObserver callback would loop, and a burst of answers needs one fit, not ten).
+// <body data-fitting> says a fit is due (tests wait for it to go, as for data-pending).
+let fitTimer = null;
+const refit = new ResizeObserver(() => {
+  clearTimeout(fitTimer);
+  document.body.dataset.fitting = "1";
+  fitTimer = setTimeout(() => {
+    fitStep();
+    delete document.body.dataset.fitting;
+  }, 100);
+});
+
 function pagerHtml(i) {
   const q = carriedQuery();
+  if (i < 0) return `<span></span><a href="/lessons/${q}">All lessons</a><span></span>`; // the glossary
   const prev = LESSONS[i - 1];
   const next = LESSONS[i + 1];
   const a = (l, rel, label) =>
@@ -63,11 +118,13 @@ export function startLesson() {
   }
   for (const nav of $$("nav.pager")) nav.innerHTML = pagerHtml(i);
   const n = document.getElementById("lesson-number");
-  if (n) n.textContent = `Lesson ${i + 1} of ${LESSONS.length}`;
+  if (n) n.textContent = i < 0 ? "QuatLab lessons" : `Lesson ${i + 1} of ${LESSONS.length}`;
+  for (const a of $$("a.glossary-link")) a.href = `/lessons/glossary.html${carriedQuery()}`;
   typesetAll();
   showStep(currentStep(), location.hash !== "");
   window.addEventListener("resize", () => {
     for (const el of $$(".value, .tex.display")) scrollableByKeyboard(el);
+    fitStep();
   });
   // A link to a step (the tutor's "the formula is in step N") shows that step.
   window.addEventListener("hashchange", () => showStep(currentStep()));
@@ -90,8 +147,9 @@ export function startLesson() {
     else if (back && k > 0) showStep(k - 1);
     else {
       const url = neighbour(i, fwd ? 1 : -1);
-      if (url) location.assign(url);
+      if (url && i >= 0) location.assign(url);
     }
   });
   mountExercises(slug);
+  mountChecks(slug);
 }
