@@ -28,7 +28,6 @@ tree too). This module adds three things:
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import re
 from functools import lru_cache
@@ -38,12 +37,10 @@ from starlette.routing import Match, Mount
 from starlette.responses import HTMLResponse
 from starlette.staticfiles import StaticFiles
 
+from .assets import STATIC_DIR
 from .errors import Refused, error_reply
 
-#: The folder served at ``/``: the data package ``quatlab.static``, found through the
-#: installed package (inside the wheel, or the checkout's ``static/`` when installed
-#: editable: pyproject.toml maps it), never through a path relative to this file.
-STATIC_DIR = Path(importlib.util.find_spec("quatlab.static").origin).resolve().parent
+
 
 
 #: The first line of a lesson file: its slug (module and data-lesson) and title.

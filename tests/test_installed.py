@@ -91,7 +91,7 @@ def served(installed, tmp_path_factory):
 
 
 def test_the_installed_package_comes_from_the_fresh_virtualenv(installed, tmp_path):
-    code = ("import importlib.util, json, quatlab, quat_core; from quatlab.pages import STATIC_DIR; "
+    code = ("import importlib.util, json, quatlab, quat_core; from quatlab.assets import STATIC_DIR; "
             "print(json.dumps([quatlab.__file__, quat_core.__file__, str(STATIC_DIR), "
             "importlib.util.find_spec('server') is not None]))")
     out = subprocess.run([str(installed / "bin" / "python"), "-c", code], cwd=tmp_path, env=clean_env(),

@@ -14,7 +14,6 @@ so ``-k 08`` runs lesson 8's.
 from __future__ import annotations
 
 import json
-import re
 from html.parser import HTMLParser
 
 import httpx

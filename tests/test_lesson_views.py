@@ -192,7 +192,7 @@ def label_texts() -> list[str]:
 
 
 def test_every_label_glyph_is_in_the_vendored_font():
-    from quatlab.pages import STATIC_DIR
+    from quatlab.assets import STATIC_DIR
     from quatlab.render import encode
 
     assert encode.LABEL_FONT.is_file() and encode.LABEL_FONT.is_relative_to(STATIC_DIR)

@@ -23,7 +23,6 @@ import signal
 import socket
 import time
 from contextlib import ExitStack
-from pathlib import Path
 
 import httpx
 import pytest
@@ -414,7 +413,7 @@ def test_graceful_shutdown_finishes_requests_in_flight_and_closes_views_1012():
 
 def test_behind_the_documented_nginx_slow_headers_are_cut_and_the_api_answers():
     """uvicorn has no header timeout: deploy/nginx.conf's client_header_timeout is the guard (real nginx)."""
-    from deploy.check_nginx import NGINX, nginx_in_front, slow_headers_are_cut
+    from deploy.check_nginx import nginx_in_front, slow_headers_are_cut
 
     need("nginx")
     with ServeProcess() as server, nginx_in_front([server.port], timeouts_s=1) as (port, _):

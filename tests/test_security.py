@@ -130,7 +130,7 @@ def test_a_hostile_host_header_is_not_copied_into_the_csp(live_server):
 
 def _page_urls() -> list[str]:
     """``/``, ``/lessons/`` and every lesson page that exists in static/lessons."""
-    from quatlab.pages import STATIC_DIR
+    from quatlab.assets import STATIC_DIR
 
     lessons = sorted(p.name for p in (STATIC_DIR / "lessons").glob("*.html") if p.name != "index.html")
     return ["/", "/lessons/"] + [f"/lessons/{name}" for name in lessons]
@@ -209,7 +209,7 @@ def test_no_path_traversal_out_of_static(live_server, target):
 
 @pytest.mark.parametrize("directory", ["/js/", "/js/view/", "/vendor/", "/vendor/katex/fonts/", "/lessons/js/"])
 def test_no_directory_listing(live_server, directory):
-    from quatlab.pages import STATIC_DIR
+    from quatlab.assets import STATIC_DIR
 
     assert (STATIC_DIR / directory.strip("/")).is_dir()  # the folder exists: a listing could be made
     status, body = raw_get(live_server.port, directory)

@@ -37,7 +37,7 @@ from functools import lru_cache
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from ..pages import STATIC_DIR
+from ..assets import STATIC_DIR
 
 #: zlib level of PNGs: 1 is several times faster than the default 6 and only
 #: slightly larger on these flat-shaded frames; fixed, so the bytes are too.
