@@ -43,11 +43,12 @@ import json
 import logging
 import re
 import time
-from urllib.parse import urlsplit
+from urllib.parse import parse_qs, urlsplit
 
 from starlette.datastructures import Headers
 from starlette.middleware.cors import CORSMiddleware
 
+from .errors import Refused, log_client_error
 from .settings import Settings
 
 log = logging.getLogger("quatlab.security")
@@ -56,8 +57,10 @@ log = logging.getLogger("quatlab.security")
 CLOSE_POLICY = 1008  # a rule of this server was broken (rate)
 CLOSE_TRY_AGAIN = 1013  # too many connections right now
 
-#: A Host header we are willing to copy into the CSP (anything else: only 'self').
+#: A well-formed Host header: a name or an IPv6 literal, an optional port (RFC 9110 section 7.2).
 _HOST = re.compile(r"^(?:[A-Za-z0-9.-]+|\[[0-9A-Fa-f:.]+\])(?::[0-9]{1,5})?$")
+#: The longest Host accepted: a DNS name is at most 253 characters, then ":65535".
+MAX_HOST_CHARS = 260
 _DEFAULT_PORTS = {"http": "80", "https": "443", "ws": "80", "wss": "443"}
 
 
@@ -100,6 +103,42 @@ def origin_allowed(origin: str | None, host: str | None, allowed: str = "") -> b
     return _strip_port(parts.netloc.lower(), scheme) == _strip_port(host.lower(), "https" if scheme == "https" else "http")
 
 
+# ------------------------------------------------------------------ Host
+
+def host_problem(host: str | None, allowed: str = "") -> str | None:
+    """Why a request's ``Host`` header is refused (None: it is fine).
+
+    It must be short and well-formed (it is copied into the CSP and into follow links
+    and their QR codes), and, when ``allowed`` lists names, one of them (port ignored).
+
+    >>> host_problem("lecture.example.edu:8000", "lecture.example.edu")
+    >>> host_problem("evil.example", "lecture.example.edu")
+    "the host 'evil.example' is not served here"
+    """
+    if host is None:
+        return None  # HTTP/1.0: the links are relative anyway
+    if len(host) > MAX_HOST_CHARS or not _HOST.match(host):
+        return f"the Host header is not a host name (at most {MAX_HOST_CHARS} characters, name[:port])"
+    names = _split(allowed)
+    if names and _host_name(host) not in {n.lower() for n in names}:
+        return f"the host {_host_name(host)[:80]!r} is not served here"
+    return None
+
+
+def _host_name(host: str) -> str:
+    return (host.rsplit(":", 1)[0] if not host.endswith("]") else host).lower()
+
+
+def _relative(location: bytes, host: str | None) -> bytes:
+    """A redirect to this server's own ``host`` as a path: never a link built from the Host header."""
+    if host:
+        for scheme in (b"http://", b"https://"):
+            prefix = scheme + host.encode("latin-1")
+            if location.startswith(prefix) and location[len(prefix):len(prefix) + 1] in (b"/", b"?", b""):
+                return location[len(prefix):] or b"/"
+    return location
+
+
 # ------------------------------------------------------------------ headers
 
 def content_security_policy(host: str | None, frame_ancestors: str = "'self'") -> str:
@@ -128,11 +167,13 @@ def content_security_policy(host: str | None, frame_ancestors: str = "'self'") -
 
 
 class SecurityHeaders:
-    """ASGI middleware: the security headers on every HTTP response (a route's own win)."""
+    """ASGI middleware: the security headers on every HTTP response (a route's own win),
+    redirects made relative, and 400 for a Host that is malformed or not allowed."""
 
-    def __init__(self, app, frame_ancestors: str = "'self'"):
+    def __init__(self, app, frame_ancestors: str = "'self'", allowed_hosts: str = ""):
         self.app = app
         self.frame_ancestors = frame_ancestors
+        self.allowed_hosts = allowed_hosts
         fixed = {
             b"x-content-type-options": b"nosniff",
             b"referrer-policy": b"same-origin",
@@ -148,18 +189,27 @@ class SecurityHeaders:
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
+        host = Headers(scope=scope).get("host")
+        problem = host_problem(host, self.allowed_hosts)
+        if problem is not None:
+            host = None  # nothing of it is copied into the answer
         # One policy for everything, /docs included (Swagger UI is vendored, no inline script).
-        csp = content_security_policy(Headers(scope=scope).get("host"), self.frame_ancestors)
+        csp = content_security_policy(host, self.frame_ancestors)
         added = self.fixed + [(b"content-security-policy", csp.encode("latin-1"))]
 
         async def send_with_headers(message):
             if message["type"] == "http.response.start":
-                headers = list(message.get("headers", ()))
+                headers = [(k, _relative(v, host) if k.lower() == b"location" else v)
+                           for k, v in message.get("headers", ())]
                 present = {name.lower() for name, _ in headers}
                 headers += [(k, v) for k, v in added if k not in present]
                 message = {**message, "headers": headers}
             await send(message)
 
+        if problem is not None:
+            refused = Refused.one(400, problem, "bad_host", ("header", "host"))
+            log_client_error(scope, 400, refused.detail)
+            return await refused.response()(scope, receive, send_with_headers)
         await self.app(scope, receive, send_with_headers)
 
 
@@ -229,6 +279,8 @@ class WebSocketGuard:
         # As long as uvicorn's ping + pong timeout: a client is dead after that.
         self.send_timeout_s = 2 * settings.ws_ping_interval_s
         self.allowed_origins = settings.allowed_origins
+        self.allowed_hosts = settings.allowed_hosts
+        self.first_message_s = settings.ws_first_message_s
         self.max_clients = settings.max_view_clients
         self.max_messages_per_s = float(settings.ws_max_messages_per_s)
         self.max_bytes_per_s = float(settings.ws_max_bytes_per_s)
@@ -241,6 +293,9 @@ class WebSocketGuard:
             return await self.app(scope, receive, send)
         headers = Headers(scope=scope)
         origin, host = headers.get("origin"), headers.get("host")
+        problem = host_problem(host, self.allowed_hosts)
+        if problem is not None:
+            return await self._refuse(scope, receive, send, 400, problem, ("header", "host"), "bad_host")
         if not origin_allowed(origin, host, self.allowed_origins):
             log.warning("WebSocket from origin %r to host %r refused (set allowed_origins to allow it)", origin, host)
             return await self._refuse(scope, receive, send, 403,
@@ -256,21 +311,47 @@ class WebSocketGuard:
             return
         self.active += 1
         try:
-            await self.app(scope, *self._limited(receive, send))
+            limited_receive, guarded_send, stop = self._limited(scope, receive, send)
+            await self.app(scope, limited_receive, guarded_send)
         finally:
             self.active -= 1
+            stop()
 
-    def _limited(self, receive, send):
-        """``receive`` with the message and byte rates, ``send`` with the send timeout."""
+    def _limited(self, scope, receive, send):
+        """``receive`` with the message and byte rates and the first message's deadline,
+        ``send`` with the send timeout."""
         messages = _Bucket(self.max_messages_per_s)
         volume = _Bucket(self.max_bytes_per_s, self.byte_burst)
         closed = None  # our close message, once we have closed the connection
+        silent = None  # the first message's deadline, until it comes
+
+        async def too_silent():
+            nonlocal closed
+            closed = {"type": "websocket.close", "code": CLOSE_POLICY,
+                      "reason": _reason(f"no message within {self.first_message_s:g} s of connecting")}
+            try:
+                await send(closed)
+            except Exception:  # noqa: BLE001 - it went away meanwhile
+                pass
+
+        def start_deadline():
+            # A live view sends its viewport at once; a follower sends nothing but detach
+            # (static/js/view/view.js), so it is not held to it.
+            nonlocal silent
+            if b"follow" not in parse_qs(scope.get("query_string", b"")):
+                silent = asyncio.get_running_loop().call_later(
+                    self.first_message_s, lambda: asyncio.ensure_future(too_silent()))
 
         async def limited_receive():
-            nonlocal closed
+            nonlocal closed, silent
             if closed is not None:
                 return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
             message = await receive()
+            if message["type"] == "websocket.connect":
+                start_deadline()
+            elif silent is not None:
+                silent.cancel()
+                silent = None
             if message["type"] != "websocket.receive":
                 return message
             # Characters of text (bytes for ASCII JSON, a lower bound otherwise): cheap to count.
@@ -302,15 +383,19 @@ class WebSocketGuard:
                 closed = {"type": "websocket.close", "code": CLOSE_POLICY, "reason": why}
                 raise OSError(why) from None  # what a send to a vanished client raises
 
-        return limited_receive, guarded_send
+        def stop():
+            if silent is not None:
+                silent.cancel()
 
-    async def _refuse(self, scope, receive, send, status: int, reason: str) -> None:
+        return limited_receive, guarded_send, stop
+
+    async def _refuse(self, scope, receive, send, status: int, reason: str, loc=("header", "origin"),
+                      type_: str = "origin_not_allowed") -> None:
         """Refuse the handshake: HTTP ``status`` with the reason as JSON where the server can send a body."""
         if (await receive())["type"] != "websocket.connect":
             return
         if "websocket.http.response" in scope.get("extensions", {}):
-            body = json.dumps({"detail": [{"loc": ["header", "origin"], "type": "origin_not_allowed",
-                                           "msg": reason}]}).encode()
+            body = json.dumps({"detail": [{"loc": list(loc), "type": type_, "msg": reason}]}).encode()
             await send({"type": "websocket.http.response.start", "status": status,
                         "headers": [(b"content-type", b"application/json"),
                                     (b"content-length", str(len(body)).encode())]})
@@ -331,5 +416,6 @@ def install(app, settings) -> None:
         app.add_middleware(
             CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST", "OPTIONS"],
             allow_headers=["content-type"], expose_headers=["retry-after"], max_age=600)
-    app.add_middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors)
+    app.add_middleware(SecurityHeaders, frame_ancestors=settings.frame_ancestors,
+                       allowed_hosts=settings.allowed_hosts)
     app.add_middleware(WebSocketGuard, settings=settings)

@@ -55,8 +55,19 @@ class Settings:
     view_max_messages_per_s: int = field(default=10_000, metadata={"help": "WebSocket messages per second for all live views of a process together"})
     #: Concurrent live-view connections per process.
     max_view_clients: int = field(default=256, metadata={"help": "concurrent live-view connections per process (close 1013 beyond)"})
-    #: Open connections (HTTP and WebSocket) per process before new requests get 503.
-    max_connections: int = field(default=1000, metadata={"help": "open connections per process before new requests get 503"})
+    #: Open connections (HTTP and WebSocket) per process, kept below the file descriptor
+    #: limit; beyond it the connection that waited longest for a request is closed, or (all
+    #: busy) the newcomer gets 503 (server/netguard.py).
+    max_connections: int = field(default=1000, metadata={"help": "open connections per process (kept below the descriptor limit); beyond: an idle one is closed, or 503"})
+    #: Open connections from one client address (generous: a lecture hall behind one NAT
+    #: address is one address; raise it for a bigger hall).
+    max_connections_per_address: int = field(default=200, metadata={"help": "open connections from one client address (503 beyond)"})
+    #: Seconds a request's headers may take, from the connection's start or the previous answer.
+    header_timeout_s: float = field(default=10.0, metadata={"help": "seconds a request's headers may take to arrive (the connection is closed beyond)"})
+    #: Seconds a live view (not a follower) may wait before its first message.
+    ws_first_message_s: float = field(default=10.0, metadata={"help": "seconds a live view may stay silent after connecting (close 1008 beyond; followers exempt)"})
+    #: Bytes a WebSocket may have waiting to be sent (pongs included) before it is dropped.
+    ws_max_queued_bytes: int = field(default=1024 * 1024, metadata={"help": "bytes a WebSocket may have waiting to be sent, pongs included (dropped beyond)"})
     #: Worker processes for heavy requests (large /batch and blend bodies, grading), at a
     #: lower OS priority than the server: all but one core by default.
     work_processes: int = field(default=max(1, (os.cpu_count() or 2) - 1), metadata={"help": "worker processes for heavy requests (large /batch, grading), at lower priority"})
@@ -69,6 +80,9 @@ class Settings:
     keep_alive_s: float = field(default=5.0, metadata={"help": "seconds an idle keep-alive connection is kept open"})
     #: Seconds a request body may take to arrive in full (a slow upload is cut with 408).
     body_timeout_s: float = field(default=15.0, metadata={"help": "seconds a request body may take to arrive (408 beyond)"})
+    #: Host names this server answers to (comma-separated; empty: any well-formed name).
+    #: A deployment on a public name sets it: other names get 400 (DNS rebinding, forged links).
+    allowed_hosts: str = field(default="", metadata={"help": "comma-separated host names this server answers to (empty: any well-formed one; 400 for others)"})
     #: Allowed WebSocket Origins besides the serving host ("*" allows any).
     allowed_origins: str = field(default="", metadata={"help": "comma-separated extra WebSocket origins ('*' for any)"})
     #: CORS origins for the REST API (empty: CORS off).
@@ -148,8 +162,9 @@ def uvicorn_options(settings: Settings) -> dict:
     Tests and benchmarks that run uvicorn themselves pass these too, so they
     exercise the server as deployed.
     """
+    from . import netguard  # it imports uvicorn: only where uvicorn runs
+
     return {
-        "ws": "auto",  # websockets' sans-I/O protocol: a close never waits on the app
         "ws_max_size": settings.ws_max_message_bytes,  # larger: close 1009 before it is read
         # Frames are JPEG/PNG, already compressed: deflating them again would cost
         # ~1 ms of the event loop per 640x480 frame to save ~10% of the bytes.
@@ -161,9 +176,10 @@ def uvicorn_options(settings: Settings) -> dict:
         # On SIGTERM/Ctrl-C: stop accepting, close live views (1012 "service
         # restart"), let HTTP requests in flight finish for up to this long.
         "timeout_graceful_shutdown": settings.shutdown_timeout_s,
-        # Beyond this many connections (or tasks) a new request gets 503 at once
-        # instead of slowing every connection down.
-        "limit_concurrency": settings.max_connections,
+        # Connection limits, header deadline, frame counting: the guarded protocols
+        # (server/netguard.py; they replace uvicorn's limit_concurrency, whose 503 was
+        # plain text and counted idle connections that never spoke).
+        **netguard.protocols(settings),
         # An idle keep-alive connection is closed after this long (slow headers and
         # slow bodies: see server/middleware.py and deploy/nginx.conf).
         "timeout_keep_alive": settings.keep_alive_s,
