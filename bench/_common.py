@@ -122,11 +122,13 @@ class ServeProcess:
     ``cpus``: pin it with taskset (e.g. ``"0"``). ``env``: extra environment variables."""
 
     def __init__(self, *flags: str, app: str | None = None, cpus: str | None = None, env: dict | None = None,
-                 timeout: float = 60):
+                 timeout: float = 60, nofile: int | None = None, log: Path | None = None):
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.ws_url = f"ws://127.0.0.1:{self.port}"
         self.flags, self.app, self.cpus, self.env, self.timeout = list(flags), app, cpus, env, timeout
+        self.nofile = nofile  # its file descriptor limit (RLIMIT_NOFILE), to exhaust it cheaply
+        self.log = log  # its stderr goes to this file (its size is the log's growth) instead of a pipe
 
     def command(self) -> list[str]:
         argv = ["serve", "--host", "127.0.0.1", "--port", str(self.port), *self.flags]
@@ -141,8 +143,15 @@ class ServeProcess:
 
     def __enter__(self):
         env = {**os.environ, "PYTHONPATH": str(ROOT), **(self.env or {})}
+        limit = None
+        if self.nofile is not None:
+            def limit():
+                import resource
+
+                resource.setrlimit(resource.RLIMIT_NOFILE, (self.nofile, self.nofile))
         self.proc = subprocess.Popen(self.command(), cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.PIPE)
+                                     stderr=subprocess.PIPE if self.log is None else open(self.log, "wb"),
+                                     preexec_fn=limit)
         deadline = time.monotonic() + self.timeout
         while True:
             try:
@@ -157,21 +166,31 @@ class ServeProcess:
 
     def stderr_tail(self) -> str:
         try:
+            if self.log is not None:
+                return Path(self.log).read_text("utf-8", "replace")[-2000:]
             return self.proc.stderr.read().decode("utf-8", "replace")[-2000:]
         except (OSError, ValueError):
             return ""
 
     def __exit__(self, *exc):
         stop(self.proc, timeout=20)
-        self.proc.stderr.close()
+        if self.proc.stderr is not None:
+            self.proc.stderr.close()
 
 
-def http_once(port: int, method: str, path: str, body=None, timeout=30) -> tuple[int, bytes]:
+def connect_from(source: str, port: int, timeout: float = 5) -> socket.socket:
+    """A TCP connection to 127.0.0.1:``port`` from the loopback address ``source`` (127.0.0.2 ...):
+    to the server, another machine."""
+    return socket.create_connection(("127.0.0.1", port), timeout=timeout, source_address=(source, 0))
+
+
+def http_once(port: int, method: str, path: str, body=None, timeout=30, source: str = "127.0.0.1",
+              host: str | None = None) -> tuple[int, bytes]:
     """One HTTP/1.1 request on a fresh connection (blocking): (status, body)."""
     data = b"" if body is None else (body if isinstance(body, bytes) else json.dumps(body).encode())
-    head = (f"{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
+    head = (f"{method} {path} HTTP/1.1\r\nHost: {host or f'127.0.0.1:{port}'}\r\nContent-Type: application/json\r\n"
             f"Content-Length: {len(data)}\r\nConnection: close\r\n\r\n").encode()
-    with socket.create_connection(("127.0.0.1", port), timeout=timeout) as s:
+    with connect_from(source, port, timeout) as s:
         s.sendall(head + data)
         reply = b""
         while chunk := s.recv(65536):
@@ -185,8 +204,8 @@ class RawWS:
     """A blocking WebSocket client that can send what a well-behaved one cannot (invalid
     UTF-8, half frames, binary junk) and reads frames as they come (RFC 6455)."""
 
-    def __init__(self, port: int, path: str = "/api/v1/view", timeout: float = 5.0):
-        self.sock = socket.create_connection(("127.0.0.1", port), timeout=timeout)
+    def __init__(self, port: int, path: str = "/api/v1/view", timeout: float = 5.0, source: str = "127.0.0.1"):
+        self.sock = connect_from(source, port, timeout)
         key = base64.b64encode(os.urandom(16)).decode()
         self.sock.sendall((f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
                            f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"

@@ -26,10 +26,11 @@ byte a second held a connection for ever), refuses a request with both
 ``Content-Length`` and ``Transfer-Encoding`` (a request-smuggling shape, RFC 9112
 section 6.1) with 400 and closes, and answers uvicorn's own 400 in the JSON shape.
 
-:class:`GuardedWebSocketProtocol` **counts every frame**, control frames included,
-against ``settings.ws_max_messages_per_s`` and ``ws_max_bytes_per_s`` (twice the
-burst of the app-level guard in ``server/security.py``, which closes data floods
-first with its reason), and bounds what a connection may have **queued to send**:
+:class:`GuardedWebSocketProtocol` **counts the frames the app never sees**, control
+frames and a message's fragments, against ``settings.ws_max_messages_per_s`` and
+``ws_max_bytes_per_s`` (close 1008 beyond; whole messages are counted by the app-level
+guard in ``server/security.py`` as the app reads them, so together every frame
+counts), and bounds what a connection may have **queued to send**:
 a pong is written at once whatever the buffer holds, so a client that pings and
 never reads grew the server by megabytes a second. Beyond
 ``settings.ws_max_queued_bytes`` waiting, the connection is dropped.
@@ -295,8 +296,8 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
         self.census = census_of(server_state, settings)
         self.counted = False
         rate, volume = float(settings.ws_max_messages_per_s), float(settings.ws_max_bytes_per_s)
-        self.frame_rate = _Bucket(rate, 2 * rate)
-        self.volume = _Bucket(volume, 2 * max(volume, settings.ws_max_message_bytes))
+        self.frame_rate = _Bucket(rate, rate)
+        self.volume = _Bucket(volume, max(volume, settings.ws_max_message_bytes))
         self.max_queued = settings.ws_max_queued_bytes
 
     def connection_lost(self, exc) -> None:
@@ -313,7 +314,11 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
             if isinstance(event, Request):
                 self.handle_connect(event)
             elif isinstance(event, Frame):
-                if not self._take(event):
+                # A whole message (TEXT/BINARY with fin) is counted by the app's guard, as the
+                # app reads it (server/security.py, with its reason); this counts the frames it
+                # never sees: control frames and the fragments of a message.
+                unseen = event.opcode not in (Opcode.TEXT, Opcode.BINARY) or not event.fin
+                if unseen and not self._take(event):
                     return
                 if event.opcode == Opcode.PING:
                     self.handle_ping()

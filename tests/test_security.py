@@ -115,15 +115,42 @@ def test_an_lms_may_be_allowed_to_frame_the_pages():
     assert "x-frame-options" not in r.headers  # it could only say SAMEORIGIN, which would forbid the LMS
 
 
-def test_a_hostile_host_header_is_not_copied_into_the_csp(live_server):
-    with socket.create_connection(("127.0.0.1", live_server.port), timeout=5) as s:
-        s.sendall(b"GET / HTTP/1.1\r\nHost: evil; script-src *\r\nConnection: close\r\n\r\n")
+def raw_request(port: int, target: str, host: bytes) -> tuple[int, str, bytes]:
+    """GET ``target`` with the Host header ``host`` as given: (status, head in lower case, body)."""
+    with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+        s.sendall(b"GET " + target.encode() + b" HTTP/1.1\r\nHost: " + host + b"\r\nConnection: close\r\n\r\n")
         data = b""
         while chunk := s.recv(65536):
             data += chunk
-    head = data.partition(b"\r\n\r\n")[0].decode("latin-1").lower()
+    head, _, body = data.partition(b"\r\n\r\n")
+    return int(head.split(b" ", 2)[1]), head.decode("latin-1").lower(), body
+
+
+@pytest.mark.parametrize("host", [b"evil; script-src *", b"a" * 3000, b"b" * 60_000])
+@pytest.mark.parametrize("target", ["/", "/api/v1/view/rooms/AAAAAAAAAAAAAAAAAAAAAA/qr.svg"])
+def test_a_hostile_host_header_is_refused_400_and_never_copied(live_server, host, target):
+    status, head, body = raw_request(live_server.port, target, host)
+    assert status == 400, (status, body[:200])
+    assert json.loads(body)["detail"][0]["type"] == "bad_host"
     csp = re.search(r"content-security-policy: (.*)", head).group(1)
-    assert "evil" not in csp and "script-src 'self'" in csp
+    assert "script-src 'self'" in csp and len(head) < 2000
+    assert host.decode()[:20] not in head
+
+
+def test_redirects_are_relative_whatever_the_host(live_server):
+    status, head, _ = raw_request(live_server.port, "/lessons", b"evil.example")
+    assert status in (301, 302, 307, 308)
+    assert re.search(r"^location: /lessons/\r?$", head, re.M), head
+
+
+def test_allowed_hosts_answers_only_those_names():
+    with LiveServer(Settings(allowed_hosts="lecture.example.edu")) as srv:
+        assert raw_request(srv.port, "/api/v1/version", b"lecture.example.edu:8000")[0] == 200
+        status, _, body = raw_request(srv.port, "/api/v1/version", b"evil.example")
+        assert status == 400 and "not served here" in json.loads(body)["detail"][0]["msg"]
+        with pytest.raises(InvalidStatus) as e:  # the WebSocket handshake too
+            connect(srv.ws_url + VIEW, open_timeout=5, additional_headers={"Host": "evil.example"})
+        assert e.value.response.status_code == 400
 
 
 # ------------------------------------------------------------------ the pages in Chromium
@@ -315,19 +342,7 @@ def test_a_client_over_the_byte_rate_is_closed_1008_with_a_reason():
             assert e.value.rcvd.code == 1008 and "bytes per second" in e.value.rcvd.reason
 
 
-def test_over_max_connections_a_request_gets_503_at_once():
-    with LiveServer(Settings(max_connections=3)) as srv, ExitStack() as stack:
-        idle = [stack.enter_context(socket.create_connection(("127.0.0.1", srv.port), timeout=5))
-                for _ in range(3)]
-        time.sleep(0.2)  # the server has accepted them
-        status, _ = raw_get(srv.port, "/api/v1/version")
-        assert status == 503
-        for s in idle:
-            s.close()
-        deadline = time.monotonic() + 5
-        while raw_get(srv.port, "/api/v1/version")[0] != 200:  # and serves again once they are gone
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
+# Connections beyond max_connections (idle ones make room, busy ones 503): tests/test_netguard.py
 
 
 # ------------------------------------------------------------------ CORS
