@@ -6,7 +6,7 @@ view and every other request. The workers run at a lower OS priority
 (``nice`` +10), so a core the event loop or the GL thread needs is theirs first.
 
 :func:`offload` is the one door: the caller states what the work costs before it
-runs (microseconds, estimated from the request: body bytes, cases), and
+runs (microseconds, estimated from the request by ``server/api/costs.py``), and
 
 * cheap work (``cost_us <= INLINE_US``) runs inline, at once: a thread or process
   hop would cost more than the work;
@@ -45,13 +45,8 @@ log = logging.getLogger("quatlab.pool")
 #: Work estimated at up to this many microseconds runs inline, on the event loop.
 INLINE_US = 1000.0
 
-# What requests cost, as the doors estimate it before running them (measured on the
-# 2-core development machine, rounded up):
-#: per byte of an operation's or a /batch's body (validation, the handler, the reply:
-#: a 1.4 MB /batch of 10,000 ops takes ~150 ms);
-US_PER_BODY_BYTE = 0.1
-#: per graded case (a motion case, the slowest suite, takes ~1.2 ms).
-US_PER_CASE = 1200.0
+# What requests cost, as the doors estimate it before running them: server/api/costs.py
+# (models calibrated against measured time, tested within 2x).
 #: Seconds a client should wait after a 503/429 from the pool.
 RETRY_AFTER_S = 1
 #: How much lower the workers' OS priority is than the server's (nice increment).

@@ -24,7 +24,8 @@ from ..pool import offload
 from ..settings import Settings
 from . import gen
 from ._ops import OPS
-from .pipeline import cost_us, dumps, reply
+from . import costs
+from .pipeline import dumps, reply
 
 router = APIRouter(tags=["batch and meta"])
 
@@ -145,7 +146,7 @@ _BATCH_DOC = f"""Run up to max_batch_ops ({_MAX_OPS} by default) ops in order. `
                             {"result": [1.0, 2.0, 3.0, 1.0]}]}}}}})
 async def batch(request: Request):
     raw = await request.body()
-    status, content = await offload(cost_us(raw), run, raw, request.app.state.settings.max_batch_ops)
+    status, content = await offload(costs.batch_us(raw), run, raw, request.app.state.settings.max_batch_ops)
     if status != 200:
         log_client_error(request, status, json.loads(content)["detail"])
     return Response(content, status_code=status, media_type="application/json")

@@ -24,7 +24,7 @@ from fastapi import APIRouter, HTTPException, Query
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
 from ..errors import Refused, error_reply, safe_json
-from ..pool import US_PER_CASE
+from . import costs
 from . import gen
 from .compare import grade_case
 from .models import Answers, Num
@@ -240,7 +240,7 @@ async def post_grade(suite: str, body: GradeBody,
     named in ``notes``. ``?format=gradescope`` returns a Gradescope results.json,
     ``?format=prairielearn`` a PrairieLearn grader result."""
     _suite(suite)  # an unknown suite is a 404 here, before any work is queued
-    return await offload_reply(body.n * US_PER_CASE, grade_reply, suite, body, format)  # a worker process
+    return await offload_reply(costs.grade_us(suite, body.n), grade_reply, suite, body, format)  # a worker process
 
 
 def grade_reply(suite: str, body: GradeBody, format: str = "json") -> dict:  # noqa: A002

@@ -34,6 +34,7 @@ from pydantic import ValidationError
 from quat_core.errors import QuatError
 
 from .. import pool
+from . import costs
 from ..errors import Refused, log_client_error, validation_detail
 from ._ops import ROUTES, Op
 
@@ -86,16 +87,11 @@ def execute(path: str, raw: bytes) -> tuple[int, bytes]:
         return r.status, r.body()
 
 
-def cost_us(raw: bytes) -> float:
-    """What an operation's request costs, known before running it: its body's size."""
-    return len(raw) * pool.US_PER_BODY_BYTE
-
-
 async def serve(op: Op, raw: bytes, scope) -> tuple[int, bytes, dict | None]:
     """``(status, body, extra headers)`` of ``POST op.path``, admitted by its cost: run
     inline or in a worker process, or refused at once (503/429 with ``Retry-After``)."""
     try:
-        status, content = await pool.offload(cost_us(raw), execute, op.path, raw, scope=scope)
+        status, content = await pool.offload(costs.op_us(op.path, raw), execute, op.path, raw, scope=scope)
     except Refused as r:  # the pool is full
         log_client_error(scope, r.status, r.detail)
         return r.status, r.body(), r.headers
