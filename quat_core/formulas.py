@@ -324,7 +324,21 @@ def _lerp_sum(xp, q0, q1, alpha):
 
 
 def slerp_formula(xp, q0, q1, alpha):
-    """``sin((1-a) W)/sin W q0 + sin(a W)/sin W q1`` on the short arc (q1 flipped if q0.q1 < 0)."""
+    """``sin((1-a) W)/sin W q0 + sin(a W)/sin W q1`` on the short arc (q1 flipped if q0.q1 < 0).
+
+    The formula holds for unit q0 and q1 only: inputs that are unit within the tolerance
+    (1e-6) are taken as their directions, and the result scaled by ``|q0|``, which is what
+    the power form gives (its angles come from atan2, blind to the norms). Without that
+    the norms' difference was read as an angle, and the sine weights amplified it: q0 =
+    [0.9999995, 0, 0, 0], q1 = [1.0000005, 0, 0, 0], alpha = 1e4 gave a norm of 1.0099.
+    """
+    n0 = xp.sqrt(_norm2(q0))
+    q0 = _scale(q0, 1.0 / n0)
+    q1 = _scale(q1, 1.0 / xp.sqrt(_norm2(q1)))
+    return _scale(_slerp_unit(xp, q0, q1, alpha), n0)
+
+
+def _slerp_unit(xp, q0, q1, alpha):
     d = _dot(q0, q1)
     q1 = _scale(q1, xp.where(d < 0, -1.0, 1.0))
     # W from a well-conditioned atan2 of |q1 - q0| and |q1 + q0| (acos loses small W).

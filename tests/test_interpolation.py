@@ -148,3 +148,26 @@ def test_inputs_are_never_mutated():
     m = np.eye(3)
     I.matrix_lerp(m, m, 0.5)
     assert (r0, r1, left) == keep and np.array_equal(m, np.eye(3))
+
+
+# ---------------------------------------------------------------- slerp's formula = its power form
+
+nearly = st.floats(-9e-7, 9e-7)  # unit within the tolerance (1e-6): accepted as unit
+
+
+@settings(max_examples=300, deadline=None)
+@given(units, units, nearly, nearly, st.one_of(st.floats(-1e4, 1e4), st.sampled_from([1e4, -1e4, 0.5, 1e3])))
+def test_slerps_formula_equals_its_power_form_for_nearly_unit_inputs(q0, q1, e0, e1, a):
+    q0 = [c * (1 + e0) for c in q0]
+    q1 = [c * (1 + e1) for c in q1]
+    formula, power = np.array(Q.slerp(q0, q1, a, "formula")), np.array(Q.slerp(q0, q1, a, "power"))
+    # Never off the sphere of |q0| (by more than rounding, which grows with alpha).
+    assert abs(np.linalg.norm(formula) - np.linalg.norm(q0)) < 1e-13 * max(1.0, abs(a))
+    if abs(np.dot(q0, q1)) < 0.9999999:  # a defined arc (else both are q0 up to noise times alpha)
+        assert np.allclose(formula, power, atol=1e-11 * max(1.0, abs(a))), (formula, power)
+
+
+def test_the_reported_case_stays_unit():
+    q = Q.slerp([0.9999995, 0, 0, 0], [1.0000005, 0, 0, 0], 1e4, "formula")
+    assert np.allclose(q, Q.slerp([0.9999995, 0, 0, 0], [1.0000005, 0, 0, 0], 1e4, "power"), atol=1e-15)
+    assert abs(np.linalg.norm(q) - 0.9999995) < 1e-15
