@@ -4,7 +4,7 @@ The conventions of ``API.md`` in one place: quaternions ``[w, x, y, z]``,
 Cvec4 ``[x, y, z, w]``, RBTs ``{"t", "r"}``, row-major matrices, pixels from
 the top-left. Every number is a *finite JSON number*: ``Num`` is strict (a
 string ``"1"`` or ``true`` is not a number) and refuses NaN and Infinity,
-which Python's ``json`` would otherwise let through.
+which Python's ``json`` would otherwise let through; ``Flag`` is a strict boolean.
 """
 
 from __future__ import annotations
@@ -15,6 +15,11 @@ from pydantic import BaseModel, ConfigDict, Field, Strict
 
 #: A finite JSON number (ints are accepted; NaN, Infinity, strings and booleans are not).
 Num = Annotated[float, Strict(), Field(allow_inf_nan=False)]
+
+
+#: A JSON boolean: ``true`` or ``false``, nothing else (pydantic's lax mode took "no", "off"
+#: and 0.0 as false: a wrong 200 for a typo).
+Flag = Annotated[bool, Strict()]
 
 
 #: Graded answers: any JSON (server/api/compare.py reads them; an integer beyond a double's range

@@ -11,7 +11,7 @@ from quat_core import interpolation as I
 from quat_core import motion as M
 
 from ._ops import operation
-from .models import (R90Y, Body, MatrixOut, Num, Out, Pixel, Pixel2Out, Quat, QuatOut, Rbt, RbtOut, Vec3, Vec3Out,
+from .models import (R90Y, Body, Flag, MatrixOut, Num, Out, Pixel, Pixel2Out, Quat, QuatOut, Rbt, RbtOut, Vec3, Vec3Out,
                      Viewport, ex, rbt_out)
 
 TAG = "interpolation and motion"
@@ -107,7 +107,7 @@ class MotionBody(Body):
     eye: Rbt = Field(description="the eye's frame, in world coordinates")
     target: Rbt = Field(description="the frame being moved, in world coordinates")
     mode: Literal["arcball_on_object", "arcball_on_world", "ego"]
-    arcball: bool = True
+    arcball: Flag = True
     button: Literal["left", "right", "middle"]
     from_: Pixel = Field(alias="from")
     to: Pixel

@@ -9,7 +9,7 @@ from pydantic import Field
 from quat_core import quat as Q
 
 from ._ops import operation
-from .models import (R30X, R90Y, AxisAngleReply, Body, Cvec4, Cvec4Reply, Matrix, MatrixReply, Num, NumberReply,
+from .models import (R30X, R90Y, AxisAngleReply, Body, Flag, Cvec4, Cvec4Reply, Matrix, MatrixReply, Num, NumberReply,
                      Quat, QuatReply, Vec3, ex)
 
 TAG = "quaternions"
@@ -78,7 +78,7 @@ class LerpBody(Body):
     q0: Quat
     q1: Quat
     alpha: Num
-    short_way: bool = True
+    short_way: Flag = True
 
 
 class BlendBody(Body):

@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from quat_core import scene as S
 
 from ._ops import operation
-from .models import Body, Num, Pixel, Rbt, RbtOut, Viewport, ex
+from .models import Body, Flag, Num, Pixel, Rbt, RbtOut, Viewport, ex
 
 TAG = "scene"
 router = APIRouter(prefix="/scene", tags=[TAG])  # GET /scene/default; the POSTs are operations
@@ -34,7 +34,7 @@ class State(BaseModel):
     eye: Frame = Field(description="the frame we look from")
     object: Frame = Field(description="the frame a drag moves")
     sky_frame: Literal["world-sky", "sky-sky"] = Field(description="the sky camera's auxiliary frame")
-    arcball: bool = True
+    arcball: Flag = True
 
     def to_core(self) -> S.SceneState:
         return S.state_from_dict(self.model_dump())
