@@ -27,9 +27,9 @@ def costly_inputs(quick: bool = False):
     """``(label, estimate_fn, run_fn)`` for the inputs that cost most, of every kind of request."""
     from quatlab.api import costs
     from quatlab.api._ops import OPS
-    from quatlab.api.batch import run as run_batch
+    from quatlab.api.batch import batch_answer as run_batch
     from quatlab.api.grade import SUITES, GradeBody, cases, grade_reply
-    from quatlab.api.pipeline import execute
+    from quatlab.api.pipeline import op_answer as execute
 
     rng = random.Random(7)
     out = []

@@ -73,7 +73,7 @@ _OP_NAME = re.compile(rb'"op"\s*:\s*"([A-Za-z_.]{1,40})"')
 @functools.cache
 def speed() -> float:
     """How much slower this machine is than the one the constants were measured on (CPU time)."""
-    from .pipeline import execute
+    from .pipeline import op_answer
 
     raw = json.dumps({"q0": [1, 0, 0, 0], "q1": [0.7071067811865476, 0, 0.7071067811865476, 0],
                       "alpha": 0.5}).encode()
@@ -81,7 +81,7 @@ def speed() -> float:
     for _ in range(3):
         start = time.thread_time_ns()
         for _ in range(PROBE_CALLS):
-            execute("/quat/slerp", raw)
+            op_answer("/quat/slerp", raw)
         best = min(best, (time.thread_time_ns() - start) / 1000 / PROBE_CALLS)
     return best / PROBE_US
 
