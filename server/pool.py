@@ -34,6 +34,7 @@ import contextvars
 import logging
 import multiprocessing
 import os
+import signal
 from collections import deque
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -53,12 +54,27 @@ RETRY_AFTER_S = 1
 NICENESS = 10
 
 
-def _lower_priority() -> None:
-    """Runs first in each worker process: a lower OS priority than the server's."""
+def _worker_start() -> None:
+    """Runs first in each worker process: a lower OS priority than the server's, and an end
+    with the server's, however it ends.
+
+    Why both ends: a SIGTERM after the server had run out of file descriptors once left
+    the workers running (the executor's shutdown could not reach them); the kernel's
+    parent-death signal (Linux) ends them even then, and even after a SIGKILL."""
     try:
         os.nice(NICENESS)
     except OSError:  # not allowed here: still correct, only less polite
         pass
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):  # not Linux: the executor's shutdown still ends them
+        pass
+
+
+#: prctl(2): the signal a process gets when its parent ends.
+PR_SET_PDEATHSIG = 1
 
 
 class WorkPool:
@@ -187,7 +203,7 @@ class WorkPool:
             # spawn: the server has threads (GL, encoders), and forking a process with threads
             # can copy a lock held by one of them.
             self._executor = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("spawn"),
-                                                 initializer=_lower_priority)
+                                                 initializer=_worker_start)
         return self._executor
 
     def _reset(self, broken: ProcessPoolExecutor | None = None) -> None:
@@ -196,7 +212,13 @@ class WorkPool:
         if executor is None or (broken is not None and executor is not broken):
             return
         self._executor = None
+        processes = list((getattr(executor, "_processes", None) or {}).values())
         executor.shutdown(wait=False, cancel_futures=True)
+        for process in processes:  # their jobs are cancelled or done: end them now, not some time later
+            try:
+                process.terminate()
+            except (OSError, ValueError):  # already gone
+                pass
 
     async def warm(self) -> None:
         """Start every worker process now (they import the server's modules: ~1 s each)."""

@@ -17,7 +17,10 @@ CASES = costly_inputs(quick=True)
 @pytest.mark.parametrize("label, estimate, run", CASES, ids=[c[0] for c in CASES])
 def test_an_estimate_is_within_2x_of_the_measured_time(label, estimate, run):
     got = measured_us(run)
-    if not 0.5 <= estimate() / got <= 2:  # a disturbed measurement: the best of more runs
+    if not 0.5 <= estimate() / got <= 2:
+        # A disturbed measurement (the machine is shared): the machine's speed probed again,
+        # next to the best of more runs.
+        costs.speed.cache_clear()
         got = min(got, measured_us(run, runs=5))
     assert 0.5 <= estimate() / got <= 2, f"{label}: estimated {estimate():.0f} us, measured {got:.0f} us"
 

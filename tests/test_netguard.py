@@ -145,9 +145,35 @@ def _open_fds(pid: int) -> int:
     return len(os.listdir(f"/proc/{pid}/fd"))
 
 
-def test_far_more_connections_than_descriptors_the_server_serves_and_logs_little(tmp_path):
+def _children(pid: int) -> list[int]:
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                    out.append(int(entry.name))
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return (Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]) != "Z"
+    except OSError:
+        return False
+
+
+SAMPLE = {"keyframes": [[{"t": [i, 0, 0], "r": [1, 0, 0, 0]}] for i in range(8)], "method": "euler_xyz",
+          "t": [1] * 2048}  # heavy: it starts the pool's worker process
+
+
+def test_far_more_connections_than_descriptors_the_server_serves_logs_little_and_ends_clean(tmp_path):
     log = tmp_path / "server.log"
-    with ServeProcess(nofile=256, log=log) as srv, ExitStack() as stack:
+    with ServeProcess("--work-processes", "1", nofile=256, log=log) as srv, ExitStack() as stack:
+        assert http_once(srv.port, "POST", "/api/v1/keyframes/sample", SAMPLE)[0] == 200
+        workers = _children(srv.proc.pid)
+        assert workers, "the heavy request started no worker process"
         before = log.stat().st_size
         opened = 0
         for source in (f"127.0.0.{i}" for i in range(2, 8)):
@@ -165,6 +191,10 @@ def test_far_more_connections_than_descriptors_the_server_serves_and_logs_little
         grown = log.stat().st_size - before
         assert grown < 4000, log.read_text()[-2000:]
         assert "Traceback" not in log.read_text()
+        # SIGTERM after all that: the server ends, and so do its worker processes.
+        srv.proc.terminate()
+        srv.proc.wait(timeout=30)
+        eventually(lambda: not any(_alive(p) for p in workers), "the worker processes to end", 10)
 
 
 # ------------------------------------------------------------------ WebSocket frames

@@ -19,6 +19,7 @@ quick checks that every run of the suite makes:
 from __future__ import annotations
 
 import json
+import os
 import signal
 import socket
 import time
@@ -420,3 +421,33 @@ def test_behind_the_documented_nginx_slow_headers_are_cut_and_the_api_answers():
         assert slow_headers_are_cut(port, 1)
         status, body = http_once(port, "POST", "/api/v1/quat/norm", {"q": [3, 4, 0, 0]})
         assert status == 200 and json.loads(body) == {"result": 5.0}
+
+
+# ------------------------------------------------------------------ memory given back
+
+def _rss_mib(pid: int) -> float:
+    return int(Path(f"/proc/{pid}/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def test_two_animated_renders_at_once_give_their_memory_back():
+    from concurrent.futures import ThreadPoolExecutor
+
+    from quatlab.api.keyframes import RenderBody
+
+    example = RenderBody.model_config["json_schema_extra"]["examples"][0]
+    body = {**example, "keyframes": example["keyframes"] * 2, "ms_between": 1000, "fps": 40,
+            "width": 240, "height": 240, "format": "gif"}  # 240 frames of 240x240 each
+    with ServeProcess() as srv:
+        assert http_once(srv.port, "POST", "/api/v1/keyframes/render", example, timeout=120)[0] == 200
+        warm = _rss_mib(srv.proc.pid)
+        peak = warm
+        with ThreadPoolExecutor(2) as pool:
+            replies = [pool.submit(http_once, srv.port, "POST", "/api/v1/keyframes/render", body, 300)
+                       for _ in range(2)]
+            while not all(r.done() for r in replies):
+                peak = max(peak, _rss_mib(srv.proc.pid))
+                time.sleep(0.1)
+        assert [r.result()[0] for r in replies] == [200, 200]
+        after = _rss_mib(srv.proc.pid)
+        assert peak - warm > 60, (warm, peak)  # they did hold their frames
+        assert after - warm < 0.25 * (peak - warm), (warm, peak, after)

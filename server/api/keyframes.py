@@ -36,7 +36,7 @@ from quat_core.errors import OutOfRangeError, QuatError
 from ..errors import Refused
 from ..render import drawlist
 from ..render.routes import render_client
-from ..render.service import HTTP_BACKLOG
+from ..render.service import HTTP_BACKLOG, trim_memory
 from ._ops import operation
 from .models import Body, MatrixOut, Num, Rbt, RbtOut, ex
 
@@ -184,12 +184,21 @@ def _scene_states(body: RenderBody, times):
 def _encode(frames: list, width: int, height: int, fps: int, fmt: str) -> bytes:
     from PIL import Image
 
-    images = [Image.frombytes("RGB", (width, height), f) for f in frames]
+    # Each frame's bytes are let go as soon as its image holds them (``frames`` is emptied):
+    # an animation is up to 150 MB of pixels, and two at once kept twice that.
+    frames.reverse()
+    images = []
+    while frames:
+        images.append(Image.frombytes("RGB", (width, height), frames.pop()))
     out = io.BytesIO()
     options = {"quality": 80, "method": 0} if fmt == "webp" else {"optimize": False}
     images[0].save(out, fmt.upper(), save_all=True, append_images=images[1:], duration=round(1000 / fps),
                    loop=0, **options)
-    return out.getvalue()
+    del images
+    data = out.getvalue()
+    out.close()
+    trim_memory()  # the freed pixels back to the system, not kept by the allocator
+    return data
 
 
 _MEDIA = {"webp": "image/webp", "gif": "image/gif"}

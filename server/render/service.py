@@ -35,6 +35,7 @@ the next job gets a fresh context. Every wait has a timeout: nothing hangs.
 from __future__ import annotations
 
 import asyncio
+import functools
 import itertools
 import logging
 import threading
@@ -66,6 +67,26 @@ BUFFER_POOL_BYTES = 64 * 1024 * 1024
 MSAA_COST = 3
 #: Deficit round robin's quantum: the cost a client may spend per turn (one 640x480 frame).
 QUANTUM = 640 * 480
+
+
+def trim_memory() -> None:
+    """Give the heap's free pages back to the system.
+
+    glibc's allocator keeps what a large job freed for the process's next allocations:
+    two 841-frame GIF renders took the server from 0.55 to 1.37 GB, and it stayed at
+    1.05 GB afterwards. ``malloc_trim`` returns the free pages of every arena (a no-op
+    where there is no glibc)."""
+    try:
+        _libc().malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
+
+
+@functools.cache
+def _libc():
+    import ctypes
+
+    return ctypes.CDLL("libc.so.6")
 
 
 class RenderUnavailable(Exception):
