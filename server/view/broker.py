@@ -39,6 +39,8 @@ log = logging.getLogger("quatlab.view.rooms")
 ROOM_IDLE_S = 3600.0
 #: Seconds a room's record lives in Redis without being refreshed by its presenter.
 ROOM_LIVE_S = 12 * 3600.0
+#: Largest frame kept as a room's record in Redis (a larger still is sent live, not kept).
+MAX_RECORD_BYTES = 1024 * 1024
 #: Room records a MemoryBroker keeps at most (the oldest whose presenter left go first).
 MAX_RECORDS = 1024
 #: The kinds of post, in the one byte that starts a post on the wire.
@@ -214,7 +216,11 @@ class MemoryBroker:
 
     async def create(self, room: str, digest: str) -> None:
         self._expire()
-        gone = sorted((rec["left_at"], r) for r, rec in self.rooms.items() if not rec["present"])
+        # Room records beyond MAX_RECORDS make room: the oldest whose presenter left, never one
+        # with followers (its presenter may be on a Wi-Fi blip, and will resume): a client
+        # churning create-and-close evicted a lecture's room, followers included.
+        gone = sorted((rec["left_at"], r) for r, rec in self.rooms.items()
+                      if not rec["present"] and rec["followers"] == 0)
         for _, old in gone[:max(0, len(self.rooms) + 1 - MAX_RECORDS)]:
             del self.rooms[old]
         self.rooms[room] = {"digest": digest, "present": True, "followers": 0, "last": {}, "left_at": 0.0}
@@ -230,6 +236,8 @@ class MemoryBroker:
             rec["present"], rec["left_at"] = present, time.monotonic()
             if present:
                 rec["last"].pop("left", None)
+            elif rec["followers"] == 0:  # nobody to show the last frame to: keep only what resumes
+                rec["last"].clear()
 
     async def add_followers(self, room: str, delta: int) -> int:
         rec = self.rooms.get(room)
@@ -376,7 +384,8 @@ class RedisBroker:
         # one that subscribed after it finds it in first_posts, never neither.
         async with self.redis.pipeline(transaction=True) as p:
             p.publish(self.PREFIX + room, data)
-            if post.kind == "frame" and post.still:  # what a follower joining later sees first
+            if post.kind == "frame" and post.still and len(data) <= MAX_RECORD_BYTES:
+                # What a follower joining later sees first (a larger still is only sent live).
                 p.set(self._key(room, "frame"), data, ex=int(ROOM_LIVE_S))
                 p.delete(self._key(room, "note"), self._key(room, "left"))
             elif post.kind == "note":
@@ -385,6 +394,11 @@ class RedisBroker:
             elif post.kind == "left":
                 p.set(self._key(room, "left"), data, ex=int(ROOM_IDLE_S))
             await p.execute()
+        if post.kind == "left" and await self.add_followers(room, 0) == 0:
+            # Nobody follows: the last frame and note go now (after every frame before this post:
+            # one drain per room), only the tiny digest and count stay for a resume. A client
+            # churning create-and-close kept a still an hour per room, 3 MiB/s with no cap.
+            await self.redis.delete(self._key(room, "frame"), self._key(room, "note"), self._key(room, "left"))
 
     async def _read(self) -> None:
         """Hand each post from another process to ``deliver``; note confirmed subscriptions."""

@@ -43,6 +43,10 @@ ROOM_PATTERN = re.compile(r"[A-Za-z0-9_-]{16}")
 KEY_PATTERN = re.compile(r"[A-Za-z0-9_-]{32}")
 #: Rooms whose presenter is connected to this process, at most.
 MAX_ROOMS = 64
+#: Rooms one client address may present at once (the instructor, a TA, a laptop or two): 64
+#: connections that each present from one machine filled the table, and the instructor
+#: got rooms_full.
+MAX_ROOMS_PER_ADDRESS = 4
 #: Followers of one room, over all processes, at most.
 MAX_FOLLOWERS = 2000
 
@@ -139,8 +143,11 @@ class Rooms:
 
     async def open(self, presenter: "Presenting") -> tuple[str, str]:
         """A new room for ``presenter``: (room, key)."""
-        live = sum(1 for hub in self.hubs.values() if hub.presenter is not None)
-        if live >= MAX_ROOMS:
+        presenters = [hub.presenter for hub in self.hubs.values() if hub.presenter is not None]
+        if sum(1 for p in presenters if p.address == presenter.address) >= MAX_ROOMS_PER_ADDRESS:
+            raise ProtocolError("rooms_full", f"this address already presents {MAX_ROOMS_PER_ADDRESS} rooms; "
+                                              f"close one (or resume it with its key)")
+        if len(presenters) >= MAX_ROOMS:
             raise ProtocolError("rooms_full", f"this server already has {MAX_ROOMS} presenters; try again later")
         room, key = new_room(), new_key()
         await self.broker.create(room, key_digest(key))
@@ -219,6 +226,9 @@ class Presenting:
         self.wake = wake  # called from the rooms' side: the worker then calls answer_own
         self.room: str | None = None
         self.key: str | None = None
+        # The client's address: the rooms' quota per address (None for a test's bare outbox).
+        client = getattr(getattr(outbox, "ws", None), "client", None)
+        self.address = client[0] if client else None
         self.followers = 0
         self.last: Post | None = None  # the stream's last state reply, as a room's post
         self.count_unheard = False  # the follower count changed since the presenter was told
