@@ -16,6 +16,13 @@ hostile   A bystander live view dragging at 60 Hz at 640x480, and ``GET /api/v1/
           pressing keys 30 times a second. Targets: the bystander keeps >= 50% of its solo
           frame rate, /version p99 <= 100 ms, no 5xx other than 503, the server answers
           afterwards.
+attacks   Below the request (bench/attacks.py, issue 25), from other loopback addresses
+          (127.0.0.2 and up) against a server whose FD limit is 1,024, 15 s each (--quick:
+          8 s): connections that never speak (900, then 3,000), WebSockets flooding pings,
+          costly small bodies in a loop, rooms squatted and churned, hostile Host headers.
+          Per attack: /version p99 and the bystander's fps (127.0.0.1), the server's RSS
+          growth and log growth, and whether the instructor resumes the lecture's room and
+          opens a new one. Targets: p99 <= 100 ms, RSS <= 150 MiB, log <= 1 MB, both rooms.
 load      50 view clients dragging at 60 Hz (one of them "furious": 600 messages
           a second) plus an HTTP client sending API requests, for 60 s (--quick:
           10 s). Pass: no errors, no client below half its fair share of frames
@@ -160,38 +167,48 @@ def _hostile_process(port: int, ws_url: str, seconds: float, views: int, queue) 
     queue.put(asyncio.run(main()))
 
 
-async def bystander_phase(server, seconds: float, hostile: bool, views: int = 2) -> dict:
-    """The bystander's frame rate and /version's latency for ``seconds``, with or without the mix."""
+async def bystander_phase(server, seconds: float, mix=None, mix_args=()) -> dict:
+    """The bystander's frame rate, /version's latency and the server's peak memory for
+    ``seconds``, alone or beside ``mix(*mix_args, queue)`` in a process of its own (whatever
+    it puts on the queue is returned as ``hostile_statuses``)."""
     loop = asyncio.get_running_loop()
     hostile_statuses: dict = {}
-    if hostile:
+    if mix is not None:
         ctx = multiprocessing.get_context("spawn")
         queue = ctx.Queue()
-        mix = ctx.Process(target=_hostile_process, args=(server.port, server.ws_url, seconds + 1, views, queue))
-        mix.start()
-        await asyncio.sleep(1)  # the mix under way before the bystander is measured
+        attacker = ctx.Process(target=mix, args=(*mix_args, queue))
+        attacker.start()
+        await asyncio.sleep(1.5)  # the attack under way before the bystander is measured
     stop = loop.time() + seconds
     bystander = ViewClient(server.ws_url, size=(640, 480), name="bystander")
     version_ms: list[float] = []
     version_statuses: dict = {}
-    await asyncio.gather(bystander.run(stop),
+    peak = [tree_rss_kib(server.proc.pid)]
+
+    async def sample_memory():
+        while loop.time() < stop:
+            peak[0] = max(peak[0], tree_rss_kib(server.proc.pid))
+            await asyncio.sleep(0.25)
+
+    await asyncio.gather(bystander.run(stop), sample_memory(),
                          request_loop(server.port, stop, "GET", "/api/v1/version", statuses=version_statuses,
                                       latencies=version_ms, every_s=0.02))
-    if hostile:
+    if mix is not None:
         hostile_statuses = await asyncio.to_thread(queue.get, True, 120)
-        mix.join(timeout=30)
+        attacker.join(timeout=30)
     return {"fps": bystander.frames / seconds, "stills": bystander.stills,
             "drag_to_frame_ms_p50": percentile(bystander.latencies, 50),
             "version_ms_p50": percentile(version_ms, 50), "version_ms_p99": percentile(version_ms, 99),
             "version_statuses": version_statuses, "hostile_statuses": hostile_statuses,
-            "errors": bystander.errors[:5]}
+            "peak_rss_kib": peak[0], "errors": bystander.errors[:5]}
 
 
 def part_hostile(args) -> dict:
     seconds = 10 if args.quick else 30
     with serve() as server:
-        solo = asyncio.run(bystander_phase(server, seconds, hostile=False))
-        mixed = asyncio.run(bystander_phase(server, seconds, hostile=True, views=args.hostile_views))
+        solo = asyncio.run(bystander_phase(server, seconds))
+        mixed = asyncio.run(bystander_phase(server, seconds, _hostile_process,
+                                            (server.port, server.ws_url, seconds + 1, args.hostile_views)))
         answers_after = http_once(server.port, "GET", "/api/v1/version")[0]
     statuses = {**mixed["hostile_statuses"]}
     for k, v in mixed["version_statuses"].items():
@@ -213,6 +230,82 @@ def part_hostile(args) -> dict:
                    and answers_after == 200)
     report(f"hostile: bystander and /version alone, then beside the hostile mix ({seconds} s each)", out)
     return out
+
+
+# ---------------------------------------------------------------- attacks below the request
+
+#: Each attack of bench/attacks.py with its size: (name, keyword arguments, what it is).
+ATTACK_PLAN = [
+    ("silent", {"n": 900}, "900 connections that never speak (under the budget of 960)"),
+    ("silent", {"n": 3000}, "3,000 connections that never speak (the server's FD limit is 1,024)"),
+    ("ping_flood", {"n": 8}, "8 WebSockets flooding pings, never reading"),
+    ("costly", {"n": 4}, "4 clients looping 2,048 euler_xyz samples in 6 kB"),
+    ("rooms", {"squatters": 64}, "64 presenters from 2 addresses holding rooms, a third churning"),
+    ("hosts", {"n": 4}, "4 clients looping 3,000-byte and 60 kB Host headers"),
+]
+
+
+def _instructor(port: int, **present) -> tuple[str, dict]:
+    """The instructor (127.0.0.1) asks to present (a new room, or ``room`` and ``key`` to
+    resume): ("presenting", the reply) or (the error's type, the reply)."""
+    ws = RawWS(port, timeout=30)
+    try:
+        ws.send(1, json.dumps({"type": "viewport", "width": 320, "height": 240}).encode())
+        ws.send(1, json.dumps({"type": "present", "id": 1, **present}).encode())
+        while True:
+            opcode, payload = ws.read()
+            if opcode == 8:
+                return "closed", {}
+            if opcode == 1:
+                reply = json.loads(payload)
+                if reply.get("type") == "presenting":
+                    return "presenting", reply
+                if reply.get("type") == "error":
+                    return reply["error"]["type"], reply
+    finally:
+        ws.abort()  # a Wi-Fi blip: the room waits for the resume
+
+
+def part_attacks(args) -> dict:
+    from bench import attacks
+
+    seconds = 8 if args.quick else 15
+    log = Path(os.environ.get("TMPDIR", "/tmp")) / f"quatlab-attacks-{os.getpid()}.log"
+    rows = []
+    with ServeProcess(nofile=1024, log=log) as server:
+        warm_render(server.port, 4)
+        state, room = _instructor(server.port)  # the lecture's room, resumed after every attack
+        solo = asyncio.run(bystander_phase(server, seconds))
+        base_rss = tree_rss_kib(server.proc.pid)
+        for name, kwargs, what in ATTACK_PLAN:
+            log_before = log.stat().st_size
+            got = asyncio.run(bystander_phase(server, seconds, attacks.run,
+                                              (name, server.port, seconds + 2, kwargs)))
+            time.sleep(0.5)
+            resumed, _ = _instructor(server.port, room=room.get("room"), key=room.get("key"))
+            fresh, _ = _instructor(server.port)  # and a new room: presenting is available
+            rows.append({"attack": what, "version_ms_p99": got["version_ms_p99"], "bystander_fps": got["fps"],
+                         "rss_growth_mib": (got["peak_rss_kib"] - base_rss) / 1024,
+                         "log_growth_bytes": log.stat().st_size - log_before,
+                         "instructor_resumes": resumed, "instructor_presents": fresh,
+                         "attacker_saw": got["hostile_statuses"], "version_statuses": got["version_statuses"]})
+        answers_after = http_once(server.port, "GET", "/api/v1/version")[0]
+    log.unlink(missing_ok=True)
+    print(f"\n== attacks below the request ({seconds} s each; attackers 127.0.0.2+, bystander 127.0.0.1)")
+    print(f"  alone: bystander {solo['fps']:.1f} fps, /version p99 {solo['version_ms_p99']:.1f} ms; "
+          f"the lecture's room: {state}")
+    print(f"  {'attack':66s} {'p99 ms':>7s} {'fps':>5s} {'RSS MiB':>8s} {'log B':>7s}  room resumed / new")
+    ok = state == "presenting" and answers_after == 200
+    for r in rows:
+        print(f"  {r['attack']:66s} {r['version_ms_p99']:7.1f} {r['bystander_fps']:5.1f} "
+              f"{r['rss_growth_mib']:8.1f} {r['log_growth_bytes']:7d}  {r['instructor_resumes']} / "
+              f"{r['instructor_presents']}")
+        print(f"  {'':66s} attacker saw {r['attacker_saw']}")
+        ok = ok and (r["version_ms_p99"] <= 100 and r["rss_growth_mib"] <= 150 and r["log_growth_bytes"] <= 1e6
+                     and r["instructor_resumes"] == "presenting" and r["instructor_presents"] == "presenting")
+    return {"machine": machine(), "seconds_per_attack": seconds, "solo_fps": solo["fps"],
+            "solo_version_ms_p99": solo["version_ms_p99"], "attacks": rows, "answers_afterwards": answers_after,
+            "pass": ok}
 
 
 # ---------------------------------------------------------------- load
@@ -600,7 +693,7 @@ def part_capacity(args) -> dict:
     return out
 
 
-PARTS = {"hostile": part_hostile, "load": part_load, "soak": part_soak, "faults": part_faults,
+PARTS = {"hostile": part_hostile, "attacks": part_attacks, "load": part_load, "soak": part_soak, "faults": part_faults,
          "scale": part_scale, "capacity": part_capacity}
 
 

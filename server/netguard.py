@@ -16,8 +16,9 @@ all run them). nginx in front (``deploy/``) is a second layer, not the only one.
   the pool, logs and Redis), so ``accept()`` never runs out of descriptors and
   asyncio never logs its traceback per attempt. At the budget the connection that
   has waited longest for a request (one that never spoke, or an idle keep-alive)
-  is closed to make room; only when every connection is busy is the newcomer
-  refused with the JSON 503. Refusals are logged once a second, with a count.
+  is closed to make room, and accept() rests :data:`ACCEPT_PAUSE_S` (a flood of
+  connections waits in the kernel's backlog, not on the event loop); only when every
+  connection is busy is the newcomer refused with the JSON 503. Refusals are logged once a second, with a count.
 
 :class:`GuardedH11Protocol` adds a **deadline for a request's headers**
 (``settings.header_timeout_s``, from the connection's start or the previous
@@ -26,11 +27,13 @@ byte a second held a connection for ever), refuses a request with both
 ``Content-Length`` and ``Transfer-Encoding`` (a request-smuggling shape, RFC 9112
 section 6.1) with 400 and closes, and answers uvicorn's own 400 in the JSON shape.
 
-:class:`GuardedWebSocketProtocol` **counts the frames the app never sees**, control
-frames and a message's fragments, against ``settings.ws_max_messages_per_s`` and
-``ws_max_bytes_per_s`` (close 1008 beyond; whole messages are counted by the app-level
-guard in ``server/security.py`` as the app reads them, so together every frame
-counts), and bounds what a connection may have **queued to send**:
+:class:`GuardedWebSocketProtocol` **counts the frames the app never sees**: control
+frames against :data:`CONTROL_FRAMES_PER_S`, a message's fragments against
+``settings.ws_max_messages_per_s`` and ``ws_max_bytes_per_s`` (close 1008 beyond;
+whole messages are counted by the app-level guard in ``server/security.py`` as the app
+reads them, so together every frame counts), parsing what arrives a slice at a time so
+a flood is stopped before it is all parsed, and bounds what a connection may have
+**queued to send**:
 a pong is written at once whatever the buffer holds, so a client that pings and
 never reads grew the server by megabytes a second. Beyond
 ``settings.ws_max_queued_bytes`` waiting, the connection is dropped.
@@ -62,6 +65,16 @@ FD_RESERVE = 64
 RETRY_AFTER_S = 1
 #: WebSocket close code for a broken rule (RFC 6455 section 7.4.1).
 CLOSE_POLICY = 1008
+#: Control frames (ping, pong, close) a WebSocket may send a second: a browser sends about one
+#: pong per ping interval, so this is plenty; a flood is closed after this many.
+CONTROL_FRAMES_PER_S = 50
+#: A WebSocket's incoming bytes are parsed this much at a time, the frames counted in between:
+#: a 256 kB read of pings is not all parsed (~20 ms of the loop) before the count stops it.
+PARSE_SLICE = 4096
+#: Seconds accept() rests after a connection had to be refused or made room for: a flood
+#: of new connections then waits in the kernel's backlog instead of costing the event loop
+#: an accept and a close each.
+ACCEPT_PAUSE_S = 0.1
 
 
 def fd_budget(max_connections: int) -> int:
@@ -130,6 +143,7 @@ class Census:
             self.warn(f"a connection from {address} refused: {self.per_address} already open from it")
             return f"this address already has {self.per_address} connections open; close some"
         if self.open >= self.budget:
+            _pause_accepting(protocol.transport)
             if not self.waiting:
                 self.warn(f"a connection refused: {self.budget} connections open, all busy")
                 return "the server is full; try again in a moment"
@@ -155,6 +169,30 @@ class Census:
 
     def busy(self, protocol) -> None:
         self.waiting.pop(protocol, None)
+
+
+def _pause_accepting(transport) -> None:
+    """Stop accepting on ``transport``'s listening sockets for ACCEPT_PAUSE_S.
+
+    asyncio has no public way to pause a server (it does the same itself, for a second,
+    when accept() fails for want of descriptors); where the private parts are not there
+    (another event loop) nothing pauses and the census alone bounds the connections."""
+    server = getattr(transport, "_server", None)
+    loop = getattr(server, "_loop", None)
+    if server is None or not getattr(server, "_serving", False) or not hasattr(server, "_start_serving"):
+        return
+    try:
+        for sock in server._sockets:
+            loop._remove_reader(sock.fileno())
+        server._serving = False
+    except (AttributeError, OSError, ValueError):
+        return
+
+    def resume():
+        if server._sockets:  # not closed meanwhile (shutdown)
+            server._start_serving()
+
+    loop.call_later(ACCEPT_PAUSE_S, resume)
 
 
 def census_of(server_state, settings) -> Census:
@@ -297,6 +335,7 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
         self.counted = False
         rate, volume = float(settings.ws_max_messages_per_s), float(settings.ws_max_bytes_per_s)
         self.frame_rate = _Bucket(rate, rate)
+        self.control_rate = _Bucket(CONTROL_FRAMES_PER_S, CONTROL_FRAMES_PER_S)
         self.volume = _Bucket(volume, max(volume, settings.ws_max_message_bytes))
         self.max_queued = settings.ws_max_queued_bytes
 
@@ -305,6 +344,12 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
             self.counted = False
             self.census.release(self, self.client[0] if self.client else None)
         super().connection_lost(exc)
+
+    def data_received(self, data: bytes) -> None:
+        for start in range(0, len(data), PARSE_SLICE):  # counted as parsed, not after all of it
+            if self.close_sent or self.transport.is_closing():
+                return
+            super().data_received(data[start:start + PARSE_SLICE])
 
     def handle_events(self) -> None:
         # WebSocketsSansIOProtocol.handle_events, with every frame counted first.
@@ -328,10 +373,15 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
     def _take(self, frame: Frame) -> bool:
         if self.close_sent or self.transport.is_closing():
             return True
+        if frame.opcode in (Opcode.PING, Opcode.PONG, Opcode.CLOSE):
+            if self.control_rate.take(1):
+                return True
+            self._fail(f"more than {CONTROL_FRAMES_PER_S} control frames (pings, pongs) per second")
+            return False
         if self.frame_rate.take(1) and self.volume.take(len(frame.data)):
             return True
         self._fail(f"more than {self.settings.ws_max_messages_per_s} frames or "
-                   f"{self.settings.ws_max_bytes_per_s} bytes per second (control frames count); send fewer")
+                   f"{self.settings.ws_max_bytes_per_s} bytes per second (fragments count); send fewer")
         return False
 
     def handle_ping(self) -> None:

@@ -222,8 +222,11 @@ def test_a_ping_flood_is_closed_1008_and_a_calm_view_is_served():
             flood.close()
 
 
-def test_a_client_that_pings_and_never_reads_is_dropped_at_the_queue_bound():
-    # A rate high enough to let the pings through: only the bound on queued pongs stops it.
+def test_a_client_that_pings_and_never_reads_is_dropped_at_the_queue_bound(monkeypatch):
+    # Rates high enough to let the pings through: only the bound on queued pongs stops it.
+    from quatlab import netguard
+
+    monkeypatch.setattr(netguard, "CONTROL_FRAMES_PER_S", 10**9)
     settings = Settings(ws_max_messages_per_s=1_000_000, ws_max_bytes_per_s=10**9, ws_max_queued_bytes=64 * 1024)
     with LiveServer(settings) as srv:
         ws = RawWS(srv.port, source="127.0.0.2")
