@@ -167,40 +167,63 @@ def _hostile_process(port: int, ws_url: str, seconds: float, views: int, queue) 
     queue.put(asyncio.run(main()))
 
 
-async def bystander_phase(server, seconds: float, mix=None, mix_args=()) -> dict:
+async def bystander_phase(server, seconds: float, mix=None, mix_args=(), connected_first: bool = False) -> dict:
     """The bystander's frame rate, /version's latency and the server's peak memory for
     ``seconds``, alone or beside ``mix(*mix_args, queue)`` in a process of its own (whatever
-    it puts on the queue is returned as ``hostile_statuses``)."""
+    it puts on the queue is returned as ``hostile_statuses``). ``connected_first``: the
+    bystander's connections are open before the mix starts (a class already in the lecture
+    when the attack begins), and ``new_connection_ms`` says how long a new one took during it."""
     loop = asyncio.get_running_loop()
     hostile_statuses: dict = {}
-    if mix is not None:
-        ctx = multiprocessing.get_context("spawn")
-        queue = ctx.Queue()
-        attacker = ctx.Process(target=mix, args=(*mix_args, queue))
-        attacker.start()
-        await asyncio.sleep(1.5)  # the attack under way before the bystander is measured
-    stop = loop.time() + seconds
+    ramp = 1.5  # the mix under way (or the bystander connected) before anything is measured
+    stop = loop.time() + seconds + ramp
     bystander = ViewClient(server.ws_url, size=(640, 480), name="bystander")
     version_ms: list[float] = []
     version_statuses: dict = {}
     peak = [tree_rss_kib(server.proc.pid)]
+    tasks = []
 
     async def sample_memory():
         while loop.time() < stop:
             peak[0] = max(peak[0], tree_rss_kib(server.proc.pid))
             await asyncio.sleep(0.25)
 
-    await asyncio.gather(bystander.run(stop), sample_memory(),
-                         request_loop(server.port, stop, "GET", "/api/v1/version", statuses=version_statuses,
-                                      latencies=version_ms, every_s=0.02))
+    def start_bystander():
+        tasks.extend([asyncio.ensure_future(bystander.run(stop)), asyncio.ensure_future(sample_memory()),
+                      asyncio.ensure_future(request_loop(server.port, stop, "GET", "/api/v1/version",
+                                                         statuses=version_statuses, latencies=version_ms,
+                                                         every_s=0.02))])
+
+    if connected_first:
+        start_bystander()
+    if mix is not None:
+        ctx = multiprocessing.get_context("spawn")
+        queue = ctx.Queue()
+        attacker = ctx.Process(target=mix, args=(*mix_args, queue))
+        attacker.start()
+    await asyncio.sleep(ramp)
+    if not connected_first:
+        start_bystander()
+    frames0, requests0 = bystander.frames, len(version_ms)
+    new_connection_ms = None
+    if connected_first:
+        await asyncio.sleep(seconds / 2)
+        t0 = time.perf_counter()
+        try:
+            await asyncio.to_thread(http_once, server.port, "GET", "/api/v1/version", None, seconds)
+            new_connection_ms = (time.perf_counter() - t0) * 1000
+        except OSError:
+            new_connection_ms = float("inf")
+    await asyncio.gather(*tasks)
     if mix is not None:
         hostile_statuses = await asyncio.to_thread(queue.get, True, 120)
         attacker.join(timeout=30)
-    return {"fps": bystander.frames / seconds, "stills": bystander.stills,
+    measured = version_ms[requests0:]
+    return {"fps": (bystander.frames - frames0) / seconds, "stills": bystander.stills,
             "drag_to_frame_ms_p50": percentile(bystander.latencies, 50),
-            "version_ms_p50": percentile(version_ms, 50), "version_ms_p99": percentile(version_ms, 99),
+            "version_ms_p50": percentile(measured, 50), "version_ms_p99": percentile(measured, 99),
             "version_statuses": version_statuses, "hostile_statuses": hostile_statuses,
-            "peak_rss_kib": peak[0], "errors": bystander.errors[:5]}
+            "peak_rss_kib": peak[0], "new_connection_ms": new_connection_ms, "errors": bystander.errors[:5]}
 
 
 def part_hostile(args) -> dict:
@@ -280,13 +303,14 @@ def part_attacks(args) -> dict:
         for name, kwargs, what in ATTACK_PLAN:
             log_before = log.stat().st_size
             got = asyncio.run(bystander_phase(server, seconds, attacks.run,
-                                              (name, server.port, seconds + 2, kwargs)))
+                                              (name, server.port, seconds + 2, kwargs), connected_first=True))
             time.sleep(0.5)
             resumed, _ = _instructor(server.port, room=room.get("room"), key=room.get("key"))
             fresh, _ = _instructor(server.port)  # and a new room: presenting is available
             rows.append({"attack": what, "version_ms_p99": got["version_ms_p99"], "bystander_fps": got["fps"],
                          "rss_growth_mib": (got["peak_rss_kib"] - base_rss) / 1024,
                          "log_growth_bytes": log.stat().st_size - log_before,
+                         "new_connection_ms": got["new_connection_ms"],
                          "instructor_resumes": resumed, "instructor_presents": fresh,
                          "attacker_saw": got["hostile_statuses"], "version_statuses": got["version_statuses"]})
         answers_after = http_once(server.port, "GET", "/api/v1/version")[0]
@@ -294,11 +318,13 @@ def part_attacks(args) -> dict:
     print(f"\n== attacks below the request ({seconds} s each; attackers 127.0.0.2+, bystander 127.0.0.1)")
     print(f"  alone: bystander {solo['fps']:.1f} fps, /version p99 {solo['version_ms_p99']:.1f} ms; "
           f"the lecture's room: {state}")
-    print(f"  {'attack':66s} {'p99 ms':>7s} {'fps':>5s} {'RSS MiB':>8s} {'log B':>7s}  room resumed / new")
+    print(f"  {'attack':66s} {'p99 ms':>7s} {'fps':>5s} {'RSS MiB':>8s} {'log B':>7s} {'new conn':>8s}"
+          f"  room resumed / new")
     ok = state == "presenting" and answers_after == 200
     for r in rows:
         print(f"  {r['attack']:66s} {r['version_ms_p99']:7.1f} {r['bystander_fps']:5.1f} "
-              f"{r['rss_growth_mib']:8.1f} {r['log_growth_bytes']:7d}  {r['instructor_resumes']} / "
+              f"{r['rss_growth_mib']:8.1f} {r['log_growth_bytes']:7d} {r['new_connection_ms']:6.0f}ms"
+              f"  {r['instructor_resumes']} / "
               f"{r['instructor_presents']}")
         print(f"  {'':66s} attacker saw {r['attacker_saw']}")
         ok = ok and (r["version_ms_p99"] <= 100 and r["rss_growth_mib"] <= 150 and r["log_growth_bytes"] <= 1e6

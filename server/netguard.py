@@ -16,9 +16,12 @@ all run them). nginx in front (``deploy/``) is a second layer, not the only one.
   the pool, logs and Redis), so ``accept()`` never runs out of descriptors and
   asyncio never logs its traceback per attempt. At the budget the connection that
   has waited longest for a request (one that never spoke, or an idle keep-alive)
-  is closed to make room, and accept() rests :data:`ACCEPT_PAUSE_S` (a flood of
-  connections waits in the kernel's backlog, not on the event loop); only when every
-  connection is busy is the newcomer refused with the JSON 503. Refusals are logged once a second, with a count.
+  is closed to make room (from the address that holds the most: a flood makes room
+  with its own connections, never a bystander's keep-alive one); only when every
+  connection is busy is the newcomer refused with the JSON 503. Either way accept()
+  then rests :data:`ACCEPT_PAUSE_S`: a flood of connections waits in the kernel's
+  backlog instead of costing the event loop an accept and a close each, and the
+  connections already open are served meanwhile. Refusals are logged once a second, with a count.
 
 :class:`GuardedH11Protocol` adds a **deadline for a request's headers**
 (``settings.header_timeout_s``, from the connection's start or the previous
@@ -71,7 +74,7 @@ CONTROL_FRAMES_PER_S = 50
 #: A WebSocket's incoming bytes are parsed this much at a time, the frames counted in between:
 #: a 256 kB read of pings is not all parsed (~20 ms of the loop) before the count stops it.
 PARSE_SLICE = 4096
-#: Seconds accept() rests after a connection had to be refused or made room for: a flood
+#: Seconds accept() rests once the budget is reached: a flood
 #: of new connections then waits in the kernel's backlog instead of costing the event loop
 #: an accept and a close each.
 ACCEPT_PAUSE_S = 0.1
@@ -120,7 +123,8 @@ class Census:
         self.per_address = settings.max_connections_per_address
         self.open = 0
         self.by_address: dict = {}
-        self.waiting: OrderedDict = OrderedDict()  # protocol -> None, longest waiting first
+        # Connections waiting for a request, by address: protocol -> None, longest waiting first.
+        self.waiting: dict = {}
         self.warn = _Once()
         # Should something else use up the descriptors, asyncio stops accepting for a second
         # and logs a traceback each time: one line a second instead.
@@ -143,19 +147,23 @@ class Census:
             self.warn(f"a connection from {address} refused: {self.per_address} already open from it")
             return f"this address already has {self.per_address} connections open; close some"
         if self.open >= self.budget:
-            _pause_accepting(protocol.transport)
+            _pause_accepting(protocol.transport)  # a flood waits in the kernel's backlog
             if not self.waiting:
                 self.warn(f"a connection refused: {self.budget} connections open, all busy")
                 return "the server is full; try again in a moment"
-            oldest = next(iter(self.waiting))
-            self.warn(f"an idle connection closed to make room: {self.budget} connections open")
+            # The room is made by the address holding the most connections, from its connection
+            # that waited longest: a flood of silent connections makes room with its own, never
+            # with a bystander's keep-alive one (the oldest idle one overall, under churn).
+            crowded = max(self.waiting, key=lambda a: self.by_address.get(a, 0))
+            oldest = next(iter(self.waiting[crowded]))
+            self.warn(f"an idle connection from {crowded} closed to make room: {self.budget} connections open")
             oldest.evict()  # releases its count
         self.open += 1
         self.by_address[address] = self.by_address.get(address, 0) + 1
         return None
 
     def release(self, protocol, address) -> None:
-        self.waiting.pop(protocol, None)
+        self.busy(protocol, address)
         self.open -= 1
         n = self.by_address.get(address, 1) - 1
         if n > 0:
@@ -163,12 +171,15 @@ class Census:
         else:
             self.by_address.pop(address, None)
 
-    def idle(self, protocol) -> None:
-        self.waiting[protocol] = None
-        self.waiting.move_to_end(protocol)
+    def idle(self, protocol, address) -> None:
+        queue = self.waiting.setdefault(address, OrderedDict())
+        queue[protocol] = None
+        queue.move_to_end(protocol)
 
-    def busy(self, protocol) -> None:
-        self.waiting.pop(protocol, None)
+    def busy(self, protocol, address) -> None:
+        queue = self.waiting.get(address)
+        if queue is not None and queue.pop(protocol, 0) is None and not queue:
+            del self.waiting[address]
 
 
 def _pause_accepting(transport) -> None:
@@ -245,7 +256,7 @@ class GuardedH11Protocol(H11Protocol):
     def _wait_for_request(self) -> None:
         self._stop_deadline()
         self.got_bytes = False
-        self.census.idle(self)
+        self.census.idle(self, self.address)
         self.deadline_timer = self.loop.call_later(self.settings.header_timeout_s, self._headers_too_slow)
 
     def _stop_deadline(self) -> None:
@@ -264,7 +275,7 @@ class GuardedH11Protocol(H11Protocol):
 
     def evict(self) -> None:
         """Closed to make room (it was waiting for a request): as if its keep-alive ran out."""
-        self.census.busy(self)
+        self.census.busy(self, self.address)
         self._stop_deadline()
         self.transport.close()
         if self.counted:  # counted free at once: the newcomer takes its place now
@@ -276,7 +287,7 @@ class GuardedH11Protocol(H11Protocol):
     def _should_upgrade(self) -> bool:
         # Called once per request, as soon as its headers are in (H11Protocol.handle_events).
         self._stop_deadline()
-        self.census.busy(self)
+        self.census.busy(self, self.address)
         self.smuggled = _both_lengths(self.headers)
         return self.smuggled or super()._should_upgrade()
 

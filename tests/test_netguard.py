@@ -89,6 +89,9 @@ def test_at_the_budget_idle_connections_make_room_and_busy_ones_get_503():
         for _ in range(10):  # new connections are served, each in an idle one's place
             assert http_once(srv.port, "GET", VERSION)[0] == 200
         assert census(srv).open <= 30
+        # The room was made by the crowded addresses: the bystander's keep-alive one still serves.
+        mine.sendall(f"GET {VERSION} HTTP/1.1\r\nHost: x\r\n\r\n".encode())
+        assert mine.recv(65536).startswith(b"HTTP/1.1 200")
         # Every connection busy (live views): a newcomer gets the JSON 503.
         with LiveServer(Settings(max_connections=3)) as small:
             views = [RawWS(small.port) for _ in range(3)]
