@@ -19,6 +19,7 @@ quick checks that every run of the suite makes:
 from __future__ import annotations
 
 import json
+import logging
 import os
 import signal
 import socket
@@ -183,7 +184,8 @@ def _drag(i=0) -> bytes:
     return json.dumps({"type": "drag", "button": "left", "from": [100, 100], "to": [120 + i, 110]}).encode()
 
 
-def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up():
+def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up(caplog):
+    caplog.set_level(logging.INFO)
     with LiveServer() as srv:
         app = srv.server.config.app
         with connect(srv.ws_url + VIEW, open_timeout=5) as bystander:
@@ -218,6 +220,12 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
                 if isinstance(reply, str) and json.loads(reply).get("input") == 7:
                     break
         eventually(lambda: guard.active == 0, what="the last connection to be let go")
+    # Each client that went away is at most one line of the log: no traceback, and no
+    # "Task exception was never retrieved" from a task that died with its connection.
+    problems = [r.getMessage() for r in caplog.records if r.exc_info or "never retrieved" in r.getMessage()]
+    assert not problems, problems[:3]
+    lines = [r for r in caplog.records if r.name.startswith("quatlab.view")]
+    assert len(lines) <= 30 + 10 + 3 + 1, [r.getMessage() for r in lines][:50]
 
 
 def test_a_client_that_stops_reading_is_dropped_by_the_ping_timeout():
