@@ -11,7 +11,7 @@ that cost most: long sample lists in every method, big batches of every op, blen
 
 The constants are CPU microseconds on the machine they were measured on (an Intel
 Xeon vCPU, 23 Dec 2026); :func:`speed` measures this machine against it once (a
-probe of ~5 ms, the first time an estimate is needed), so the estimates follow the
+probe of ~10 ms, the first time an estimate is needed), so the estimates follow the
 machine they run on.
 
 * one operation: its measured time at its example (``BASE_US``) plus ``PER_BYTE_US``
@@ -62,10 +62,10 @@ GRADE_US = {
 }
 #: A suite this table does not know.
 UNKNOWN_SUITE_US = 1700
-#: The speed probe: /quat/slerp's example, PROBE_CALLS times, took PROBE_US each where the
-#: constants were measured.
-PROBE_CALLS = 300
-PROBE_US = 12.3
+#: The speed probe: /quat/slerp's example, PROBE_CALLS times in each of PROBE_ROUNDS rounds, took PROBE_US each at best where the
+#: constants were measured (measured by speed() itself, in the same session as the constants).
+PROBE_ROUNDS, PROBE_CALLS = 15, 40
+PROBE_US = 12.4
 
 _OP_NAME = re.compile(rb'"op"\s*:\s*"([A-Za-z_.]{1,40})"')
 
@@ -77,8 +77,10 @@ def speed() -> float:
 
     raw = json.dumps({"q0": [1, 0, 0, 0], "q1": [0.7071067811865476, 0, 0.7071067811865476, 0],
                       "alpha": 0.5}).encode()
+    # The best of many short rounds: on a shared machine a round is often slowed down (CPU
+    # time too: a busy sibling hyperthread), and one long round misjudged it by 2x.
     best = float("inf")
-    for _ in range(3):
+    for _ in range(PROBE_ROUNDS):
         start = time.thread_time_ns()
         for _ in range(PROBE_CALLS):
             op_answer("/quat/slerp", raw)
