@@ -358,7 +358,7 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
 
     def data_received(self, data: bytes) -> None:
         for start in range(0, len(data), PARSE_SLICE):  # counted as parsed, not after all of it
-            if self.close_sent or self.transport.is_closing():
+            if self.transport.is_closing():  # we dropped it (the rest is a flood): parse no more
                 return
             super().data_received(data[start:start + PARSE_SLICE])
 

@@ -65,7 +65,7 @@ class Settings:
     #: Seconds a request's headers may take, from the connection's start or the previous answer.
     header_timeout_s: float = field(default=10.0, metadata={"help": "seconds a request's headers may take to arrive (the connection is closed beyond)"})
     #: Seconds a live view (not a follower) may wait before its first message.
-    ws_first_message_s: float = field(default=10.0, metadata={"help": "seconds a live view may stay silent after connecting (close 1008 beyond; followers exempt)"})
+    ws_first_message_s: float = field(default=30.0, metadata={"help": "seconds a live view may stay silent after connecting (close 1008 beyond; followers exempt)"})
     #: Bytes a WebSocket may have waiting to be sent (pongs included) before it is dropped.
     ws_max_queued_bytes: int = field(default=1024 * 1024, metadata={"help": "bytes a WebSocket may have waiting to be sent, pongs included (dropped beyond)"})
     #: Worker processes for heavy requests (large /batch and blend bodies, grading), at a

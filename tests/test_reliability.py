@@ -123,7 +123,9 @@ class _Connection:
 @pytest.fixture(scope="module")
 def fuzz():
     """A server with a small message limit, the fuzzing client and a bystander viewer."""
-    with LiveServer(Settings(ws_max_message_bytes=LIMIT, ws_max_messages_per_s=100_000, ws_max_bytes_per_s=10**9)) as srv:
+    # The bystander only answers probes now and then: no first-message deadline for it.
+    with LiveServer(Settings(ws_max_message_bytes=LIMIT, ws_max_messages_per_s=100_000, ws_max_bytes_per_s=10**9,
+                             ws_first_message_s=3600)) as srv:
         with connect(srv.ws_url + VIEW, open_timeout=5) as bystander:
             bystander.recv(timeout=5)  # hello
             conn = _Connection(srv.port)
