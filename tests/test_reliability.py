@@ -210,7 +210,8 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up(c
                 for ws in stuck:
                     ws.send(1, _drag(k % 40))
                 time.sleep(0.004)
-            assert guard.active == 4
+            # The vanished ones let go (a little later under load), the stuck ones still held.
+            eventually(lambda: guard.active == 4, what="the vanished clients to be let go, the stuck ones kept")
             for ws in stuck:
                 ws.close()
             eventually(lambda: guard.active == 1, what="the vanished clients' connections to be let go")
