@@ -6,7 +6,7 @@ view and every other request. The workers run at a lower OS priority
 (``nice`` +10), so a core the event loop or the GL thread needs is theirs first.
 
 :func:`offload` is the one door: the caller states what the work costs before it
-runs (microseconds, estimated from the request: body bytes, cases), and
+runs (microseconds, estimated from the request by ``server/api/costs.py``), and
 
 * cheap work (``cost_us <= INLINE_US``) runs inline, at once: a thread or process
   hop would cost more than the work;
@@ -34,6 +34,7 @@ import contextvars
 import logging
 import multiprocessing
 import os
+import signal
 from collections import deque
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -45,25 +46,35 @@ log = logging.getLogger("quatlab.pool")
 #: Work estimated at up to this many microseconds runs inline, on the event loop.
 INLINE_US = 1000.0
 
-# What requests cost, as the doors estimate it before running them (measured on the
-# 2-core development machine, rounded up):
-#: per byte of an operation's or a /batch's body (validation, the handler, the reply:
-#: a 1.4 MB /batch of 10,000 ops takes ~150 ms);
-US_PER_BODY_BYTE = 0.1
-#: per graded case (a motion case, the slowest suite, takes ~1.2 ms).
-US_PER_CASE = 1200.0
+# What requests cost, as the doors estimate it before running them: server/api/costs.py
+# (models calibrated against measured time, tested within 2x).
 #: Seconds a client should wait after a 503/429 from the pool.
 RETRY_AFTER_S = 1
 #: How much lower the workers' OS priority is than the server's (nice increment).
 NICENESS = 10
 
 
-def _lower_priority() -> None:
-    """Runs first in each worker process: a lower OS priority than the server's."""
+def _worker_start() -> None:
+    """Runs first in each worker process: a lower OS priority than the server's, and an end
+    with the server's, however it ends.
+
+    Why both ends: a SIGTERM after the server had run out of file descriptors once left
+    the workers running (the executor's shutdown could not reach them); the kernel's
+    parent-death signal (Linux) ends them even then, and even after a SIGKILL."""
     try:
         os.nice(NICENESS)
     except OSError:  # not allowed here: still correct, only less polite
         pass
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):  # not Linux: the executor's shutdown still ends them
+        pass
+
+
+#: prctl(2): the signal a process gets when its parent ends.
+PR_SET_PDEATHSIG = 1
 
 
 class WorkPool:
@@ -192,7 +203,7 @@ class WorkPool:
             # spawn: the server has threads (GL, encoders), and forking a process with threads
             # can copy a lock held by one of them.
             self._executor = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("spawn"),
-                                                 initializer=_lower_priority)
+                                                 initializer=_worker_start)
         return self._executor
 
     def _reset(self, broken: ProcessPoolExecutor | None = None) -> None:
@@ -201,7 +212,13 @@ class WorkPool:
         if executor is None or (broken is not None and executor is not broken):
             return
         self._executor = None
+        processes = list((getattr(executor, "_processes", None) or {}).values())
         executor.shutdown(wait=False, cancel_futures=True)
+        for process in processes:  # their jobs are cancelled or done: end them now, not some time later
+            try:
+                process.terminate()
+            except (OSError, ValueError):  # already gone
+                pass
 
     async def warm(self) -> None:
         """Start every worker process now (they import the server's modules: ~1 s each)."""

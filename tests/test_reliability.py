@@ -19,6 +19,8 @@ quick checks that every run of the suite makes:
 from __future__ import annotations
 
 import json
+import logging
+import os
 import signal
 import socket
 import time
@@ -120,7 +122,9 @@ class _Connection:
 @pytest.fixture(scope="module")
 def fuzz():
     """A server with a small message limit, the fuzzing client and a bystander viewer."""
-    with LiveServer(Settings(ws_max_message_bytes=LIMIT, ws_max_messages_per_s=100_000, ws_max_bytes_per_s=10**9)) as srv:
+    # The bystander only answers probes now and then: no first-message deadline for it.
+    with LiveServer(Settings(ws_max_message_bytes=LIMIT, ws_max_messages_per_s=100_000, ws_max_bytes_per_s=10**9,
+                             ws_first_message_s=3600)) as srv:
         with connect(srv.ws_url + VIEW, open_timeout=5) as bystander:
             bystander.recv(timeout=5)  # hello
             conn = _Connection(srv.port)
@@ -181,7 +185,8 @@ def _drag(i=0) -> bytes:
     return json.dumps({"type": "drag", "button": "left", "from": [100, 100], "to": [120 + i, 110]}).encode()
 
 
-def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up():
+def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up(caplog):
+    caplog.set_level(logging.INFO)
     with LiveServer() as srv:
         app = srv.server.config.app
         with connect(srv.ws_url + VIEW, open_timeout=5) as bystander:
@@ -204,7 +209,8 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
                 for ws in stuck:
                     ws.send(1, _drag(k % 40))
                 time.sleep(0.004)
-            assert guard.active == 4
+            # The vanished ones let go (a little later under load), the stuck ones still held.
+            eventually(lambda: guard.active == 4, what="the vanished clients to be let go, the stuck ones kept")
             for ws in stuck:
                 ws.close()
             eventually(lambda: guard.active == 1, what="the vanished clients' connections to be let go")
@@ -216,6 +222,12 @@ def test_clients_that_vanish_mid_frame_half_way_or_stop_reading_are_cleaned_up()
                 if isinstance(reply, str) and json.loads(reply).get("input") == 7:
                     break
         eventually(lambda: guard.active == 0, what="the last connection to be let go")
+    # Each client that went away is at most one line of the log: no traceback, and no
+    # "Task exception was never retrieved" from a task that died with its connection.
+    problems = [r.getMessage() for r in caplog.records if r.exc_info or "never retrieved" in r.getMessage()]
+    assert not problems, problems[:3]
+    lines = [r for r in caplog.records if r.name.startswith("quatlab.view")]
+    assert len(lines) <= 30 + 10 + 3 + 1, [r.getMessage() for r in lines][:50]
 
 
 def test_a_client_that_stops_reading_is_dropped_by_the_ping_timeout():
@@ -420,3 +432,33 @@ def test_behind_the_documented_nginx_slow_headers_are_cut_and_the_api_answers():
         assert slow_headers_are_cut(port, 1)
         status, body = http_once(port, "POST", "/api/v1/quat/norm", {"q": [3, 4, 0, 0]})
         assert status == 200 and json.loads(body) == {"result": 5.0}
+
+
+# ------------------------------------------------------------------ memory given back
+
+def _rss_mib(pid: int) -> float:
+    return int(Path(f"/proc/{pid}/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def test_two_animated_renders_at_once_give_their_memory_back():
+    from concurrent.futures import ThreadPoolExecutor
+
+    from quatlab.api.keyframes import RenderBody
+
+    example = RenderBody.model_config["json_schema_extra"]["examples"][0]
+    body = {**example, "keyframes": example["keyframes"] * 2, "ms_between": 1000, "fps": 40,
+            "width": 240, "height": 240, "format": "gif"}  # 240 frames of 240x240 each
+    with ServeProcess() as srv:
+        assert http_once(srv.port, "POST", "/api/v1/keyframes/render", example, timeout=120)[0] == 200
+        warm = _rss_mib(srv.proc.pid)
+        peak = warm
+        with ThreadPoolExecutor(2) as pool:
+            replies = [pool.submit(http_once, srv.port, "POST", "/api/v1/keyframes/render", body, 300)
+                       for _ in range(2)]
+            while not all(r.done() for r in replies):
+                peak = max(peak, _rss_mib(srv.proc.pid))
+                time.sleep(0.1)
+        assert [r.result()[0] for r in replies] == [200, 200]
+        after = _rss_mib(srv.proc.pid)
+        assert peak - warm > 60, (warm, peak)  # they did hold their frames
+        assert after - warm < 0.25 * (peak - warm), (warm, peak, after)
