@@ -1,0 +1,228 @@
+"""Frames as video: one H.264 stream per room, the same bytes to every follower.
+
+While the presenter drags, a follower that said it decodes H.264
+(``/api/v1/view?follow=ROOM&codecs=h264,jpeg,png``) gets video frames instead
+of JPEGs: inter-frame coding sends what changed, 10 to 20 times fewer bytes
+than a JPEG of the same quality (bench/follow.py --part codecs, README). The
+room's frames are encoded once, by the presenter's process
+(``RoomVideo``), and travel to every follower -- in this process and,
+through the broker, in the others -- as posts of kind ``video``.
+
+Why H.264, measured (docs/presenting.md, "Frames as video"): libx264 is the
+fastest of the four encoders in PyAV's wheels at the same PSNR (VP8's
+realtime mode is 2x slower and 4 dB worse; VP9 and AV1 save bytes on a drag
+but not on an orbit, at 1.5-2x the encode time), and it is the one codec every
+follower can play on plain http: Chromium's, Firefox's and Safari's Media
+Source Extensions (``video/mp4; codecs="avc1..."``, fragmented MP4 the page
+writes itself), and WebCodecs where the page is a secure context.
+
+What a follower may rely on:
+
+- a video frame is a state message whose ``image`` is
+  ``{"format": "h264", "width", "height", "key", "seq", "track", "still": false}``,
+  then the access unit (Annex B, SPS and PPS before every keyframe);
+- ``seq`` counts the frames of one ``track`` (a new track starts at a
+  keyframe, e.g. after the presenter's window changed size), so a gap is
+  visible: the follower's ``VideoInbox`` then waits for the next keyframe;
+- a follower that joins, or falls behind (``VideoInbox.MAX_WAITING``), starts
+  again at a keyframe: it asks the room for one (``RoomVideo.want_key``), which
+  comes within ``KEY_INTERVAL_S``;
+- the still after a drag is the lossless PNG, as for every view.
+
+Encoding is CPU work: it runs in a small thread pool (libav releases the GIL
+while it encodes), never on the event loop, one frame at a time per room.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import fractions
+import logging
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+from .protocol import ProtocolError
+
+log = logging.getLogger("quatlab.view.video")
+
+#: The encodings a page may list (``?codecs=``), and those every page gets without a list.
+CODECS = ("h264", "jpeg", "png")
+DEFAULT_CODECS = frozenset({"jpeg", "png"})
+#: libx264's settings, chosen by measurement (bench/follow.py --part codecs):
+#: ``veryfast`` with ``tune=zerolatency,psnr`` (no B-frames or lookahead: each frame
+#: leaves the encoder at once; no psychovisual tuning: rendered pictures, PSNR is the
+#: measure) at CRF 31 is ~100 kB/s for a 1280x800 window's drag at ~33 dB.
+X264_OPTIONS = {"preset": "veryfast", "tune": "zerolatency,psnr", "crf": "31", "forced-idr": "1"}
+#: Largest picture encoded, in pixels: a bigger view is scaled down (its still is not).
+MAX_PIXELS = 1600 * 1000
+#: Shortest time between two keyframes the room makes for followers that ask (joining,
+#: or behind): one slow phone cannot make the room send keyframes at 60 fps.
+KEY_INTERVAL_S = 0.25
+#: Encoder threads of a process, shared by its rooms.
+THREADS = 2
+
+_pool: ThreadPoolExecutor | None = None
+
+
+def available() -> str | None:
+    """None when this process can encode H.264; else why not (PyAV or libx264 missing)."""
+    try:
+        import av
+    except ImportError:
+        return "PyAV is not installed (pip install av)"
+    if "libx264" not in av.codecs_available:
+        return "this PyAV has no libx264 encoder"
+    return None
+
+
+def parse_codecs(value: str | None) -> frozenset:
+    """The encodings of a ``?codecs=`` query: ``DEFAULT_CODECS`` when absent, else
+    ``ProtocolError`` for a value that is not a comma-separated list of :data:`CODECS`
+    that includes ``png`` (the still after a drag is always lossless PNG)."""
+    if value is None:
+        return DEFAULT_CODECS
+    names = [name for name in value.split(",") if name]
+    if len(value) > 64 or not names or any(name not in CODECS for name in names):
+        raise ProtocolError("bad_codecs", f"codecs must be a comma-separated list among {', '.join(CODECS)}, "
+                            f"e.g. codecs=h264,jpeg,png; got {value[:64]!r}; sending JPEG and PNG frames")
+    if "png" not in names:
+        raise ProtocolError("bad_codecs", "codecs must include png: the still after a drag is a lossless PNG; "
+                            "sending JPEG and PNG frames")
+    return frozenset(names)
+
+
+def video_size(width: int, height: int) -> tuple[int, int]:
+    """The encoded size of a ``width`` x ``height`` view: even sides (4:2:0 chroma), at most MAX_PIXELS."""
+    scale = min(1.0, (MAX_PIXELS / (width * height)) ** 0.5)
+    return max(16, int(width * scale) // 2 * 2), max(16, int(height * scale) // 2 * 2)
+
+
+class Encoder:
+    """One H.264 stream of a fixed size: RGB frames in, access units out. Not thread-safe:
+    one ``encode`` at a time (``RoomVideo`` awaits each)."""
+
+    def __init__(self, width: int, height: int):
+        import av
+
+        self.width, self.height = width, height
+        ctx = av.CodecContext.create("libx264", "w")
+        ctx.width, ctx.height, ctx.pix_fmt = width, height, "yuv420p"
+        ctx.time_base = fractions.Fraction(1, 1000)
+        ctx.gop_size = 1 << 30  # keyframes only when asked: a join, a fall behind, a new drag
+        ctx.thread_count = 1  # one core per room at most; the pool bounds the process
+        ctx.options = dict(X264_OPTIONS)
+        self.ctx = ctx
+        self.frames = 0
+        self._picture_i = av.video.frame.PictureType.I
+        self._VideoFrame = av.VideoFrame
+
+    def encode(self, rgb: bytes, key: bool) -> tuple[bytes, bool]:
+        """One frame (top-down RGB bytes of this encoder's size): (access unit, keyframe?)."""
+        import numpy as np
+
+        pixels = np.frombuffer(rgb, np.uint8).reshape(self.height, self.width, 3)
+        frame = self._VideoFrame.from_ndarray(pixels, format="rgb24")
+        frame.pts = self.frames
+        if key or self.frames == 0:
+            frame.pict_type = self._picture_i
+        self.frames += 1
+        packets = self.ctx.encode(frame)
+        data = b"".join(bytes(p) for p in packets)
+        return data, any(p.is_keyframe for p in packets)
+
+
+def _executor() -> ThreadPoolExecutor:
+    global _pool
+    if _pool is None:
+        _pool = ThreadPoolExecutor(THREADS, thread_name_prefix="quatlab-video")
+    return _pool
+
+
+class RoomVideo:
+    """A room's video stream, on the presenter's process: encodes one frame at a time,
+    makes a keyframe when a follower wants one (at most every KEY_INTERVAL_S) and at the
+    start of each movement, and a new track when the picture's size changes."""
+
+    def __init__(self):
+        self.encoder: Encoder | None = None
+        self.track = 0
+        self.seq = 0
+        self.key_wanted = True
+        self.last_key_at = float("-inf")
+        self.encode_ms = 0.0
+
+    def size_for(self, width: int, height: int) -> tuple[int, int]:
+        return video_size(width, height)
+
+    def want_key(self) -> None:
+        """A follower joined or fell behind: the next frame after KEY_INTERVAL_S is a keyframe."""
+        self.key_wanted = True
+
+    def moved_again(self) -> None:
+        """A new movement after a still: its first frame is a keyframe (a follower that joined
+        at rest has only the still, and the decoder's references are of the previous drag)."""
+        self.key_wanted = True
+        self.last_key_at = float("-inf")
+
+    async def encode(self, rgb: bytes, width: int, height: int) -> dict:
+        """Encode one frame off the event loop: ``{data, key, seq, track, width, height, encode_ms}``."""
+        if self.encoder is None or (self.encoder.width, self.encoder.height) != (width, height):
+            self.encoder = await asyncio.get_running_loop().run_in_executor(_executor(), Encoder, width, height)
+            self.track += 1
+            self.seq = 0
+            self.key_wanted, self.last_key_at = True, float("-inf")
+        now = time.monotonic()
+        key = self.key_wanted and now - self.last_key_at >= KEY_INTERVAL_S
+        t0 = time.perf_counter()
+        data, is_key = await asyncio.get_running_loop().run_in_executor(_executor(), self.encoder.encode, rgb, key)
+        self.encode_ms = (time.perf_counter() - t0) * 1000
+        if is_key:
+            self.key_wanted, self.last_key_at = False, now
+        self.seq += 1
+        return {"data": data, "key": is_key, "seq": self.seq, "track": self.track,
+                "width": width, "height": height, "encode_ms": round(self.encode_ms, 3)}
+
+
+class VideoInbox:
+    """The video frames waiting for one follower, in order: a chain from a keyframe.
+
+    Video frames cannot be dropped one by one as JPEGs can (each refers to the one
+    before), so newest wins by chains: a keyframe replaces everything waiting; a
+    frame that does not follow the last one (a gap in ``seq``, a new track) or
+    one more than MAX_WAITING behind drops the chain, and the follower waits
+    for the next keyframe (``needs_key``: the room is asked for one). So a
+    follower on a slow link gets fewer frames, never a backlog, never a broken one.
+    """
+
+    #: Frames waiting at most (about 100 ms at 60 fps) before the follower counts as behind.
+    MAX_WAITING = 6
+
+    def __init__(self):
+        self.waiting: list = []
+        self.needs_key = True  # a new follower starts at a keyframe
+        self.last: tuple[int, int] | None = None  # (track, seq) of the newest frame accepted
+
+    def offer(self, post, track: int, seq: int, key: bool) -> bool:
+        """Take ``post`` (a video frame); False when the follower now needs a keyframe."""
+        if key:
+            self.waiting = [post]
+            self.needs_key, self.last = False, (track, seq)
+            return True
+        follows = self.last is not None and self.last == (track, seq - 1)
+        if self.needs_key or not follows or len(self.waiting) >= self.MAX_WAITING:
+            self.waiting.clear()
+            self.needs_key, self.last = True, None
+            return False
+        self.waiting.append(post)
+        self.last = (track, seq)
+        return True
+
+    def clear(self) -> None:
+        """A still came: the frames waiting show older states. The next movement starts
+        with a keyframe (``RoomVideo.moved_again``): wait for it."""
+        self.waiting.clear()
+        self.needs_key, self.last = True, None
+
+    def take(self) -> list:
+        out, self.waiting = self.waiting, []
+        return out
