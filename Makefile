@@ -12,7 +12,7 @@ PORT   ?= 8000
 # pytest-xdist workers; CI machines here have 2 cores.
 JOBS   ?= 2
 
-.PHONY: serve test install bench bench-reliability golden clean
+.PHONY: serve lecture test install bench bench-reliability golden clean
 
 $(BIN)/python:
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "QuatLab needs Python >= 3.10")'
@@ -33,6 +33,12 @@ install: $(SERVE_STAMP)
 serve: $(SERVE_STAMP)
 	@scripts/setup.sh egl
 	$(BIN)/quatlab serve --host $(HOST) --port $(PORT)
+
+# A lecture: listen on this machine's network addresses and print them with QR codes
+# (docs/presenting.md, "Serving a lecture"). `make serve` stays on 127.0.0.1.
+lecture: $(SERVE_STAMP)
+	@scripts/setup.sh egl
+	$(BIN)/quatlab serve --lecture --port $(PORT)
 
 test: $(TEST_STAMP)
 	@scripts/setup.sh egl chromium cxx redis

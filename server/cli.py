@@ -1,6 +1,6 @@
 """The ``quatlab`` command.
 
-* ``quatlab serve`` runs the web app and the API;
+* ``quatlab serve`` runs the web app and the API (``--lecture``: for a hall, on the network);
 * ``quatlab cases SUITE --seed S -n N`` prints the test cases of a grading suite;
 * ``quatlab grade SUITE ANSWERS.json`` grades a file of answers: a line per failing case
   with its message, then the score (``--json``: the whole reply, for scripts);
@@ -24,6 +24,7 @@ import urllib.error
 import urllib.parse
 import urllib.request
 
+from . import lan
 from .settings import add_arguments, from_args, to_env, uvicorn_options
 
 DEFAULT_URL = "http://127.0.0.1:8000"
@@ -42,9 +43,32 @@ def _serve(args) -> int:
     # uvicorn builds the app in each worker process (factory=True): the settings
     # travel there as QUATLAB_* variables, which create_app() reads.
     os.environ.update(to_env(settings))
-    uvicorn.run("quatlab.app:create_app", factory=True, host=args.host, port=args.port,
+    host = args.host or (lan.LECTURE_HOST if args.lecture else "127.0.0.1")
+    os.environ[lan.LISTEN_ENV] = host  # the app tells the page where the class can reach it
+    if args.lecture:
+        _print_lecture(host, args.port)
+    uvicorn.run("quatlab.app:create_app", factory=True, host=host, port=args.port,
                 workers=args.workers, **uvicorn_options(settings))
     return 0
+
+
+def _print_lecture(host: str, port: int) -> None:
+    """The addresses the class can open, each with its QR code, before the server starts."""
+    urls = lan.addresses(host, port)
+    print(f"quatlab serve --lecture: listening on {host}:{port}, reachable by anyone on these networks "
+          "(docs/presenting.md, \"Serving a lecture\": what that exposes).")
+    if not urls:
+        print("No network address found (only loopback): students cannot reach this machine. "
+              "Connect it to the hall's network and start again.")
+    for url in urls:
+        print(f"\n  The class opens {url}/  (Present gives the follow link of a room)")
+        try:
+            import segno
+
+            segno.make(url + "/", error="m").terminal(compact=True)
+        except Exception:  # a terminal that cannot show it: the URL is enough
+            pass
+    sys.stdout.flush()
 
 
 class ApiError(Exception):
@@ -129,7 +153,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="quatlab", description="QuatLab: learn, teach and grade quaternions.")
     sub = parser.add_subparsers(dest="command", required=True)
     serve = sub.add_parser("serve", help="run the web app and API")
-    serve.add_argument("--host", default="127.0.0.1")
+    serve.add_argument("--host", default=None,
+                       help="the address to listen on (default 127.0.0.1: this machine only; --lecture: 0.0.0.0)")
+    serve.add_argument("--lecture", action="store_true",
+                       help="serve a lecture hall: listen on the network and print the addresses the class can "
+                            "open, with QR codes (docs/presenting.md)")
     serve.add_argument("--port", type=int, default=8000)
     serve.add_argument("--workers", type=int, default=1, metavar="N",
                        help="processes to run, each with its own renderer (default 1; see docs/deployment.md)")

@@ -15,10 +15,12 @@ themselves are checked here (``stream.py``, ``protocol.py``).
 from __future__ import annotations
 
 import itertools
+import time
 
 from fastapi import APIRouter, Request, WebSocket
 from fastapi.responses import Response
 
+from .. import lan
 from ..errors import Refused
 from .budget import MessageBudget
 from .follow import FollowStream, QrBusy, follow_qr_svg
@@ -60,9 +62,18 @@ async def view(websocket: WebSocket) -> None:
                   responses={200: {"content": {"image/svg+xml": {}}, "description": "an SVG image"},
                              404: {"description": "no such room"},
                              503: {"description": "another QR code is being made (Retry-After)"}})
-async def follow_qr(room: str, request: Request) -> Response:
-    """The link ``/?follow=ROOM`` on this server, as a QR code for the projector (docs/presenting.md)."""
-    link = f"{str(request.base_url).rstrip('/')}/?follow={room}"
+async def follow_qr(room: str, request: Request, at: str | None = None) -> Response:
+    """The link ``/?follow=ROOM`` on this server, as a QR code for the projector (docs/presenting.md).
+
+    ``at``: one of the addresses of ``GET /view/addresses`` (the presenter's choice); without
+    it, the first of them, or where the server has none (a local server, or one behind a
+    proxy) the host the request named."""
+    reachable = lan_addresses(request)
+    if at is not None and at not in reachable:
+        raise Refused.one(422, "at must be one of the addresses of GET /api/v1/view/addresses",
+                          "unknown_address", ("query", "at"))
+    base = at or (reachable[0] if reachable else str(request.base_url).rstrip("/"))
+    link = f"{base}/?follow={room}"
     try:
         svg = await follow_qr_svg(request.app.state.rooms, room, link)
     except QrBusy:
@@ -70,3 +81,28 @@ async def follow_qr(room: str, request: Request) -> Response:
     if svg is None:
         raise Refused.one(404, f"there is no room {room[:40]!r}", "unknown_room", ("path", "room"))
     return Response(svg, media_type="image/svg+xml", headers={"Cache-Control": "private, max-age=3600"})
+
+
+#: Seconds the list of addresses is kept (asking the kernel is cheap, but a request must stay cheaper).
+ADDRESSES_TTL_S = 2.0
+_addresses: dict = {}
+
+
+def lan_addresses(request: Request) -> list[str]:
+    """The ``http://IP:PORT`` bases the class can reach this server at: from the machine's
+    interfaces and the port this connection arrived on, never from the Host header."""
+    port = (request.scope.get("server") or ("", 8000))[1]
+    host = lan.listening_host()
+    now = time.monotonic()
+    cached = _addresses.get((host, port))
+    if cached is None or now - cached[0] > ADDRESSES_TTL_S:
+        cached = _addresses[(host, port)] = (now, lan.addresses(host, port))
+    return cached[1]
+
+
+@router.get("/view/addresses", tags=["view"], summary="Where the class can reach this server")
+async def addresses(request: Request) -> dict:
+    """The follow-link bases of this server (``quatlab serve --lecture``): ``addresses`` is empty
+    when it listens on loopback only (docs/presenting.md, "Serving a lecture")."""
+    host = lan.listening_host()
+    return {"listening": host, "addresses": lan_addresses(request)}
