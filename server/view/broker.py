@@ -24,6 +24,7 @@ to followers is in memory.
 from __future__ import annotations
 
 import asyncio
+import json
 import logging
 import secrets
 import struct
@@ -32,6 +33,7 @@ from typing import Callable, Protocol
 from urllib.parse import urlsplit
 
 from .protocol import pack_frame
+from .video import VideoInbox
 
 log = logging.getLogger("quatlab.view.rooms")
 
@@ -41,8 +43,9 @@ ROOM_IDLE_S = 3600.0
 ROOM_LIVE_S = 12 * 3600.0
 #: Room records a MemoryBroker keeps at most (the oldest whose presenter left go first).
 MAX_RECORDS = 1024
-#: The kinds of post, in the one byte that starts a post on the wire.
-KINDS = ("frame", "note", "left", "count")
+#: The kinds of post, in the one byte that starts a post on the wire (new kinds go last:
+#: processes of two versions behind one Redis still agree on the old ones).
+KINDS = ("frame", "note", "left", "count", "video", "key")
 #: Kinds of post that stay in this process (a follower's own refusals): never encoded.
 LOCAL_KINDS = ("error",)
 
@@ -100,20 +103,24 @@ class Post:
 
     ``frame``: a state message and its image; ``note``: a state message without
     one (a key's message, a refused move); ``left``: the presenter left;
-    ``count``: the number of followers (for the presenter). These are the
+    ``count``: the number of followers (for the presenter); ``video``: a frame of the
+    room's video stream (``server/view/video.py``; ``video`` is its (track, seq, key));
+    ``key``: a follower somewhere wants a keyframe (for the presenter). These are the
     :data:`KINDS` that travel between processes. ``error``
     (:data:`LOCAL_KINDS`) is a refusal waiting in one follower's ``Mailbox``,
     newest wins; it never leaves this process. Sending a post is
     ``server/view/connection.py``'s.
     """
 
-    __slots__ = ("kind", "text", "image", "still", "_packed")
+    __slots__ = ("kind", "text", "image", "still", "video", "_packed")
 
-    def __init__(self, kind: str, text: str, image: bytes | None = None, still: bool = False):
+    def __init__(self, kind: str, text: str, image: bytes | None = None, still: bool = False,
+                 video: tuple[int, int, bool] | None = None):
         if kind not in KINDS and kind not in LOCAL_KINDS:
             raise ValueError(f"a post is one of {KINDS + LOCAL_KINDS}, not {kind!r}")
         self.kind, self.text, self.image = kind, text, image
         self.still = still  # a frame that is the still (kept in Redis for followers joining later)
+        self.video = video  # a video frame's (track, seq, key): how its chain goes on
         self._packed = None
 
     def packed(self) -> bytes:
@@ -133,8 +140,13 @@ class Post:
     @classmethod
     def decode(cls, data: bytes) -> tuple[bytes, "Post"]:
         origin, kind, (n,) = data[:16], KINDS[data[16]], struct.unpack("!I", data[17:21])
-        image = data[21 + n:]
-        return origin, cls(kind, data[21:21 + n].decode(), image if kind == "frame" else None)
+        image, text = data[21 + n:], data[21:21 + n].decode()
+        if kind in ("video", "frame"):  # read once per process, not once per follower
+            meta = json.loads(text)["image"]  # a video frame's chain; whether a frame is the still
+            if kind == "video":
+                return origin, cls(kind, text, image, video=(int(meta["track"]), int(meta["seq"]), bool(meta["key"])))
+            return origin, cls(kind, text, image, still=bool(meta["still"]))
+        return origin, cls(kind, text)
 
 
 class Mailbox:
@@ -144,17 +156,33 @@ class Mailbox:
     than theirs); a note replaces an older note; ``left`` (the presenter
     left) waits until a frame or note says it is back; ``error`` keeps the
     newest refusal. Insertion order is send order.
+
+    Video frames (``video``: a ``video.VideoInbox``, for a follower that decodes
+    video and for the broker's outbox) wait as a chain from a keyframe, since
+    one cannot be dropped alone; while the chain holds, the room's moving JPEGs
+    of the same frames are not sent (``jpegs_too``: they are, beside the chain),
+    and a broken chain (the reader fell behind) calls ``want_key``. Without
+    ``video``, video posts are ignored.
     """
 
-    def __init__(self):
+    def __init__(self, video=None, want_key: Callable[[], None] | None = None, jpegs_too: bool = False):
         self.posts: dict[str, Post] = {}
         self.ready = asyncio.Event()
         self.closed = False
         self.latest: Post | None = None  # the newest frame or note offered: the room's current state
+        self.video = video
+        self.want_key = want_key
+        self.jpegs_too = jpegs_too  # keep moving JPEGs beside the chain (the broker's outbox)
 
     def offer(self, post: Post) -> None:
         kind = post.kind
-        if kind in ("frame", "note"):
+        if kind == "video" or (kind == "frame" and self.video is not None):
+            if not self._offer_video(post):
+                return
+        if kind == "video":
+            self.posts.pop("left", None)
+            self.posts.pop("note", None)  # the "video" entry marks where the chain goes in the order
+        elif kind in ("frame", "note"):
             self.latest = post
             self.posts.pop("left", None)
             self.posts.pop("note", None)
@@ -174,7 +202,33 @@ class Mailbox:
             return None
         posts = list(self.posts.values())
         self.posts.clear()
+        if self.video is not None and any(p.kind == "video" for p in posts):
+            posts = [q for p in posts for q in (self.video.take() if p.kind == "video" else (p,))]
         return posts
+
+    def _offer_video(self, post: Post) -> bool:
+        """The video side of ``offer``; False when ``post`` is not to be queued as usual."""
+        if self.video is None:
+            return False  # a reader of JPEGs
+        if post.kind == "frame":
+            if post.still:  # the lossless still: the chain waiting shows older states
+                self.video.clear()
+                self.posts.pop("video", None)
+                return True
+            if self.video.needs_key or self.jpegs_too:
+                return True  # no chain yet (just joined, or behind): the JPEG is the picture
+            self.latest = post  # the chain has this frame too: not twice
+            return False
+        track, seq, key = post.video
+        self.latest = post
+        if not self.video.offer(post, track, seq, key):
+            self.posts.pop("video", None)
+            if self.want_key is not None:
+                self.want_key()
+            return False
+        if key and not self.jpegs_too:
+            self.posts.pop("frame", None)  # a JPEG of an older moment
+        return True
 
     def close(self) -> None:
         self.closed = True
@@ -183,7 +237,8 @@ class Mailbox:
 
 def remember(last: dict, post: Post) -> None:
     """Keep in ``last`` what a new follower needs first: the newest frame, a newer note,
-    the presenter's absence (the follower counts are not kept)."""
+    the presenter's absence (the follower counts and video frames are not kept: a new
+    follower asks for a keyframe)."""
     if post.kind == "frame":
         last.clear()
         last["frame"] = post
@@ -272,6 +327,7 @@ class RedisBroker:
         self.deliver = None
         self.confirmed: dict[str, asyncio.Event] = {}  # channel -> set when Redis confirms the subscription
         self.unpublished: dict[str, Mailbox] = {}  # room -> posts not yet published, newest wins
+        self.chains: dict[str, VideoInbox] = {}  # room -> its video frames' chain to Redis
         self.tasks: set[asyncio.Task] = set()
         self.reader: asyncio.Task | None = None
         self.logged_at = float("-inf")  # when a failed publish was last logged
@@ -343,13 +399,16 @@ class RedisBroker:
     def unsubscribe(self, room: str) -> None:
         channel = self.PREFIX + room
         self.confirmed.pop(channel, None)
+        self.chains.pop(room, None)
         self._spawn(self.pubsub.unsubscribe(channel))
 
     def offer(self, room: str, post: Post) -> None:
         """Publish ``post`` soon, newest wins: a slow Redis never makes the presenter wait."""
         waiting = self.unpublished.get(room)
         if waiting is None:
-            waiting = self.unpublished[room] = Mailbox()
+            # The room's video chain outlives each drain: a new drain goes on with it.
+            chain = self.chains.setdefault(room, VideoInbox())
+            waiting = self.unpublished[room] = Mailbox(video=chain, jpegs_too=True)
             self._spawn(self._drain(room, waiting))
         waiting.offer(post)
 
@@ -410,7 +469,7 @@ class RedisBroker:
                 continue
             try:
                 origin, post = Post.decode(message["data"])
-            except (IndexError, ValueError, struct.error):
+            except (IndexError, KeyError, TypeError, ValueError, struct.error):
                 log.warning("rooms: a message on %s that is not a post", channel)
                 continue
             if origin != self.origin:

@@ -27,7 +27,7 @@ from collections import OrderedDict
 from quat_core import scene
 from quat_core.errors import QuatError
 
-from . import protocol
+from . import protocol, video
 from .broker import Mailbox, Post
 from .connection import Connection
 from .protocol import Close, ProtocolError, error_message, json_text
@@ -39,12 +39,16 @@ log = logging.getLogger("quatlab.view.follow")
 class FollowStream:
     """One follower's connection, until it leaves (``run()`` -> None) or detaches (-> the state)."""
 
-    def __init__(self, connection: Connection, settings, rooms, room: str):
+    def __init__(self, connection: Connection, settings, rooms, room: str, codecs=video.DEFAULT_CODECS):
         self.conn = connection
         self.settings = settings
         self.rooms = rooms
         self.room = room
-        self.mailbox = Mailbox()
+        self.codecs = codecs  # what the page decodes (?codecs=; a ProtocolError for a bad list)
+        if isinstance(codecs, frozenset) and "h264" in codecs:  # the room's video, in chains
+            self.mailbox = Mailbox(video=video.VideoInbox(), want_key=lambda: rooms.want_key(room))
+        else:
+            self.mailbox = Mailbox()
 
     async def run(self):
         try:
@@ -54,7 +58,10 @@ class FollowStream:
 
     async def _follow(self):
         # The same hello as any view, plus the room.
-        self.conn.put(json_text(protocol.hello(self.settings, self.conn.packed, following=self.room)))
+        self.conn.put(json_text(protocol.hello(self.settings, self.conn.packed, following=self.room,
+                                               codecs=self.codecs)))
+        if isinstance(self.codecs, ProtocolError):  # a bad ?codecs=: said, then JPEG and PNG as for v1
+            self.conn.put(json_text(error_message(self.codecs, None)))
         try:
             await self.rooms.join(self.room, self.mailbox)
         except Exception as e:

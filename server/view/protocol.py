@@ -82,9 +82,10 @@ def reason_text(reason: str) -> str:
     return reason.encode()[:MAX_REASON_BYTES].decode("utf-8", "ignore")
 
 
-def hello(settings, packed: bool, following: str | None = None) -> dict:
+def hello(settings, packed: bool, following: str | None = None, codecs=None) -> dict:
     """The server's first message on every connection: the protocol, the limits, the timing,
-    the frame layout, and for a follower (``?follow=ROOM``) the room."""
+    the frame layout, for a follower (``?follow=ROOM``) the room, and the frame encodings
+    this connection may get (``?codecs=``; ``video.parse_codecs``)."""
     from .scheduler import STILL_DELAY_S  # scheduling is the scheduler's; the hello only reports it
 
     s = settings
@@ -100,6 +101,8 @@ def hello(settings, packed: bool, following: str | None = None) -> dict:
     }
     if following is not None:
         out["following"] = following
+    if isinstance(codecs, frozenset):
+        out["codecs"] = sorted(codecs)
     return out
 
 

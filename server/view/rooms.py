@@ -34,6 +34,7 @@ from typing import Callable
 from .broker import Broker, Mailbox, Post, remember
 from .connection import Outbox
 from .protocol import Message, ProtocolError, error_message, json_text
+from .video import RoomVideo
 
 log = logging.getLogger("quatlab.view.rooms")
 
@@ -79,6 +80,10 @@ class Hub:
         if post.kind == "count":
             if self.presenter is not None:
                 self.presenter.count_changed()
+            return
+        if post.kind == "key":  # a follower (here or on another process) wants a keyframe
+            if self.presenter is not None:
+                self.presenter.video.want_key()
             return
         remember(self.last, post)
         for mailbox in self.mailboxes:
@@ -188,6 +193,12 @@ class Rooms:
             mailbox.offer(post)
         hub.mailboxes.add(mailbox)
         self.publish(room, Post("count", json_text({"followers": n})))
+        if mailbox.video is not None:
+            self.want_key(room)  # its video starts at a keyframe, within video.KEY_INTERVAL_S
+
+    def want_key(self, room: str) -> None:
+        """Ask the room's presenter, wherever it is, for a keyframe; never waits."""
+        self.publish(room, Post("key", "{}"))
 
     async def part(self, room: str, mailbox: Mailbox) -> None:
         hub = self.hubs.get(room)
@@ -221,6 +232,7 @@ class Presenting:
         self.key: str | None = None
         self.followers = 0
         self.last: Post | None = None  # the stream's last state reply, as a room's post
+        self.video = RoomVideo()  # the room's video stream, made only while followers watch
         self.count_unheard = False  # the follower count changed since the presenter was told
         self.lost_unheard = False  # another connection took the room, and this one was not told yet
 

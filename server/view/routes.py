@@ -23,7 +23,9 @@ from fastapi.responses import Response
 from .. import lan
 from ..errors import Refused
 from .budget import MessageBudget
+from . import video
 from .connection import Connection
+from .protocol import ProtocolError
 from .follow import FollowStream, QrBusy, follow_qr_svg
 from .stream import ViewStream
 
@@ -40,10 +42,14 @@ async def view(websocket: WebSocket) -> None:
     await websocket.accept()
     limit = settings.ws_max_message_bytes
     follow = websocket.query_params.get("follow")
+    try:  # the frame encodings the page decodes (docs/view-protocol.md, "Frames as video")
+        codecs = video.parse_codecs(websocket.query_params.get("codecs"))
+    except ProtocolError as e:
+        codecs = e  # said after the hello; the page gets JPEG and PNG, as a v1 client
     state = None
     if follow is not None:  # docs/presenting.md: follow until the client detaches
         state = await FollowStream(Connection(websocket, limit, client="follower"), settings,
-                                   app.state.rooms, follow).run()
+                                   app.state.rooms, follow, codecs).run()
         if state is None:
             return
     # The key under which the renderer shares its time fairly between viewers.
@@ -54,7 +60,8 @@ async def view(websocket: WebSocket) -> None:
     share = app.state.view_messages.join()
     try:
         connection = Connection(websocket, limit, admit=share.admit, client=client_key)
-        await ViewStream(connection, settings, app.state.renderer, client_key, app.state.rooms, state).run()
+        await ViewStream(connection, settings, app.state.renderer, client_key, app.state.rooms, state,
+                         video.DEFAULT_CODECS if isinstance(codecs, ProtocolError) and follow else codecs).run()
     finally:
         share.leave()
 

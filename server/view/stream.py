@@ -35,6 +35,7 @@ from .protocol import Close, json_text
 from .rooms import Presenting
 from .scheduler import JPEG_QUALITY, Frame, Scheduler
 from .session import Step, ViewSession
+from .video import VideoFeed
 
 log = logging.getLogger("quatlab.view")
 
@@ -46,7 +47,8 @@ MAX_PENDING = 4096
 class ViewStream:
     """One WebSocket connection of the live view (``run()`` until it ends)."""
 
-    def __init__(self, connection: Connection, settings, renderer, client_key, rooms=None, state=None):
+    def __init__(self, connection: Connection, settings, renderer, client_key, rooms=None, state=None,
+                 codecs=None):
         self.conn = connection
         self.settings = settings
         self.renderer = renderer
@@ -55,14 +57,19 @@ class ViewStream:
         if state is not None:
             self.session.state = state  # a follower's copy of the room's view, its own from now on
         self.pending: list = []
+        # ?codecs= (video.parse_codecs): a viewer's own frames stay JPEG and PNG whatever it lists.
+        self.codecs = codecs
         self.read_at = self.batch_read_at = 0.0  # perf_counter() when the newest pending message was read
         self.wake = asyncio.Event()
         self.presenting = Presenting(rooms, connection, self.wake.set)  # present: frames to a room too
+        self.video = VideoFeed(renderer, self.presenting, client_key)  # and as video, while followers watch
 
     # ------------------------------------------------------------- main
 
     async def run(self) -> None:
-        self.conn.put(json_text(protocol.hello(self.settings, self.conn.packed)))
+        self.conn.put(json_text(protocol.hello(self.settings, self.conn.packed, codecs=self.codecs)))
+        if isinstance(self.codecs, protocol.ProtocolError):  # a bad ?codecs=: said; JPEG and PNG as for v1
+            self.conn.put(json_text(protocol.error_message(self.codecs, None)))
         receiver = asyncio.current_task()
         worker = asyncio.create_task(self._work())
         ended = []  # set when the worker ends on its own (the client left, or a bug)
@@ -92,6 +99,7 @@ class ViewStream:
             except BaseException:  # cancelled, or already logged
                 pass
             await self.conn.stop()
+            await self.video.close()
             await self.presenting.close()
         if close is not None:
             await self.conn.close(*close)
@@ -159,6 +167,9 @@ class ViewStream:
         previous frame is sent; the connection's queue sends this one when its bytes are ready."""
         reply = self._reply(step)
         job = None if frame.still is None else self._submit(plan, reply, frame)
+        if job is not None and frame.still is False:  # the room's video frame of the same state
+            self.video.moving_frame(self.session.state, self.session.models or None,
+                                    *self.session.render_size(), {**reply, "image": None})
         if job is not None:  # the previous frame is encoded and sent meanwhile
             try:
                 await asyncio.wait_for(asyncio.shield(job.drawn), self.renderer.timeout_s)
@@ -206,5 +217,7 @@ class ViewStream:
             post = Post("note", json_text(reply))
         else:
             post = Post("frame", json_text(reply), data, still=bool(frame.still))
+            if frame.still:
+                self.video.still()
         self.presenting.publish(post)  # the same message to the room, if presenting
         return post

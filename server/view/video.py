@@ -78,16 +78,17 @@ def available() -> str | None:
 def parse_codecs(value: str | None) -> frozenset:
     """The encodings of a ``?codecs=`` query: ``DEFAULT_CODECS`` when absent, else
     ``ProtocolError`` for a value that is not a comma-separated list of :data:`CODECS`
-    that includes ``png`` (the still after a drag is always lossless PNG)."""
+    that includes ``jpeg`` and ``png`` (the fallbacks: a view's own moving frames are JPEG,
+    every still is a lossless PNG)."""
     if value is None:
         return DEFAULT_CODECS
     names = [name for name in value.split(",") if name]
     if len(value) > 64 or not names or any(name not in CODECS for name in names):
         raise ProtocolError("bad_codecs", f"codecs must be a comma-separated list among {', '.join(CODECS)}, "
                             f"e.g. codecs=h264,jpeg,png; got {value[:64]!r}; sending JPEG and PNG frames")
-    if "png" not in names:
-        raise ProtocolError("bad_codecs", "codecs must include png: the still after a drag is a lossless PNG; "
-                            "sending JPEG and PNG frames")
+    if not {"jpeg", "png"} <= set(names):
+        raise ProtocolError("bad_codecs", "codecs must include jpeg and png (a view's own moving frames are "
+                            "JPEG, every still a lossless PNG); sending JPEG and PNG frames")
     return frozenset(names)
 
 
@@ -148,20 +149,20 @@ class RoomVideo:
         self.track = 0
         self.seq = 0
         self.key_wanted = True
+        self.asked = 0  # keyframe requests so far: one made during an encode is not its answer
         self.last_key_at = float("-inf")
         self.encode_ms = 0.0
-
-    def size_for(self, width: int, height: int) -> tuple[int, int]:
-        return video_size(width, height)
 
     def want_key(self) -> None:
         """A follower joined or fell behind: the next frame after KEY_INTERVAL_S is a keyframe."""
         self.key_wanted = True
+        self.asked += 1
 
     def moved_again(self) -> None:
-        """A new movement after a still: its first frame is a keyframe (a follower that joined
-        at rest has only the still, and the decoder's references are of the previous drag)."""
-        self.key_wanted = True
+        """A new movement after a still, or a frame made but not sent: the next frame is a
+        keyframe (a follower that joined at rest has only the still; one that missed a frame
+        cannot decode the next)."""
+        self.want_key()
         self.last_key_at = float("-inf")
 
     async def encode(self, rgb: bytes, width: int, height: int) -> dict:
@@ -173,11 +174,14 @@ class RoomVideo:
             self.key_wanted, self.last_key_at = True, float("-inf")
         now = time.monotonic()
         key = self.key_wanted and now - self.last_key_at >= KEY_INTERVAL_S
+        asked = self.asked
         t0 = time.perf_counter()
         data, is_key = await asyncio.get_running_loop().run_in_executor(_executor(), self.encoder.encode, rgb, key)
         self.encode_ms = (time.perf_counter() - t0) * 1000
         if is_key:
-            self.key_wanted, self.last_key_at = False, now
+            self.last_key_at = now
+            if self.asked == asked:
+                self.key_wanted = False
         self.seq += 1
         return {"data": data, "key": is_key, "seq": self.seq, "track": self.track,
                 "width": width, "height": height, "encode_ms": round(self.encode_ms, 3)}
@@ -226,3 +230,86 @@ class VideoInbox:
     def take(self) -> list:
         out, self.waiting = self.waiting, []
         return out
+
+
+class VideoFeed:
+    """A presenting viewer's side of its room's video (``stream.py`` calls it).
+
+    For each moving frame of the presenter, while followers watch, the room's
+    picture is drawn once more (full size, anti-aliased, raw RGB) and encoded
+    by the room's ``RoomVideo``; the video post goes to the room after the
+    presenter's own JPEG of the same frame. One video frame in the making at a
+    time: when the encoder is behind, frames are skipped (fewer frames, no
+    backlog). A video frame finished after the still that followed it is not
+    sent: the still is newer.
+    """
+
+    def __init__(self, renderer, presenting, client_key: str):
+        self.renderer = renderer
+        self.presenting = presenting
+        self.client = f"{client_key}-video"  # the renderer's fair share counts it apart
+        self.task: asyncio.Task | None = None
+        self.stills = 0  # stills sent so far
+        self.moving = False
+
+    def wanted(self) -> bool:
+        p = self.presenting
+        return AVAILABLE is None and p.room is not None and p.followers > 0
+
+    def moving_frame(self, state, models, width: int, height: int, reply: dict) -> None:
+        """The room's picture of a moving frame of ``state`` (the presenter's render size)."""
+        from ..render import drawlist
+        from ..render.service import RenderBusy, RenderUnavailable
+
+        if not self.wanted():
+            return
+        if not self.moving:
+            self.presenting.video.moved_again()
+            self.moving = True
+        if self.task is not None and not self.task.done():
+            return
+        w, h = video_size(width, height)
+        try:
+            job = self.renderer.submit(drawlist.scene_frame(state, w, h, models=models), fmt="rgb",
+                                       msaa=True, client=self.client)
+        except (RenderBusy, RenderUnavailable, ValueError):
+            return  # the GL thread is busy or gone: the followers have the JPEG path meanwhile
+        self.task = asyncio.ensure_future(self._publish(job, reply, w, h, self.stills))
+
+    def still(self) -> None:
+        """The still is being sent: video frames still in the making are older."""
+        self.stills += 1
+        self.moving = False
+
+    async def _publish(self, job, reply: dict, width: int, height: int, stills: int) -> None:
+        from .broker import Post
+        from .protocol import json_text
+
+        video = self.presenting.video
+        try:
+            rgb = await self.renderer.result(job)
+            out = await video.encode(rgb, width, height)
+        except Exception:  # a render or encoder failure costs video frames, never the view
+            log.exception("video: a frame could not be made")
+            return
+        room = self.presenting.room
+        if stills != self.stills or room is None:
+            video.moved_again()  # made, not sent: the next frame must not refer to it
+            return
+        image = {"format": "h264", "width": width, "height": height, "still": False, "msaa": True,
+                 "key": out["key"], "seq": out["seq"], "track": out["track"], "bytes": len(out["data"]),
+                 "encode_ms": out["encode_ms"]}
+        text = json_text({**reply, "image": image})
+        self.presenting.rooms.publish(room, Post("video", text, out["data"], video=(out["track"], out["seq"], out["key"])))
+
+    async def close(self) -> None:
+        if self.task is not None:
+            self.task.cancel()
+            try:
+                await self.task
+            except BaseException:
+                pass
+
+
+#: Why this process cannot encode video (None: it can), found once.
+AVAILABLE = available()
