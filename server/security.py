@@ -117,6 +117,7 @@ def content_security_policy(host: str | None, frame_ancestors: str = "'self'") -
         "style-src 'self' 'unsafe-inline'",  # KaTeX's style="" attributes
         "font-src 'self'",  # KaTeX's vendored fonts
         "img-src 'self' blob: data:",  # the view's frames, the lessons' SVG
+        "media-src 'self' blob:",  # a follower's video: a MediaSource is a blob: URL (view/video.js)
         "connect-src " + " ".join(connect),
         "worker-src 'self' blob:",
         "object-src 'none'",

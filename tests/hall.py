@@ -140,10 +140,10 @@ class Hall:
             raise out[0]
         return out[0]
 
-    def get(self, port: int, path: str, timeout: float = 10.0) -> tuple[int, bytes]:
-        """GET ``http://ADDRESS:port/path`` from inside the hall: (status, body)."""
-        with self.connect(port, timeout=timeout) as s:
-            s.sendall(f"GET {path} HTTP/1.1\r\nHost: {ADDRESS}:{port}\r\nConnection: close\r\n\r\n".encode())
+    def get(self, port: int, path: str, timeout: float = 10.0, host: str = ADDRESS) -> tuple[int, bytes]:
+        """GET ``http://host:port/path`` from inside the hall: (status, body)."""
+        with self.connect(port, host, timeout=timeout) as s:
+            s.sendall(f"GET {path} HTTP/1.1\r\nHost: {host}:{port}\r\nConnection: close\r\n\r\n".encode())
             data = b""
             while chunk := s.recv(65536):
                 data += chunk
@@ -158,9 +158,11 @@ class Hall:
         return status, json.loads(body)
 
     @contextlib.contextmanager
-    def serve(self, *flags: str, port: int = 8000, env: dict | None = None, timeout: float = 60.0):
+    def serve(self, *flags: str, port: int = 8000, env: dict | None = None, timeout: float = 60.0,
+              host: str = ADDRESS):
         """``quatlab serve --port PORT FLAGS`` inside the hall, ready when the block starts
-        (``server.url`` is the address a student opens)."""
+        (``server.url`` is the address a student opens; ``host``: where it answers, e.g.
+        127.0.0.1 for a server that listens on loopback only)."""
         argv = ["serve", "--port", str(port), *flags]
         code = f"import sys; from quatlab.cli import main; sys.exit(main({argv!r}))"
         environ = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
@@ -170,7 +172,7 @@ class Hall:
         deadline = time.monotonic() + timeout
         while True:
             try:
-                if self.get(port, "/api/v1/version", timeout=2)[0] == 200:
+                if self.get(port, "/api/v1/version", timeout=2, host=host)[0] == 200:
                     break
             except OSError:
                 pass

@@ -75,8 +75,15 @@ export function mountPresent(view, container, options, { keys = false, say = () 
   const copy = el("button", { type: "button", class: "btn" }, "Copy");
   const qr = el("img", { "data-testid": "qr", class: "qr", alt: "QR code of the follow link", width: "180", height: "180" });
   const count = el("span", { "data-testid": "followers", "aria-live": "polite" }, "0 following");
+  // Where the class reaches this server (GET /api/v1/view/addresses): the link uses one of
+  // those addresses even when this page is on localhost; several: the presenter picks one.
+  const choice = el("select", { "data-testid": "follow-address", "aria-label": "Address the class opens", hidden: "" });
+  const reach = el("p", { class: "follow-reach", "data-testid": "follow-reach", role: "note", hidden: "" });
   const box = el("div", { class: "present-box", "data-testid": "presenting", hidden: "" },
-    el("p", {}, "Follow at ", link, " ", copy), qr, el("p", { class: "follow-count" }, count));
+    el("p", {}, "Follow at ", link, " ", copy, " ", choice), reach, qr, el("p", { class: "follow-count" }, count));
+  let reachable = null; // the server's addresses, once asked (null: not known, e.g. an old server)
+  const addressesAsked = view.following ? null : fetch("/api/v1/view/addresses")
+    .then((r) => (r.ok ? r.json() : null)).then((a) => { reachable = a?.addresses ?? null; }).catch(() => {});
 
   // --- the follower's side
   const badge = el("span", { class: "following-badge", "data-testid": "following" }, "following");
@@ -103,14 +110,33 @@ export function mountPresent(view, container, options, { keys = false, say = () 
     presenting = { room: reply.room, key: reply.key };
     store(presenting);
     if (first) {
-      const url = `${location.origin}/?follow=${encodeURIComponent(reply.room)}`;
-      link.href = url;
-      link.textContent = url;
-      qr.src = `/api/v1/view/rooms/${encodeURIComponent(reply.room)}/qr.svg`;
       box.hidden = false;
       button.setAttribute("aria-pressed", "true");
+      addressesAsked.then(() => showLink(reply.room));
     }
     count.textContent = `${reply.followers} following`;
+  }
+
+  const loopback = /^(localhost|127\.\d+\.\d+\.\d+|\[::1\])$/.test(location.hostname);
+
+  // The follow link and its QR code at the address chosen (the page's own origin where the
+  // server names none: a local server, or one behind a proxy whose address the page has).
+  function showLink(room) {
+    const bases = reachable || [];
+    if (bases.length > 1 && choice.options.length !== bases.length) {
+      choice.replaceChildren(...bases.map((b) => el("option", { value: b }, b)));
+      choice.hidden = false;
+      choice.onchange = () => showLink(room);
+    }
+    const base = bases.length ? (bases.includes(choice.value) ? choice.value : bases[0]) : location.origin;
+    const url = `${base}/?follow=${encodeURIComponent(room)}`;
+    link.href = url;
+    link.textContent = url;
+    const at = bases.length ? `?at=${encodeURIComponent(base)}` : "";
+    qr.src = `/api/v1/view/rooms/${encodeURIComponent(room)}/qr.svg${at}`;
+    reach.hidden = bases.length > 0 || !loopback;
+    reach.textContent = "Only this computer can open this link: the server listens on loopback only. "
+      + "For a class, start it with make lecture (quatlab serve --lecture).";
   }
 
   function stopPresenting(text) {

@@ -9,7 +9,8 @@
 //   import { videoCodecs, videoPlayer } from "/js/view/video.js";
 //   const codecs = await videoCodecs();          // ["h264"] or [] (then JPEG/PNG only)
 //   const player = videoPlayer(viewElement, (meta) => ...);  // meta: a frame is shown
-//   player.push(image, bytes);                   // a video frame from the server
+//   player.push(image, bytes, tag);              // a video frame from the server (tag: the
+//                                                // caller's, given back in meta.seq when shown)
 //   player.hide();                               // a still is drawn: the canvas again
 //
 // Two ways to decode, the fastest the page has:
@@ -34,6 +35,14 @@ const LAG_JUMP_S = 0.3;
 
 function mediaSourceClass() {
   return globalThis.ManagedMediaSource || globalThis.MediaSource || null;
+}
+
+/** Whether this page can play the room's H.264 (asked synchronously, before connecting):
+ * Media Source Extensions say so on plain http and https alike; WebCodecs, where it
+ * exists, decodes what MSE plays. */
+export function decodesVideo() {
+  const MS = mediaSourceClass();
+  return Boolean(MS && MS.isTypeSupported(MIME(PROBE)));
 }
 
 /** The video encodings this page can decode, best first: ["h264"] or []. */
@@ -159,14 +168,15 @@ function overlay(tag, viewElement) {
   node.className = "view-video";
   node.setAttribute("aria-hidden", "true"); // the view's own canvas carries its label
   Object.assign(node.style, { position: "absolute", inset: "0", width: "100%", height: "100%",
-    objectFit: "contain", pointerEvents: "none", display: "none" });
+    objectFit: "contain", pointerEvents: "none", opacity: "0" });
+  // Shown and hidden by its opacity: a <video> that is not displayed may present no frames.
   viewElement.append(node);
   return node;
 }
 
 /**
  * A player over `viewElement` (the view's box). `onShown({seq, shownAt, arrivedAt})`
- * is called for each frame on screen. `mode`: "webcodecs" or "mse" (the default:
+ * is called for each frame on screen (seq: the tag it was pushed with). `mode`: "webcodecs" or "mse" (the default:
  * WebCodecs where it exists).
  */
 export function videoPlayer(viewElement, onShown = () => {}, mode = typeof VideoDecoder === "function" ? "webcodecs" : "mse") {
@@ -177,16 +187,20 @@ export function videoPlayer(viewElement, onShown = () => {}, mode = typeof Video
   return {
     stats,
     element: sink.element,
-    push(image, buffer) {
+    push(image, buffer, tag = image.seq) {
       const bytes = new Uint8Array(buffer);
       stats.bytes += bytes.length;
       if (image.track !== track) { track = image.track; next = -1; }
       if (!image.key && image.seq !== next) { stats.skipped++; return; } // the server starts a chain at a keyframe
       next = image.seq + 1;
       if (image.key) stats.keyframes++;
-      sink.push(image, bytes, performance.now());
+      sink.live = true;
+      sink.push(image, bytes, performance.now(), tag);
     },
-    hide() { sink.element.style.display = "none"; },
+    hide() {
+      sink.live = false;
+      sink.element.style.opacity = "0";
+    },
     destroy() { sink.destroy(); sink.element.remove(); },
   };
 }
@@ -212,7 +226,8 @@ function webCodecsSink(viewElement, stats, onShown) {
         const meta = arrived.get(frame.timestamp);
         arrived.delete(frame.timestamp);
         frame.close();
-        canvas.style.display = "block";
+        if (!sink.live) return; // a still came meanwhile: the canvas below is newer
+        canvas.style.opacity = "1";
         stats.frames++;
         if (meta) onShown({ ...meta, shownAt: performance.now() });
       },
@@ -220,9 +235,10 @@ function webCodecsSink(viewElement, stats, onShown) {
     });
   }
 
-  return {
+  const sink = {
     element: canvas,
-    push(image, bytes, arrivedAt) {
+    live: false,
+    push(image, bytes, arrivedAt, tag) {
       if (image.key) {
         const sps = nalUnits(bytes).find((n) => (n[0] & 0x1f) === 7);
         const c = sps ? codecString(sps) : codec;
@@ -237,12 +253,13 @@ function webCodecsSink(viewElement, stats, onShown) {
         return;
       }
       const timestamp = Math.round(arrivedAt * 1000);
-      arrived.set(timestamp, { seq: image.seq, arrivedAt });
+      arrived.set(timestamp, { seq: tag, arrivedAt });
       if (arrived.size > 120) arrived.delete(arrived.keys().next().value);
       decoder.decode(new EncodedVideoChunk({ type: image.key ? "key" : "delta", timestamp, data: bytes }));
     },
     destroy() { if (decoder && decoder.state !== "closed") decoder.close(); },
   };
+  return sink;
 }
 
 function mseSink(viewElement, stats, onShown) {
@@ -306,7 +323,8 @@ function mseSink(viewElement, stats, onShown) {
     const time = metadata.mediaTime;
     let meta = null;
     while (arrived.length && arrived[0].time <= time + 1e-3) meta = arrived.shift();
-    if (meta && video.style.display !== "none") {
+    if (meta && sink.live) {
+      video.style.opacity = "1";
       stats.frames++;
       onShown({ seq: meta.seq, arrivedAt: meta.arrivedAt, shownAt: performance.now() });
     }
@@ -317,7 +335,8 @@ function mseSink(viewElement, stats, onShown) {
   reopen();
   const sink = {
     element: video,
-    push(image, bytes, arrivedAt) {
+    live: false,
+    push(image, bytes, arrivedAt, tag) {
       const nals = nalUnits(bytes);
       if (image.key) {
         const sps = nals.find((n) => (n[0] & 0x1f) === 7);
@@ -326,7 +345,7 @@ function mseSink(viewElement, stats, onShown) {
         const id = `${image.width}x${image.height} ${codecString(sps)}`;
         if (track && id !== track) { reopen(); } // a new size: a new stream
         if (source.readyState !== "open") { // not open yet: wait, then start at this keyframe
-          source.addEventListener("sourceopen", () => sink.push(image, bytes, arrivedAt), { once: true });
+          source.addEventListener("sourceopen", () => sink.push(image, bytes, arrivedAt, tag), { once: true });
           return;
         }
         if (!buffer) {
@@ -346,9 +365,8 @@ function mseSink(viewElement, stats, onShown) {
       const time = ticks;
       ticks += FRAME_TICKS;
       queue.push(mediaSegment(++sequence, time, FRAME_TICKS, image.key, samples));
-      arrived.push({ time: time / TIMESCALE, seq: image.seq, arrivedAt });
+      arrived.push({ time: time / TIMESCALE, seq: tag, arrivedAt });
       if (arrived.length > 240) arrived.shift();
-      video.style.display = "block";
       pump();
     },
     destroy() {

@@ -68,6 +68,7 @@ import { frameDrawer } from "./drawer.js";
 import { DragWindow } from "./dragwindow.js";
 import { attachPointerInput } from "./input.js";
 import { ViewStats } from "./stats.js";
+import { decodesVideo, videoPlayer } from "./video.js";
 
 export { MAX_OUTSTANDING } from "./dragwindow.js";
 
@@ -132,7 +133,9 @@ export function mountView(element, options = {}) {
   });
   const send = (message) => out.send(message);
 
-  const socket = new ViewSocket(following ? `${ownUrl}?follow=${encodeURIComponent(following)}` : ownUrl, {
+  // A follower that can decode H.264 gets the room's video while the presenter drags (video.js).
+  const codecs = following && decodesVideo() ? "&codecs=h264,jpeg,png" : "";
+  const socket = new ViewSocket(following ? `${ownUrl}?follow=${encodeURIComponent(following)}${codecs}` : ownUrl, {
     onOpen(hello) {
       // The state first: the server draws nothing until it has the viewport,
       // so the first frame is this state at this size.
@@ -163,14 +166,28 @@ export function mountView(element, options = {}) {
     const seq = ++frameSeq;
     showing.set(seq, { reply, arrived: performance.now() });
     stats.arrived(reply, bytes);
-    drawer.show(seq, bytes, `image/${reply.image.format}`);
+    if (reply.image.format === "h264") video.push(reply.image, bytes, seq);
+    else drawer.show(seq, bytes, `image/${reply.image.format}`);
   }
+
+  // Video frames show over the canvas while they come; any picture the canvas draws (the
+  // still after a drag, a JPEG while the video waits for a keyframe) hides them.
+  const video = codecs ? videoPlayer(element, ({ seq, shownAt }) => {
+    const frame = showing.get(seq);
+    for (const [s, f] of showing) { // video frames up to this one: shown, or skipped by the player
+      if (s > seq) break;
+      if (f.reply.image.format === "h264") showing.delete(s);
+    }
+    if (frame) stats.drawn(frame.reply, frame.arrived, shownAt);
+  }) : { push() {}, hide() {}, destroy() {}, stats: null };
+  stats.video = video.stats;
 
   const drawer = frameDrawer(canvas, (seq, now) => {
     const frame = showing.get(seq);
     if (!frame) return;
     showing.delete(seq);
     if (frame.reply.image.still) size = { width: frame.reply.image.width, height: frame.reply.image.height };
+    video.hide();
     stats.drawn(frame.reply, frame.arrived, now);
   }, (seq) => {
     showing.delete(seq);
@@ -251,6 +268,7 @@ export function mountView(element, options = {}) {
       socket.close();
       out.destroy();
       drawer.destroy();
+      video.destroy();
       resize.disconnect();
       window.removeEventListener("resize", dprWatch);
       detachInput();
