@@ -114,16 +114,22 @@ def cpu_s(pids) -> float:
 
 
 async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold: float = 0.0,
-                  pids=()) -> dict:
+                  pids=(), size=(WIDTH, HEIGHT), orbit: bool = False, during=None) -> dict:
     """Present, call ``room_ready(room, key)``, wait ``hold`` s, then drag at ``rate`` Hz for
     ``seconds``: the arrival times of this client's images, and the CPU the server
-    processes ``pids`` used during the drag."""
+    processes ``pids`` used during the drag. ``size``: the view's CSS pixels; ``orbit``: the
+    drag moves the sky camera (every pixel changes) instead of cube 1; ``during(room)``: a
+    coroutine run beside the drag (followers joining mid-drag)."""
     arrivals: list[float] = []
     acked = 0
+    WIDTH, HEIGHT = size  # noqa: N806 - the drag's geometry follows the view
     async with connect(url + "/api/v1/view", compression=None, max_size=None, proxy=None) as ws:
         json.loads(await ws.recv())  # hello
         ident = 1
         await ws.send(json.dumps({"type": "viewport", "width": WIDTH, "height": HEIGHT, "dpr": 1, "id": ident}))
+        for _ in range(2 if orbit else 0):  # the object: cube 1 -> cube 2 -> the sky
+            ident += 1
+            await ws.send(json.dumps({"type": "key", "key": "o", "id": ident}))
         presenting = asyncio.get_running_loop().create_future()
         ready = asyncio.Event()
 
@@ -151,6 +157,7 @@ async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold
         await ws.send(json.dumps({"type": "down", "button": "left", "at": [x, y], "id": ident}))
         begin, cpu_begin = time.monotonic(), cpu_s(pids)
         arrivals.clear()
+        side = asyncio.create_task(during(got[0])) if during else None
         held, n = None, int(seconds * rate)
         for i in range(1, n + 1):
             delay = begin + i / rate - time.monotonic()
@@ -165,9 +172,10 @@ async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold
         await asyncio.sleep(GRACE_S)
         end, cpu = time.monotonic() - GRACE_S, cpu_s(pids) - cpu_begin
         task.cancel()
+        side_result = await side if side else None
     shown = [t for t in arrivals if begin <= t <= end + GRACE_S]  # the same window as the followers'
     return {"begin": begin, "end": end, "frames": len(shown), "fps": len(shown) / (end - begin), "room": got,
-            "server_cpu_per_s": cpu / (end - begin + GRACE_S)}
+            "server_cpu_per_s": cpu / (end - begin + GRACE_S), "during": side_result}
 
 
 # ---------------------------------------------------------------- followers
@@ -179,11 +187,12 @@ class _Reader(asyncio.Protocol):
     (pausing the transport), so TCP pushes back on the server.
     """
 
-    def __init__(self, path: str, host: str, kbps: float = 0.0):
+    def __init__(self, path: str, host: str, kbps: float = 0.0, link: "SharedLink | None" = None):
         self.request = (f"GET {path} HTTP/1.1\r\nHost: {host}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                         f"Sec-WebSocket-Key: {base64.b64encode(os.urandom(16)).decode()}\r\n"
                         "Sec-WebSocket-Version: 13\r\n\r\n").encode()
         self.kbps = kbps
+        self.link = link  # a link shared with other followers (the hall's Wi-Fi)
         self.buf = bytearray()
         self.upgraded = False
         self.arrivals: list[float] = []  # when each binary message (an image) was complete
@@ -214,6 +223,11 @@ class _Reader(asyncio.Protocol):
         if self.kbps > 0:  # a slow link: as long a pause as these bytes take at kbps
             self.transport.pause_reading()
             asyncio.get_running_loop().call_later(len(data) / (self.kbps * 1000), self._resume)
+        elif self.link is not None:
+            wait = self.link.take(len(data))
+            if wait > 0:  # the shared link is busy: this reader waits its turn, TCP pushes back
+                self.transport.pause_reading()
+                asyncio.get_running_loop().call_later(wait, self._resume)
 
     def _resume(self):
         if not self.transport.is_closing():
@@ -248,20 +262,37 @@ class _Reader(asyncio.Protocol):
             self.closed.set_result(exc)
 
 
-async def _followers(specs, conn) -> None:
-    """Open the followers of ``specs`` [(port, room, kbps)], say "ready", wait for "stop", report."""
+class SharedLink:
+    """One token bucket for every follower of a process: a hall's Wi-Fi of ``rate`` bytes/s
+    (with 50 ms of burst). ``take(n)``: the seconds the reader of ``n`` bytes must wait."""
+
+    def __init__(self, rate: float):
+        self.rate, self.burst = rate, rate * 0.05
+        self.level, self.at = self.burst, time.monotonic()
+
+    def take(self, n: int) -> float:
+        now = time.monotonic()
+        self.level = min(self.burst, self.level + (now - self.at) * self.rate) - n
+        self.at = now
+        return -self.level / self.rate if self.level < 0 else 0.0
+
+
+async def _followers(specs, conn, link_rate: float = 0.0, query: str = "") -> None:
+    """Open the followers of ``specs`` [(port, room, kbps)], say "ready", wait for "stop", report.
+    ``link_rate``: bytes/s of one link all of them share (0: none); ``query``: added to each URL."""
     loop = asyncio.get_running_loop()
     opening = asyncio.Semaphore(16)  # a class arriving, not a SYN flood
+    link = SharedLink(link_rate) if link_rate else None
 
     async def open_one(port, room, kbps):
         async with opening:
             sock = socket.socket()
-            if kbps:
-                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+            if kbps or link:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096 if kbps else 32768)
             sock.setblocking(False)
             await loop.sock_connect(sock, ("127.0.0.1", port))
             _, reader = await loop.create_connection(
-                lambda: _Reader(f"/api/v1/view?follow={room}", f"127.0.0.1:{port}", kbps), sock=sock)
+                lambda: _Reader(f"/api/v1/view?follow={room}{query}", f"127.0.0.1:{port}", kbps, link), sock=sock)
             await asyncio.wait_for(reader.opened, 120)
             return reader
 
@@ -277,12 +308,14 @@ async def _followers(specs, conn) -> None:
         r.transport.close()
 
 
-def _follower_process(specs, conn) -> None:
-    asyncio.run(_followers(specs, conn))
+def _follower_process(specs, conn, link_rate=0.0, query="") -> None:
+    asyncio.run(_followers(specs, conn, link_rate, query))
 
 
-async def one_run(present_url: str, specs: list, seconds: float, pids=()) -> dict:
-    """The presenter on ``present_url``; followers per ``specs`` [(port, kbps)] in another process."""
+async def one_run(present_url: str, specs: list, seconds: float, pids=(), link_rate: float = 0.0, query: str = "",
+                  **presenting) -> dict:
+    """The presenter on ``present_url``; followers per ``specs`` [(port, kbps)] in another process
+    (``link_rate``, ``query``: see ``_followers``; ``presenting``: ``present``'s options)."""
     loop = asyncio.get_running_loop()
     parent, child = mp.Pipe()
     proc = None
@@ -292,14 +325,15 @@ async def one_run(present_url: str, specs: list, seconds: float, pids=()) -> dic
         if not specs:
             return
         proc = mp.get_context("spawn").Process(target=_follower_process,
-                                              args=([(port, room, kbps) for port, kbps in specs], child))
+                                              args=([(port, room, kbps) for port, kbps in specs], child,
+                                                    link_rate, query))
         proc.start()
         said = await loop.run_in_executor(None, lambda: parent.recv() if parent.poll(300) else "no answer")
         if said != "ready":
             proc.kill()
             raise SystemExit(f"the followers could not connect: {said}")
 
-    p = await present(present_url, room_ready, seconds, hold=0.5 if specs else 0.0, pids=pids)
+    p = await present(present_url, room_ready, seconds, hold=0.5 if specs else 0.0, pids=pids, **presenting)
     followers = []
     if proc is not None:
         parent.send("stop")
@@ -394,14 +428,250 @@ def capacity(url: tuple[str, int], counts: list[int], seconds: float, runs: int,
     return {"counts": out, "held_at_25fps": max(held) if held else None}
 
 
+# ---------------------------------------------------------------- video (issue 24)
+
+#: The views measured: the issue's 640x480, and a 1280x800 presenter window's view.
+VIDEO_SIZES = ((640, 480), (896, 734))
+#: The alternatives beside H.264, with realtime settings (bench only: the server encodes H.264).
+OTHER_CODECS = {
+    "vp8": ("libvpx", {"deadline": "realtime", "cpu-used": "8", "lag-in-frames": "0"}),
+    "vp9": ("libvpx-vp9", {"deadline": "realtime", "cpu-used": "8", "crf": "45", "b": "0", "lag-in-frames": "0",
+                           "row-mt": "1"}),
+    "av1": ("libsvtav1", {"preset": "12", "crf": "45", "svtav1-params": "pred-struct=1:lookahead=0"}),
+}
+
+
+def motion_states(kind: str, width: int, height: int, n: int):
+    """``n`` states of a drag at 60 Hz: cube 1 turning (``drag``), or the sky camera orbiting."""
+    from quat_core import scene as S
+
+    state = S.default_state()
+    if kind == "orbit":  # the object: cube 1 -> cube 2 -> the sky, whose drag orbits the camera
+        state = S.key(S.key(state, "o")[0], "o")[0]
+    out = []
+    for _ in range(n):
+        state = S.drag(state, width, height, "left", (width * 0.5, height * 0.5),
+                       (width * 0.5 + 4, height * 0.5 - 1)).state
+        out.append(state)
+    return out
+
+
+def _psnr(a, b) -> float:
+    import numpy as np
+
+    d = a.astype(np.float64) - b
+    return 10 * math.log10(255 ** 2 / max(float((d * d).mean()), 1e-12))
+
+
+def codecs_part(frames: int, runs: int) -> dict:
+    """Bytes, PSNR against the still of the same state, and encode ms per frame: JPEG q60 (the
+    moving frames of today, at full size and at the budget's 0.85 scale), the server's H.264
+    settings, and VP8/VP9/AV1 beside them; then whether libav lets the event loop run."""
+    import io
+
+    import av
+    import numpy as np
+    from PIL import Image
+
+    from quatlab.render import drawlist, encode
+    from quatlab.render.gl import GLRenderer
+    from quatlab.view import video
+
+    av.logging.set_level(av.logging.ERROR)
+    gl = GLRenderer()
+
+    def rgb(state, w, h, msaa=True):
+        buf = bytearray(w * h * encode.BYTES_PER_PIXEL)
+        gl.render(drawlist.scene_frame(state, w, h), buf, msaa)
+        return np.asarray(encode.image_from_gl(buf, w, h).convert("RGB"))
+
+    def other(name, opts, pics, stills, w, h):
+        ctx = av.CodecContext.create(name, "w")
+        ctx.width, ctx.height, ctx.pix_fmt, ctx.gop_size, ctx.thread_count = w, h, "yuv420p", 1 << 30, 1
+        import fractions
+        ctx.time_base = fractions.Fraction(1, 60)
+        ctx.options = dict(opts)
+        dec = av.CodecContext.create({"libvpx": "vp8", "libvpx-vp9": "vp9", "libsvtav1": "libdav1d"}[name], "r")
+        sizes, ms, ps = [], [], []
+        for i, pic in enumerate(pics):
+            f = av.VideoFrame.from_ndarray(pic, format="rgb24")
+            f.pts = i
+            t0 = time.perf_counter()
+            packets = ctx.encode(f)
+            ms.append((time.perf_counter() - t0) * 1e3)
+            for pk in packets:
+                sizes.append(pk.size)
+                for d in dec.decode(pk):
+                    ps.append(_psnr(d.to_ndarray(format="rgb24"), stills[len(ps)]))
+        return sizes, ms, ps
+
+    out = {}
+    print("| motion | view | codec | first frame kB | kB/frame | kB/s at 60 fps | PSNR dB vs still | encode ms (median) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for kind in ("drag", "orbit"):
+        for w, h in VIDEO_SIZES:
+            states = motion_states(kind, w, h, frames)
+            pics = [rgb(s, w, h) for s in states]
+            stills = [p.astype(np.float64) for p in pics]  # the still: the same state, MSAA, lossless
+            rows = {}
+            for label, scale in (("jpeg q60", 1.0), ("jpeg q60 @0.85", 0.85)):
+                sizes, ms, ps = [], [], []
+                for st, still in zip(states, stills):
+                    sw, sh = round(w * scale), round(h * scale)
+                    im = Image.fromarray(rgb(st, sw, sh, scale == 1.0))
+                    b = io.BytesIO()
+                    t0 = time.perf_counter()
+                    im.save(b, "JPEG", quality=60, subsampling=encode.JPEG_SUBSAMPLING)
+                    ms.append((time.perf_counter() - t0) * 1e3)
+                    sizes.append(b.tell())
+                    back = Image.open(io.BytesIO(b.getvalue())).convert("RGB").resize((w, h), Image.BILINEAR)
+                    ps.append(_psnr(np.asarray(back), still))
+                rows[label] = (sizes[0], statistics.mean(sizes), statistics.mean(ps), statistics.median(ms))
+            for run in range(runs):  # the server's encoder, as it runs (video.Encoder)
+                enc, sizes, ms, ps = video.Encoder(w, h), [], [], []
+                dec = av.CodecContext.create("h264", "r")
+                for i, pic in enumerate(pics):
+                    t0 = time.perf_counter()
+                    data, _ = enc.encode(pic.tobytes(), i == 0)
+                    ms.append((time.perf_counter() - t0) * 1e3)
+                    sizes.append(len(data))
+                    for pk in dec.parse(data):
+                        for d in dec.decode(pk):
+                            ps.append(_psnr(d.to_ndarray(format="rgb24"), stills[len(ps)]))
+                rows[f"h264 (server) run {run + 1}"] = (sizes[0], statistics.mean(sizes[1:]), statistics.mean(ps),
+                                                         statistics.median(ms))
+            for label, (name, opts) in OTHER_CODECS.items():
+                try:
+                    sizes, ms, ps = other(name, opts, pics, stills, w, h)
+                    rows[label] = (sizes[0], statistics.mean(sizes[1:]), statistics.mean(ps), statistics.median(ms))
+                except Exception as e:  # an encoder missing from this PyAV
+                    print(f"  ({label}: {e})")
+            for label, (first, mean, psnr, ms) in rows.items():
+                print(f"| {kind} | {w}x{h} | {label} | {first / 1e3:.1f} | {mean / 1e3:.2f} | {mean * 60 / 1e3:.0f} |"
+                      f" {psnr:.2f} | {ms:.2f} |", flush=True)
+            out[f"{kind} {w}x{h}"] = rows
+    # The GIL: a pure-Python loop on the main thread while a thread encodes 1280x800 frames.
+    import threading
+
+    enc, pic = video.Encoder(896, 734), rgb(motion_states("orbit", 896, 734, 1)[0], 896, 734).tobytes()
+
+    def count(seconds):
+        n, end = 0, time.perf_counter() + seconds
+        while time.perf_counter() < end:
+            n += 1
+        return n
+
+    alone = count(1.0)
+    stop_flag = []
+
+    def encoding():
+        i = 0
+        while not stop_flag:
+            enc.encode(pic, i % 30 == 0)
+            i += 1
+
+    t = threading.Thread(target=encoding)
+    t.start()
+    beside = count(1.0)
+    stop_flag.append(1)
+    t.join()
+    print(f"  a pure-Python loop beside a thread encoding 896x734 H.264 without pause runs at "
+          f"{100 * beside / alone:.0f}% of its speed alone (100%: the encoder holds no GIL; 50% would be "
+          f"the 2 cores shared; load {os.getloadavg()[0]:.2f})")
+    out["gil_share"] = beside / alone
+    return out
+
+
+def hall_part(url: tuple[str, int], n: int, link_mb_s: float, seconds: float, runs: int, pids=()) -> dict:
+    """``n`` followers of one process sharing one ``link_mb_s`` MB/s link (a token bucket in the
+    follower process): the median follower's fps and bytes/s, JPEG followers then video ones,
+    for a 1280x800 presenter window's view (896x734), an object drag and a camera orbit."""
+    out = []
+    for orbit in (False, True):
+        for label, query in (("jpeg", ""), ("video", "&codecs=h264,jpeg,png")):
+            for run in range(runs):
+                r = asyncio.run(one_run(url[0], [(url[1], 0.0)] * n, seconds, pids, link_rate=link_mb_s * 1e6,
+                                        query=query, size=VIDEO_SIZES[1], orbit=orbit))
+                fps = [f["fps"] for f in r["followers"]]
+                row = {"motion": "orbit" if orbit else "drag", "codec": label, "n": n, "load": os.getloadavg()[0],
+                       "presenter_fps": r["presenter"]["fps"], "median_fps": statistics.median(fps),
+                       "p10_fps": percentile(fps, 10),
+                       "bytes_per_s_median": statistics.median(f["bytes_per_s"] for f in r["followers"])}
+                out.append(row)
+                print(f"  {row['motion']}, {label}: {n} followers on {link_mb_s:g} MB/s, run {run + 1}: load "
+                      f"{row['load']:.2f}; presenter {row['presenter_fps']:.1f} fps; followers median "
+                      f"{row['median_fps']:.1f} fps (target >= 50), p10 {row['p10_fps']:.1f}; "
+                      f"{row['bytes_per_s_median'] / 1e3:.0f} kB/s each", flush=True)
+    return {"rows": out}
+
+
+async def _first_pictures(url: str, port: int, joins: int, codecs: str) -> list:
+    """While the presenter drags: ``joins`` followers join one after another; for each, the ms
+    to its first image and to its first video keyframe."""
+    await asyncio.sleep(0.5)
+    out = []
+
+    async def one(room):
+        t0 = time.monotonic()
+        first = key = None
+        async with connect(f"{url}/api/v1/view?follow={room}&frames=packed{codecs}", compression=None,
+                           max_size=None, proxy=None) as ws:
+            while time.monotonic() - t0 < 5 and (key is None if codecs else first is None):
+                message = await asyncio.wait_for(ws.recv(), 5)
+                if isinstance(message, bytes):
+                    n = int.from_bytes(message[:4], "big")
+                    image = json.loads(message[4:4 + n])["image"]
+                    now = (time.monotonic() - t0) * 1e3
+                    first = first if first is not None else now
+                    if image["format"] == "h264" and image["key"] and key is None:
+                        key = now
+        return first, key
+
+    return one
+
+
+def join_part(url: tuple[str, int], joins: int, runs: int) -> dict:
+    """A new follower's first picture while the presenter drags (1280x800 window's view)."""
+    rows = []
+    for label, codecs in (("jpeg", ""), ("video", "&codecs=h264,jpeg,png")):
+        firsts, keys = [], []
+        for _ in range(runs):
+            async def during(room):
+                one = await _first_pictures(url[0], url[1], joins, codecs)
+                got = []
+                for _ in range(joins):
+                    got.append(await one(room))
+                    await asyncio.sleep(0.3)
+                return got
+
+            r = asyncio.run(one_run(url[0], [(url[1], 0.0)], 1.0 + joins * 1.5, (), size=VIDEO_SIZES[1],
+                                    during=during))
+            for first, key in r["presenter"]["during"]:
+                firsts.append(first if first is not None else float("nan"))
+                keys.append(key if key is not None else float("nan"))
+        row = {"codec": label, "load": os.getloadavg()[0], "first_ms": firsts, "key_ms": keys}
+        rows.append(row)
+        ok = [f for f in firsts if f == f]
+        print(f"  {label}: first picture of a follower joining mid-drag: median {statistics.median(ok):.0f} ms, "
+              f"max {max(ok):.0f} ms over {len(ok)} joins (target <= 500)"
+              + (f"; first keyframe median {statistics.median([k for k in keys if k == k] or [float('nan')]):.0f} ms, "
+                 f"max {max([k for k in keys if k == k] or [float('nan')]):.0f} ms" if codecs else "")
+              + f"; load {row['load']:.2f}", flush=True)
+    return {"rows": rows}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--part", choices=["overhead", "redis", "capacity", "all"], default="all")
+    ap.add_argument("--part", choices=["overhead", "redis", "capacity", "codecs", "hall", "join", "video", "all"],
+                    default="all", help="video: codecs, hall and join (issue 24)")
     ap.add_argument("--seconds", type=float, default=6.0)
     ap.add_argument("--runs", type=int, default=2)
     ap.add_argument("--followers", type=int, default=30)
     ap.add_argument("--slow-kbps", type=float, default=40.0, help="the slow follower's link, KB/s")
     ap.add_argument("--capacity", type=int, nargs="+", default=[30, 60, 100, 150, 200])
+    ap.add_argument("--hall", type=int, default=200, help="followers sharing the hall's link")
+    ap.add_argument("--link-mb-s", type=float, default=20.0, help="the hall's shared link, MB/s")
+    ap.add_argument("--codec-frames", type=int, default=90, help="frames per motion in --part codecs")
     ap.add_argument("--json", help="also write the figures to this file")
     args = ap.parse_args(argv)
     print("machine:", machine())
@@ -422,6 +692,18 @@ def main(argv=None) -> int:
         with Server() as s:
             results["capacity"] = capacity((s.ws_url, s.port), args.capacity, args.seconds, max(1, args.runs - 1),
                                            [s.proc.pid])
+    if args.part in ("codecs", "video", "all"):
+        print(f"(4) codecs: {args.codec_frames} frames of each motion, 60 Hz, against the still of each state")
+        results["codecs"] = codecs_part(args.codec_frames, args.runs)
+    if args.part in ("hall", "video", "all"):
+        print(f"(5) a hall: {args.hall} followers of one process sharing one {args.link_mb_s:g} MB/s link")
+        with Server() as s:
+            results["hall"] = hall_part((s.ws_url, s.port), args.hall, args.link_mb_s, args.seconds, args.runs,
+                                        [s.proc.pid])
+    if args.part in ("join", "video", "all"):
+        print("(6) a follower joining mid-drag: its first picture")
+        with Server() as s:
+            results["join"] = join_part((s.ws_url, s.port), 5, args.runs)
     print("machine (end):", machine())
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))

@@ -48,11 +48,14 @@ log = logging.getLogger("quatlab.view.video")
 #: The encodings a page may list (``?codecs=``), and those every page gets without a list.
 CODECS = ("h264", "jpeg", "png")
 DEFAULT_CODECS = frozenset({"jpeg", "png"})
-#: libx264's settings, chosen by measurement (bench/follow.py --part codecs):
+#: libx264's settings, chosen by measurement (bench/follow.py --part codecs, README):
 #: ``veryfast`` with ``tune=zerolatency,psnr`` (no B-frames or lookahead: each frame
 #: leaves the encoder at once; no psychovisual tuning: rendered pictures, PSNR is the
-#: measure) at CRF 31 is ~100 kB/s for a 1280x800 window's drag at ~33 dB.
-X264_OPTIONS = {"preset": "veryfast", "tune": "zerolatency,psnr", "crf": "31", "forced-idr": "1"}
+#: measure), two reference frames and subpixel refinement 4 (0.1-0.2 dB more on an orbit
+#: for ~40% more encode time), CRF 32: a 1280x800 window's drag ~100 kB/s at ~33.5 dB,
+#: an orbit ~250 kB/s at ~32 dB. ``superfast`` costs a third more bytes for the same PSNR.
+X264_OPTIONS = {"preset": "veryfast", "tune": "zerolatency,psnr", "crf": "32", "x264-params": "subme=4:ref=2",
+                "forced-idr": "1"}
 #: Largest picture encoded, in pixels: a bigger view is scaled down (its still is not).
 MAX_PIXELS = 1600 * 1000
 #: Shortest time between two keyframes the room makes for followers that ask (joining,

@@ -180,7 +180,9 @@ function overlay(tag, viewElement) {
  * WebCodecs where it exists).
  */
 export function videoPlayer(viewElement, onShown = () => {}, mode = typeof VideoDecoder === "function" ? "webcodecs" : "mse") {
-  const stats = { mode, frames: 0, keyframes: 0, bytes: 0, skipped: 0, errors: 0, jumps: 0 };
+  // frames: shown; received: pushed; keyframes: received keyframes; skipped: not decodable (a chain
+  // broken before it); jumps: the playback jumped to the newest frame (MSE, it lagged far).
+  const stats = { mode, frames: 0, received: 0, keyframes: 0, bytes: 0, skipped: 0, errors: 0, jumps: 0 };
   const sink = mode === "webcodecs" ? webCodecsSink(viewElement, stats, onShown) : mseSink(viewElement, stats, onShown);
   let track = -1;
   let next = -1; // the seq that may follow; -1: wait for a keyframe
@@ -190,6 +192,7 @@ export function videoPlayer(viewElement, onShown = () => {}, mode = typeof Video
     push(image, buffer, tag = image.seq) {
       const bytes = new Uint8Array(buffer);
       stats.bytes += bytes.length;
+      stats.received++;
       if (image.track !== track) { track = image.track; next = -1; }
       if (!image.key && image.seq !== next) { stats.skipped++; return; } // the server starts a chain at a keyframe
       next = image.seq + 1;
