@@ -203,12 +203,16 @@ def test_followers_on_the_lan_play_the_drag_as_video_a_phone_too(hall, lecture, 
     assert phone.page.evaluate("() => [innerWidth, matchMedia('(pointer: coarse)').matches]") == [390, True]
     wait_followers(p, 2)
     before = [s.stats("window.__viewStats.video") for s in (laptop, phone)]
-    drag_for(p, 3.0)
+    drag_for(p, 4.0)
+    # How many frames a loaded 2-core machine makes is bench/follow.py's; here: they come, they play.
     for s, b in zip((laptop, phone), before):
-        eventually(lambda: s.stats("window.__viewStats.video")["frames"] >= b["frames"] + 20,
+        eventually(lambda: s.stats("window.__viewStats.video")["received"] >= b["received"] + 5
+                   and s.stats("window.__viewStats.video")["frames"] >= b["frames"] + 3,
                    "the follower shows the video frames", timeout=30)
         v = s.stats("window.__viewStats.video")
         assert v["mode"] == "mse" and v["keyframes"] >= 1 and v["errors"] == 0, v
+        assert s.page.evaluate("() => document.querySelector('video.view-video').getVideoPlaybackQuality()"
+                               ".totalVideoFrames") >= 3  # Chromium's own count of frames it decoded
     # After the drag, the still: lossless PNG on the canvas, the video hidden.
     for s in (laptop, phone):
         s.page.wait_for_function("() => window.__view.reply.image && window.__view.reply.image.still"
@@ -257,7 +261,7 @@ def test_a_follower_joining_mid_drag_and_a_presenter_reconnecting(hall, lecture,
     late = Student(hall_browser, **PHONE)
     late.page.goto(f"{lecture.url}/?follow={room}")  # mid-drag: a picture at once, then video from a keyframe
     late.page.wait_for_function("() => window.__viewStats && window.__viewStats.video"
-                                " && window.__viewStats.video.frames >= 10", timeout=60000)
+                                " && window.__viewStats.video.frames >= 3", timeout=60000)
     assert late.stats("window.__viewStats.video")["keyframes"] >= 1
     dragging.join()
     # The presenter's connection drops; a new one resumes the room with its key.
@@ -268,9 +272,9 @@ def test_a_follower_joining_mid_drag_and_a_presenter_reconnecting(hall, lecture,
     p2.send(type="present", room=room, key=key)
     assert p2.until(lambda r, i: r["type"] == "presenting")[0]["room"] == room
     shown = [s.stats("window.__viewStats.video")["frames"] for s in (first, late)]
-    drag_for(p2, 2.0)
+    drag_for(p2, 3.0)
     for s, n in zip((first, late), shown):
-        eventually(lambda: s.stats("window.__viewStats.video")["frames"] > n + 10,
+        eventually(lambda: s.stats("window.__viewStats.video")["frames"] >= n + 3,
                    "video flows again after the presenter is back", timeout=30)
     first.close(), late.close()
     p2.close()
@@ -294,7 +298,7 @@ def test_rooms_across_processes_through_redis_in_the_hall(hall, hall_browser):
             wait_followers(p, 1)
             frames = student.stats("window.__viewStats.video")["frames"]
             drag_for(p, 3.0)
-            eventually(lambda: student.stats("window.__viewStats.video")["frames"] > frames + 20,
+            eventually(lambda: student.stats("window.__viewStats.video")["frames"] >= frames + 3,
                        "video crosses processes through Redis", timeout=30)
             student.close()
             p.close()
