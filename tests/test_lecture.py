@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import re
+import threading
 import time
 
 import pytest
@@ -245,25 +246,26 @@ def test_a_follower_joining_mid_drag_and_a_presenter_reconnecting(hall, lecture,
     first = Student(hall_browser)
     follow(first, lecture.url, room)
     wait_followers(p, 1)
-    import threading
+    stop = threading.Event()
 
-    done = threading.Event()
-
-    def keep_dragging():
-        try:
-            drag_for(p, 6.0)
-        finally:
-            done.set()
+    def keep_dragging():  # until the late follower has its video (a page loads slowly on a loaded machine)
+        deadline = time.monotonic() + 90
+        while not stop.is_set() and time.monotonic() < deadline:
+            drag_for(p, 0.5)
 
     dragging = threading.Thread(target=keep_dragging)
     dragging.start()
-    time.sleep(1.0)
-    late = Student(hall_browser, **PHONE)
-    late.page.goto(f"{lecture.url}/?follow={room}")  # mid-drag: a picture at once, then video from a keyframe
-    late.page.wait_for_function("() => window.__viewStats && window.__viewStats.video"
-                                " && window.__viewStats.video.frames >= 3", timeout=60000)
-    assert late.stats("window.__viewStats.video")["keyframes"] >= 1
-    dragging.join()
+    try:
+        time.sleep(1.0)
+        late = Student(hall_browser, **PHONE)
+        late.page.goto(f"{lecture.url}/?follow={room}")  # mid-drag: a picture at once, then video from a keyframe
+        late.page.wait_for_function("() => window.__viewStats && window.__viewStats.video"
+                                    " && window.__viewStats.video.frames >= 3", timeout=80000)
+        v = late.stats("window.__viewStats.video")
+        assert v["keyframes"] >= 1 and v["errors"] == 0, v
+    finally:
+        stop.set()
+        dragging.join()
     # The presenter's connection drops; a new one resumes the room with its key.
     p.ws.close()
     p2 = Client(lecture.ws_url, packed=True, sock=hall.connect(lecture.port))
