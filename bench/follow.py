@@ -33,6 +33,28 @@ each connection; two ports make the spread exact. tests/test_rooms.py runs
 60 Hz: each follower's frames per second, and bytes per second per follower.
 The figure: the largest N at which every follower gets >= 25 fps.
 
+(4) codecs (issue 24), in this process, no server: an object drag and a camera
+orbit at a 640x480 view and a 1280x800 window's (896x734), each frame against
+the still of the same state (4x MSAA, lossless): bytes, PSNR and encode ms of
+today's moving JPEG (q60, at full size and at the budget's 0.85 scale), of the
+server's H.264 (``server/view/video.py``'s encoder itself) and of VP8, VP9 and
+AV1 from the same PyAV; then how much a pure-Python loop keeps of its speed
+beside a thread that encodes (the GIL).
+
+(5) hall: ``--hall`` followers (200) of one process share one ``--link-mb-s``
+(20 MB/s) link, a token bucket in the follower process; the presenter drags
+at 60 Hz in a 1280x800 window's view: the median follower's fps and bytes/s,
+JPEG followers, then video ones (``&codecs=h264,jpeg,png``), drag and orbit.
+
+(6) join: while the presenter drags, followers join one after another: the
+time to each one's first picture and (video) to its first keyframe.
+
+(7) lan (root): Chromium followers, a laptop and a phone, on plain http on a
+LAN address inside a hall's network namespace (``tests/hall.py``): the video
+frames each page shows per second (MSE: not a secure context).
+
+    .venv/bin/python bench/follow.py --part video --runs 2   # (4) to (7)
+
 The machine is shared: every figure is printed with its load average, each
 part runs ``--runs`` times, and the spread (min..max over runs) is printed.
 """
@@ -660,10 +682,57 @@ def join_part(url: tuple[str, int], joins: int, runs: int) -> dict:
     return {"rows": rows}
 
 
+def lan_part(seconds: float, runs: int) -> dict:
+    """Chromium followers on plain http on a LAN address (a hall's namespace, tests/hall.py):
+    the frames per second each page shows while a presenter drags at 60 Hz (video through
+    MSE: not a secure context), a laptop-sized page and a phone-sized touch one."""
+    from playwright.sync_api import sync_playwright
+
+    from tests.conftest import CHROMIUM_ARGS
+    from tests.hall import Hall, skip_reason
+    from tests.test_lecture import PHONE, drag_for, presenter_client, wait_followers
+
+    why = skip_reason()
+    if why:
+        print(f"  skipped: {why}")
+        return {"skipped": why}
+    rows = []
+    with Hall() as hall, hall.serve("--lecture", port=8000) as server, sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=hall.chromium(), args=CHROMIUM_ARGS)
+        for run in range(runs):
+            p, presenting = presenter_client(hall, server)
+            pages = []
+            for context in ({"viewport": {"width": 1000, "height": 700}}, PHONE):
+                page = browser.new_context(**context).new_page()
+                page.goto(f"{server.url}/?follow={presenting['room']}")
+                page.wait_for_function("() => window.__viewStats && window.__viewStats.stills >= 1", timeout=60000)
+                pages.append(page)
+            wait_followers(p, len(pages))
+            drag_for(p, 1.0)  # the first keyframe, the decoder warm
+            before = [pg.evaluate("() => window.__viewStats.video.frames") for pg in pages]
+            t0 = time.monotonic()
+            drag_for(p, seconds)
+            span = time.monotonic() - t0
+            fps = [(pg.evaluate("() => window.__viewStats.video.frames") - b) / span for pg, b in zip(pages, before)]
+            mode = pages[0].evaluate("() => [window.__viewStats.video.mode, isSecureContext]")
+            row = {"run": run + 1, "load": os.getloadavg()[0], "laptop_fps": fps[0], "phone_fps": fps[1],
+                   "mode": mode}
+            rows.append(row)
+            print(f"  run {run + 1}: load {row['load']:.2f}; video frames shown per second on "
+                  f"http://{hall.address}:8000 ({mode[0]}, secure context: {mode[1]}): laptop {fps[0]:.1f}, "
+                  f"phone {fps[1]:.1f} (target >= 50)", flush=True)
+            for pg in pages:
+                pg.context.close()
+            p.close()
+        browser.close()
+    return {"rows": rows}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--part", choices=["overhead", "redis", "capacity", "codecs", "hall", "join", "video", "all"],
-                    default="all", help="video: codecs, hall and join (issue 24)")
+    ap.add_argument("--part", choices=["overhead", "redis", "capacity", "codecs", "hall", "join", "lan", "video",
+                                       "all"],
+                    default="all", help="video: codecs, hall, join and lan (issue 24)")
     ap.add_argument("--seconds", type=float, default=6.0)
     ap.add_argument("--runs", type=int, default=2)
     ap.add_argument("--followers", type=int, default=30)
@@ -704,6 +773,9 @@ def main(argv=None) -> int:
         print("(6) a follower joining mid-drag: its first picture")
         with Server() as s:
             results["join"] = join_part((s.ws_url, s.port), 5, args.runs)
+    if args.part in ("lan", "video", "all"):
+        print("(7) Chromium followers on plain http on a LAN address (a hall's network namespace; root)")
+        results["lan"] = lan_part(args.seconds, args.runs)
     print("machine (end):", machine())
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))

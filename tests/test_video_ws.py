@@ -9,8 +9,8 @@ uvicorn servers, and a real ``redis-server`` for rooms across processes.
 from __future__ import annotations
 
 import io
-import json
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -117,7 +117,9 @@ def test_a_video_follower_mailbox_sends_the_chain_instead_of_the_jpegs_and_the_s
         assert [p.text for p in await box.next()] == ["still"]
         assert box.video.needs_key
 
-    asyncio.run(scenario())
+    # Its own thread: a browser test in this process may hold this thread's event loop.
+    with ThreadPoolExecutor(1) as pool:
+        pool.submit(asyncio.run, scenario()).result()
 
 
 # ------------------------------------------------------------------ a server

@@ -82,8 +82,10 @@ export function mountPresent(view, container, options, { keys = false, say = () 
   const box = el("div", { class: "present-box", "data-testid": "presenting", hidden: "" },
     el("p", {}, "Follow at ", link, " ", copy, " ", choice), reach, qr, el("p", { class: "follow-count" }, count));
   let reachable = null; // the server's addresses, once asked (null: not known, e.g. an old server)
-  const addressesAsked = view.following ? null : fetch("/api/v1/view/addresses")
-    .then((r) => (r.ok ? r.json() : null)).then((a) => { reachable = a?.addresses ?? null; }).catch(() => {});
+  let asking = null;
+  const addressesAsked = () => (asking ??= fetch("/api/v1/view/addresses")
+    .then((r) => (r.ok ? r.json() : null)).then((a) => { reachable = a?.addresses ?? null; }).catch(() => {}));
+  if (!view.following) addressesAsked(); // asked early: the link is ready when Present is pressed
 
   // --- the follower's side
   const badge = el("span", { class: "following-badge", "data-testid": "following" }, "following");
@@ -112,7 +114,7 @@ export function mountPresent(view, container, options, { keys = false, say = () 
     if (first) {
       box.hidden = false;
       button.setAttribute("aria-pressed", "true");
-      addressesAsked.then(() => showLink(reply.room));
+      addressesAsked().then(() => showLink(reply.room));
     }
     count.textContent = `${reply.followers} following`;
   }
