@@ -111,7 +111,10 @@ class Encoder:
         self.width, self.height = width, height
         ctx = av.CodecContext.create("libx264", "w")
         ctx.width, ctx.height, ctx.pix_fmt = width, height, "yuv420p"
-        ctx.time_base = fractions.Fraction(1, 1000)
+        # 60 fps as x264 sees it: its rate control spends bits per frame by the frame rate (with
+        # a millisecond time base it took frames for 1000 fps and made an orbit 1 dB worse).
+        ctx.time_base = fractions.Fraction(1, 60)
+        ctx.framerate = 60
         ctx.gop_size = 1 << 30  # keyframes only when asked: a join, a fall behind, a new drag
         ctx.thread_count = 1  # one core per room at most; the pool bounds the process
         ctx.options = dict(X264_OPTIONS)
