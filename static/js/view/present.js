@@ -112,9 +112,13 @@ export function mountPresent(view, container, options, { keys = false, say = () 
     presenting = { room: reply.room, key: reply.key };
     store(presenting);
     if (first) {
-      box.hidden = false;
       button.setAttribute("aria-pressed", "true");
-      addressesAsked().then(() => showLink(reply.room));
+      // The box opens with the link at its final address (asked when the page was mounted).
+      addressesAsked().then(() => {
+        if (presenting?.room !== reply.room) return;
+        showLink(reply.room);
+        box.hidden = false;
+      });
     }
     count.textContent = `${reply.followers} following`;
   }
