@@ -202,9 +202,17 @@ def test_followers_on_the_lan_play_the_drag_as_video_a_phone_too(hall, lecture, 
         # Plain http on a LAN address: no secure context, no WebCodecs; MSE plays the video.
         assert s.page.evaluate("() => [isSecureContext, typeof VideoDecoder]") == [False, "undefined"]
     assert phone.page.evaluate("() => [innerWidth, matchMedia('(pointer: coarse)').matches]") == [390, True]
-    wait_followers(p, 2)
+    # On the instructor's own machine (localhost: a secure context) the page decodes with WebCodecs.
+    local = Student(hall_browser)
+    follow(local, f"http://127.0.0.1:{PORT}", room)
+    wait_followers(p, 3)
     before = [s.stats("window.__viewStats.video") for s in (laptop, phone)]
+    local_before = local.stats("window.__viewStats.video")
     drag_for(p, 4.0)
+    eventually(lambda: local.stats("window.__viewStats.video")["frames"] >= local_before["frames"] + 3,
+               "the localhost follower shows video frames", timeout=30)
+    assert local.stats("window.__viewStats.video")["mode"] == "webcodecs"
+    local.close()
     # How many frames a loaded 2-core machine makes is bench/follow.py's; here: they come, they play.
     for s, b in zip((laptop, phone), before):
         eventually(lambda: s.stats("window.__viewStats.video")["received"] >= b["received"] + 5
