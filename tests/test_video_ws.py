@@ -143,8 +143,10 @@ def test_a_video_follower_gets_a_keyframe_then_the_drag_as_h264_and_the_still_as
         frames, formats, image = read_until_still(f, last)
         assert len(frames) >= 8, formats
         assert frames[0][0]["image"]["key"], "the first video frame is a keyframe"
-        seqs = [r["image"]["seq"] for r, _ in frames]
-        assert seqs == list(range(seqs[0], seqs[0] + len(seqs))), "in order, no gap"
+        # Each frame follows the one before, or starts a new chain at a keyframe (a movement
+        # after a still; under load a still may come between two drags).
+        for (a, _), (b, _) in zip(frames, frames[1:]):
+            assert b["image"]["key"] or b["image"]["seq"] == a["image"]["seq"] + 1, (a["image"], b["image"])
         assert len({r["image"]["track"] for r, _ in frames}) == 1
         assert image[:8] == b"\x89PNG\r\n\x1a\n"  # the still after the video frames: lossless
         _, seen, _ = read_until_still(plain, last)

@@ -244,17 +244,20 @@ class VideoFeed:
     For each moving frame of the presenter, while followers watch, the room's
     picture is drawn once more (full size, anti-aliased, raw RGB) and encoded
     by the room's ``RoomVideo``; the video post goes to the room after the
-    presenter's own JPEG of the same frame. One video frame in the making at a
-    time: when the encoder is behind, frames are skipped (fewer frames, no
+    presenter's own JPEG of the same frame. At most ``IN_FLIGHT`` video frames
+    in the making (one drawing while the one before is encoded; encoded in
+    order): when they are behind, frames are skipped (fewer frames, no
     backlog). A video frame finished after the still that followed it is not
     sent: the still is newer.
     """
+
+    IN_FLIGHT = 2
 
     def __init__(self, renderer, presenting, client_key: str):
         self.renderer = renderer
         self.presenting = presenting
         self.client = f"{client_key}-video"  # the renderer's fair share counts it apart
-        self.task: asyncio.Task | None = None
+        self.tasks: list[asyncio.Task] = []  # video frames in the making, oldest first
         self.stills = 0  # stills sent so far
         self.moving = False
 
@@ -272,7 +275,8 @@ class VideoFeed:
         if not self.moving:
             self.presenting.video.moved_again()
             self.moving = True
-        if self.task is not None and not self.task.done():
+        self.tasks = [t for t in self.tasks if not t.done()]
+        if len(self.tasks) >= self.IN_FLIGHT:
             return
         w, h = video_size(width, height)
         try:
@@ -280,20 +284,23 @@ class VideoFeed:
                                        msaa=True, client=self.client)
         except (RenderBusy, RenderUnavailable, ValueError):
             return  # the GL thread is busy or gone: the followers have the JPEG path meanwhile
-        self.task = asyncio.ensure_future(self._publish(job, reply, w, h, self.stills))
+        before = self.tasks[-1] if self.tasks else None
+        self.tasks.append(asyncio.ensure_future(self._publish(job, reply, w, h, self.stills, before)))
 
     def still(self) -> None:
         """The still is being sent: video frames still in the making are older."""
         self.stills += 1
         self.moving = False
 
-    async def _publish(self, job, reply: dict, width: int, height: int, stills: int) -> None:
+    async def _publish(self, job, reply: dict, width: int, height: int, stills: int, before) -> None:
         from .broker import Post
         from .protocol import json_text
 
         video = self.presenting.video
         try:
             rgb = await self.renderer.result(job)
+            if before is not None:
+                await asyncio.wait([before])  # the frame before is encoded (and sent) first
             out = await video.encode(rgb, width, height)
         except Exception:  # a render or encoder failure costs video frames, never the view
             log.exception("video: a frame could not be made")
@@ -309,10 +316,11 @@ class VideoFeed:
         self.presenting.rooms.publish(room, Post("video", text, out["data"], video=(out["track"], out["seq"], out["key"])))
 
     async def close(self) -> None:
-        if self.task is not None:
-            self.task.cancel()
+        for task in self.tasks:
+            task.cancel()
+        for task in self.tasks:
             try:
-                await self.task
+                await task
             except BaseException:
                 pass
 
