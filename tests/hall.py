@@ -24,6 +24,7 @@ import ctypes
 import itertools
 import json
 import os
+import re
 import shutil
 import socket
 import subprocess
@@ -59,6 +60,16 @@ def _ip(*args: str) -> None:
         raise RuntimeError(f"ip {' '.join(args)}: {done.stderr.strip()}")
 
 
+def _remove_orphans() -> None:
+    """Remove the halls of processes that are gone (a test run killed before its cleanup)."""
+    listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+    for name in re.findall(r"^qlhall(\d+)n\d+", listed, re.M):
+        pid = int(name)
+        if not os.path.exists(f"/proc/{pid}"):
+            for ns in re.findall(rf"^(qlhall{pid}n\d+)", listed, re.M):
+                subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+
+
 class Hall:
     """One namespace ``qlhall<pid>n`` with loopback and ``hall0`` at ADDRESS, removed on exit."""
 
@@ -72,6 +83,7 @@ class Hall:
         why = skip_reason()
         if why:
             raise RuntimeError(why)
+        _remove_orphans()
         _ip("netns", "add", self.name)
         try:
             _ip("-n", self.name, "link", "set", "lo", "up")
