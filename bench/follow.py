@@ -604,12 +604,13 @@ def codecs_part(frames: int, runs: int) -> dict:
     return out
 
 
-def hall_part(url: tuple[str, int], n: int, link_mb_s: float, seconds: float, runs: int, pids=()) -> dict:
+def hall_part(url: tuple[str, int], n: int, link_mb_s: float, seconds: float, runs: int, pids=(),
+              motions=("drag", "orbit")) -> dict:
     """``n`` followers of one process sharing one ``link_mb_s`` MB/s link (a token bucket in the
     follower process): the median follower's fps and bytes/s, JPEG followers then video ones,
     for a 1280x800 presenter window's view (896x734), an object drag and a camera orbit."""
     out = []
-    for orbit in (False, True):
+    for orbit in [m == "orbit" for m in motions]:
         for label, query in (("jpeg", ""), ("video", "&codecs=h264,jpeg,png")):
             for run in range(runs):
                 r = asyncio.run(one_run(url[0], [(url[1], 0.0)] * n, seconds, pids, link_rate=link_mb_s * 1e6,
@@ -740,6 +741,7 @@ def main(argv=None) -> int:
     ap.add_argument("--capacity", type=int, nargs="+", default=[30, 60, 100, 150, 200])
     ap.add_argument("--hall", type=int, default=200, help="followers sharing the hall's link")
     ap.add_argument("--link-mb-s", type=float, default=20.0, help="the hall's shared link, MB/s")
+    ap.add_argument("--hall-motions", nargs="+", choices=["drag", "orbit"], default=["drag", "orbit"])
     ap.add_argument("--codec-frames", type=int, default=90, help="frames per motion in --part codecs")
     ap.add_argument("--json", help="also write the figures to this file")
     args = ap.parse_args(argv)
@@ -768,7 +770,7 @@ def main(argv=None) -> int:
         print(f"(5) a hall: {args.hall} followers of one process sharing one {args.link_mb_s:g} MB/s link")
         with Server() as s:
             results["hall"] = hall_part((s.ws_url, s.port), args.hall, args.link_mb_s, args.seconds, args.runs,
-                                        [s.proc.pid])
+                                        [s.proc.pid], args.hall_motions)
     if args.part in ("join", "video", "all"):
         print("(6) a follower joining mid-drag: its first picture")
         with Server() as s:
