@@ -16,7 +16,7 @@ JOBS   ?= 2
 SERVE_NEEDS := egl
 TEST_NEEDS  := egl chromium cxx python3 redis nginx setpriv
 
-.PHONY: serve test install bench bench-reliability golden clean
+.PHONY: serve lecture test install bench bench-reliability golden clean
 
 $(BIN)/python:
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "QuatLab needs Python >= 3.10")'
@@ -37,6 +37,12 @@ install: $(SERVE_STAMP)
 serve: $(SERVE_STAMP)
 	@scripts/setup.sh $(SERVE_NEEDS)
 	$(BIN)/quatlab serve --host $(HOST) --port $(PORT)
+
+# A lecture: listen on this machine's network addresses and print them with QR codes
+# (docs/presenting.md, "Serving a lecture"). `make serve` stays on 127.0.0.1.
+lecture: $(SERVE_STAMP)
+	@scripts/setup.sh egl
+	$(BIN)/quatlab serve --lecture --port $(PORT)
 
 test: $(TEST_STAMP)
 	@scripts/setup.sh $(TEST_NEEDS)
