@@ -14,7 +14,7 @@ JOBS   ?= 2
 # System requirements by name (scripts/setup.sh holds their apt packages); tests ask
 # for them by these names, and tests/test_setup.py checks each is in TEST_NEEDS.
 SERVE_NEEDS := egl
-TEST_NEEDS  := egl chromium cxx python3 redis nginx setpriv
+TEST_NEEDS  := egl chromium cxx python3 redis nginx setpriv ip
 
 .PHONY: serve lecture test install bench bench-reliability golden clean
 

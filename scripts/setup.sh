@@ -18,6 +18,7 @@ declare -A PACKAGES=(
   [redis]="redis-server"
   [nginx]="nginx"
   [setpriv]="util-linux"
+  [ip]="iproute2"
 )
 declare -A PURPOSE=(
   [venv]="Python's venv, for .venv"
@@ -28,6 +29,7 @@ declare -A PURPOSE=(
   [redis]="redis-server, rooms shared across processes"
   [nginx]="nginx, the documented reverse proxy (deploy/nginx.conf)"
   [setpriv]="setpriv, to run quatlab check's tests without privileges"
+  [ip]="ip (iproute2), the lecture hall's network namespace in the tests"
 )
 
 have() {
@@ -41,6 +43,7 @@ have() {
     redis) command -v redis-server >/dev/null 2>&1 ;;
     nginx) [ -x /usr/sbin/nginx ] || command -v nginx >/dev/null 2>&1 ;;
     setpriv) command -v setpriv >/dev/null 2>&1 ;;
+    ip) command -v ip >/dev/null 2>&1 ;;
   esac
 }
 

@@ -19,10 +19,10 @@ import time
 import pytest
 
 from quatlab import lan
-from quatlab.view import video
 
 from . import hall as hall_module
-from .conftest import CHROMIUM_ARGS, chromium_path, eventually, need
+from .conftest import CHROMIUM_ARGS, chromium_path, eventually, need, skip_or_fail
+from .test_video_ws import need_video
 from .test_view_ws import Client
 
 LAN = hall_module.ADDRESS
@@ -32,8 +32,10 @@ PHONE = {"viewport": {"width": 390, "height": 844}, "device_scale_factor": 3, "i
 
 @pytest.fixture(scope="module")
 def hall():
+    need("ip")
     why = hall_module.skip_reason()
-    need(why is None, why or "")
+    if why:
+        skip_or_fail(why)
     with hall_module.Hall() as h:
         yield h
 
@@ -46,7 +48,7 @@ def lecture(hall):
 
 @pytest.fixture(scope="module")
 def hall_browser(hall):
-    need(chromium_path() is not None, "Chromium is not installed (apt-get install chromium)")
+    need("chromium")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -188,10 +190,6 @@ def test_a_server_on_loopback_only_says_so_plainly(hall, hall_browser):
 # ------------------------------------------------------------------ following on the LAN
 
 
-def need_video():
-    need(video.AVAILABLE is None, f"video frames need PyAV with libx264: {video.AVAILABLE}")
-
-
 def test_followers_on_the_lan_play_the_drag_as_video_a_phone_too(hall, lecture, hall_browser):
     need_video()
     p, presenting = presenter_client(hall, lecture)
@@ -292,9 +290,7 @@ def test_a_follower_joining_mid_drag_and_a_presenter_reconnecting(hall, lecture,
 
 def test_rooms_across_processes_through_redis_in_the_hall(hall, hall_browser):
     need_video()
-    import shutil
-
-    need(shutil.which("redis-server") is not None, "redis-server is not installed (apt-get install redis-server)")
+    need("redis")
     redis_port = 6390
     redis = hall.popen(["redis-server", "--port", str(redis_port), "--bind", "127.0.0.1", "--save", "",
                         "--appendonly", "no", "--loglevel", "warning"])

@@ -59,9 +59,7 @@ def test_churn_never_evicts_a_followed_room_whose_presenter_may_resume(monkeypat
 
 @pytest.fixture(scope="module")
 def redis():
-    import shutil
-
-    need(shutil.which("redis-server") is not None, "redis-server is not installed")
+    need("redis")
     with RedisServer() as r:
         yield r
 

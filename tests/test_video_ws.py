@@ -20,7 +20,7 @@ from bench._common import ServeProcess
 from quatlab.view import video
 from quatlab.view.broker import Mailbox, Post
 
-from .conftest import LiveServer, need
+from .conftest import LiveServer
 from .test_rooms import Follower, followers_now, present, redis_server
 
 W, H = 320, 240
@@ -28,7 +28,8 @@ CODECS = "h264,jpeg,png"
 
 
 def need_video():
-    need(video.AVAILABLE is None, f"video frames need PyAV with libx264: {video.AVAILABLE}")
+    # PyAV is a run-time dependency (pyproject), its wheels carry libx264: never a skip.
+    assert video.AVAILABLE is None, f"video frames need PyAV with libx264: {video.AVAILABLE}"
 
 
 def video_follower(url, room, **kw):
