@@ -165,6 +165,17 @@ def content_security_policy(host: str | None, frame_ancestors: str = "'self'") -
     ])
 
 
+#: Cross-Origin-Opener-Policy: browsers honour it only on a potentially trustworthy origin
+#: (https, or localhost); on a lecture's plain http LAN address Chromium ignores it and
+#: logs an error on every page, so it is sent only where it means something.
+COOP = (b"cross-origin-opener-policy", b"same-origin")
+_LOCAL_HOST = re.compile(r"^(localhost|127(\.\d{1,3}){3}|\[::1\])(:\d+)?$", re.IGNORECASE)
+
+
+def trustworthy(scope, host: str | None) -> bool:
+    return scope.get("scheme") == "https" or bool(host and _LOCAL_HOST.match(host))
+
+
 class SecurityHeaders:
     """ASGI middleware: the security headers on every HTTP response (a route's own win),
     redirects made relative, and 400 for a Host that is malformed or not allowed."""
@@ -176,7 +187,6 @@ class SecurityHeaders:
         fixed = {
             b"x-content-type-options": b"nosniff",
             b"referrer-policy": b"same-origin",
-            b"cross-origin-opener-policy": b"same-origin",
             b"permissions-policy": b"camera=(), microphone=(), geolocation=()",
         }
         # X-Frame-Options for browsers without frame-ancestors; it can only say these two.
@@ -195,6 +205,8 @@ class SecurityHeaders:
         # One policy for everything, /docs included (Swagger UI is vendored, no inline script).
         csp = content_security_policy(host, self.frame_ancestors)
         added = self.fixed + [(b"content-security-policy", csp.encode("latin-1"))]
+        if trustworthy(scope, host):
+            added.append(COOP)
 
         async def send_with_headers(message):
             if message["type"] == "http.response.start":

@@ -73,10 +73,9 @@ class Student:
 
     def close(self):
         self.context.close()
-        # Chromium says that it ignores Cross-Origin-Opener-Policy on plain http off localhost:
-        # true, and harmless (server/security.py sends it for https deployments).
-        problems = [m for m in self.problems if "Cross-Origin-Opener-Policy header has been ignored" not in m]
-        assert not problems, "console errors/warnings: " + "; ".join(problems)
+        # None at all: not even Chromium's "Cross-Origin-Opener-Policy header has been ignored"
+        # (server/security.py sends it only on https or localhost).
+        assert not self.problems, "console errors/warnings: " + "; ".join(self.problems)
 
 
 def presenter_client(hall, server):

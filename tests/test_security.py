@@ -406,3 +406,13 @@ def test_serve_help_lists_every_setting(capsys):
         assert "--" + f.name.replace("_", "-") in text
         assert "QUATLAB_" + f.name.upper() in text
     assert "--workers" in text
+
+
+def test_cross_origin_opener_policy_only_where_a_browser_honours_it(live_server):
+    """On a lecture's plain-http LAN address Chromium ignores COOP and logs an error on every
+    page; on localhost (and https) it is honoured, so it is sent there only."""
+    local = httpx.get(live_server.url + "/")
+    lan = httpx.get(live_server.url + "/", headers={"host": "198.18.0.10:8000"})
+    assert local.headers["cross-origin-opener-policy"] == "same-origin"
+    assert "cross-origin-opener-policy" not in lan.headers
+    assert lan.headers["x-content-type-options"] == "nosniff"  # the others stay
