@@ -26,9 +26,9 @@ export const LESSONS = [
   { slug: "11-arcball", title: "The arcball", exercises: ["arcball"],
     summary: "Drag on the sphere: the rotation [0,v₁][0,−v₀] turns twice the arc, and a closed drag loop comes back to the start." },
   { slug: "12-the-code", title: "The code", exercises: ["rbt_apply"],
-    summary: "q1*q2, inv(q), q*c, makeRotation, pow and slerp as Python calls and as REST calls you can copy." },
+    summary: "q1*q2, inv(q), q*c, makeRotation, pow and slerp as Python calls and as REST calls you can copy — then grade your own pow and slerp with quatlab check." },
   { slug: "13-keyframe-animation", title: "Keyframe animation", exercises: ["rbt_interpolate", "slerp"],
-    summary: "The course's animator: keyframes played by lerp and slerp, then Catmull-Rom with its control points d and e, and the bad ideas in the live view." },
+    summary: "The course's animator: keyframes played by lerp and slerp, then Catmull-Rom with its control points d and e drawn by de Casteljau, angular speed against time, your own d and your own Catmull-Rom, and the bad ideas in the live view." },
 ];
 
 export function lessonIndex(slug) {
