@@ -161,15 +161,21 @@ def live_server():
 
 
 @pytest.fixture(scope="session")
-def browser():
-    path = chromium_path()
+def playwright():
+    """One Playwright per test process: its sync API runs an event loop of its own, and a
+    second sync_playwright() started beside it refuses ("Sync API inside the asyncio loop")."""
     need("chromium")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=path, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
+        yield p
+
+
+@pytest.fixture(scope="session")
+def browser(playwright):
+    b = playwright.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_ARGS)
+    yield b
+    b.close()
 
 
 @contextlib.contextmanager

@@ -47,14 +47,10 @@ def lecture(hall):
 
 
 @pytest.fixture(scope="module")
-def hall_browser(hall):
-    need("chromium")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=hall.chromium(chromium_path()), args=CHROMIUM_ARGS)
-        yield b
-        b.close()
+def hall_browser(hall, playwright):
+    b = playwright.chromium.launch(executable_path=hall.chromium(chromium_path()), args=CHROMIUM_ARGS)
+    yield b
+    b.close()
 
 
 class Student:

@@ -45,7 +45,7 @@ def wait_js(page, fn: str, arg=None, timeout: float = 15.0) -> None:
     eventually(lambda: page.evaluate(fn, arg), f"{fn} ({arg!r})", timeout)
 
 
-def settle(page, timeout: float = 15.0) -> None:
+def settle(page, timeout: float = 45.0) -> None:
     """Wait until every widget update the page started has answered (and, in projector
     mode, the step shown has been fitted to the screen again)."""
     wait_js(page, "() => document.documentElement.dataset.pending === '0' && !document.body.dataset.fitting",

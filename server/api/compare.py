@@ -25,6 +25,7 @@ SIGN_MESSAGE = ("right rotation, wrong sign: −q is the same rotation as q, but
 SIGN_ADVICE = {
     "make_rotation": "[cos θ/2, sin θ/2 k̂] fixes the sign: check the half angle θ/2 and the axis's direction",
     "from_axis_angle": "[cos θ/2, sin θ/2 k̂/|k̂|] fixes the sign: check the half angle θ/2 and the axis's direction",
+    "cn": "cn(q) is −q exactly when q's w is negative, and q itself otherwise",
     "slerp": "slerp takes cn of q1 q0⁻¹ before the power (the short way)",
     "rbt_interpolate": "the rotation's slerp takes cn of r1 r0⁻¹ before the power (the short way)",
     "keyframes": "each slerp takes cn of its quotient before the power (the short way)",

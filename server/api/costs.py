@@ -58,7 +58,7 @@ GRADE_US = {
     "multiply": 30, "inverse": 20, "conjugate": 21, "normalize": 22, "apply": 48, "make_rotation": 16,
     "from_axis_angle": 23, "to_axis_angle": 45, "to_matrix": 49, "from_matrix": 56, "cn": 38, "pow": 40,
     "slerp": 71, "lerp": 74, "rbt_multiply": 97, "rbt_inverse": 58, "rbt_apply": 65, "mixed_frame": 100,
-    "do_m_to_o_wrt_a": 161, "rbt_interpolate": 121, "keyframes": 1660, "arcball": 120, "motion": 200,
+    "do_m_to_o_wrt_a": 161, "rbt_to_matrix": 60, "rbt_interpolate": 121, "keyframes": 1660, "arcball": 120, "motion": 200,
 }
 #: A suite this table does not know.
 UNKNOWN_SUITE_US = 1700
