@@ -61,7 +61,9 @@ class Settings:
     max_connections: int = field(default=1000, metadata={"help": "open connections per process (kept below the descriptor limit); beyond: an idle one is closed, or 503"})
     #: Open connections from one client address (generous: a lecture hall behind one NAT
     #: address is one address; raise it for a bigger hall).
-    max_connections_per_address: int = field(default=200, metadata={"help": "open connections from one client address (503 beyond)"})
+    # 600: a 200-seat hall behind one NAT address is one client address (a view's WebSocket and
+    # a page's keep-alive HTTP connections each); 200 refused the bench's 200 followers of one hall.
+    max_connections_per_address: int = field(default=600, metadata={"help": "open connections from one client address (503 beyond)"})
     #: Seconds a request's headers may take, from the connection's start or the previous answer.
     header_timeout_s: float = field(default=10.0, metadata={"help": "seconds a request's headers may take to arrive (the connection is closed beyond)"})
     #: Seconds a live view (not a follower) may wait before its first message.
