@@ -43,8 +43,11 @@ from .errors import Refused
 
 log = logging.getLogger("quatlab.pool")
 
-#: Work estimated at up to this many microseconds runs inline, on the event loop.
-INLINE_US = 1000.0
+#: Work estimated at up to this many microseconds runs inline, on the event loop. 3 ms:
+#: the lessons' widget batches (1-3 ms, measured by the cost models) stay inline; with a
+#: 1 ms limit they queued for the one niced worker of a 2-core machine and a lesson page
+#: under load took over 45 s to settle. Heavier work still leaves the loop.
+INLINE_US = 3000.0
 
 # What requests cost, as the doors estimate it before running them: server/api/costs.py
 # (models calibrated against measured time, tested within 2x).
