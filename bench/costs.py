@@ -4,8 +4,9 @@
     .venv/bin/python bench/costs.py --quick    # smaller grading and batches (what the test runs)
 
 Times are CPU time of this thread (``time.thread_time``), the best of a few runs, so
-other programs on the machine change them little; the estimates are scaled by
-``costs.speed()``, this machine against the one the constants were measured on.
+other programs on the machine change them little; the estimates are scaled by the
+machine's speed against the one the constants were measured on, probed between the
+runs (``estimate_and_time``).
 ``tests/test_costs.py`` runs the same inputs and fails on a ratio outside [1/2, 2].
 """
 
@@ -68,14 +69,25 @@ def costly_inputs(quick: bool = False):
     return out
 
 
-def measured_us(fn, runs: int = 3) -> float:
-    """CPU microseconds of ``fn()``, the best of ``runs``."""
-    best = float("inf")
-    for _ in range(runs):
+def estimate_and_time(estimate, run, rounds: int = 5) -> tuple[float, float]:
+    """``(estimated, measured)`` microseconds, the speed probe and the run interleaved.
+
+    A shared machine's speed changes from one moment to the next (a busy sibling
+    hyperthread slows CPU time too), so a speed probed once, minutes before the run, once
+    put an estimate at 2.6x a run that happened to be quick. Each round probes the speed
+    and times the run back to back; the best of each is kept, so both are read at the
+    machine's quietest.
+    """
+    from quatlab.api import costs
+
+    probes, times = [], []
+    for _ in range(rounds):
+        probes.append(costs.probe_us())
         start = time.thread_time_ns()
-        fn()
-        best = min(best, (time.thread_time_ns() - start) / 1000)
-    return best
+        run()
+        times.append((time.thread_time_ns() - start) / 1000)
+    now = min(probes) / costs.PROBE_US
+    return estimate() / costs.speed() * now, min(times)
 
 
 def main() -> int:
@@ -87,7 +99,7 @@ def main() -> int:
     print(machine(f"speed {costs.speed():.2f}x the reference"))
     worst = 1.0
     for label, estimate, run in costly_inputs(args.quick):
-        got, guess = measured_us(run), estimate()
+        guess, got = estimate_and_time(estimate, run)
         ratio = guess / got
         worst = max(worst, ratio, 1 / ratio)
         print(f"{label:55s} estimate {guess / 1000:9.2f} ms  measured {got / 1000:9.2f} ms  ratio {ratio:5.2f}")

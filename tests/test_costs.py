@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from bench.costs import costly_inputs, measured_us
+from bench.costs import costly_inputs, estimate_and_time
 from quatlab import pool
 from quatlab.api import costs
 
@@ -16,13 +16,10 @@ CASES = costly_inputs(quick=True)
 
 @pytest.mark.parametrize("label, estimate, run", CASES, ids=[c[0] for c in CASES])
 def test_an_estimate_is_within_2x_of_the_measured_time(label, estimate, run):
-    got = measured_us(run)
-    if not 0.5 <= estimate() / got <= 2:
-        # A disturbed measurement (the machine is shared): the machine's speed probed again,
-        # next to the best of more runs.
-        costs.speed.cache_clear()
-        got = min(got, measured_us(run, runs=5))
-    assert 0.5 <= estimate() / got <= 2, f"{label}: estimated {estimate():.0f} us, measured {got:.0f} us"
+    guess, got = estimate_and_time(estimate, run)
+    if not 0.5 <= guess / got <= 2:
+        guess, got = estimate_and_time(estimate, run, rounds=15)  # a disturbed measurement: more rounds
+    assert 0.5 <= guess / got <= 2, f"{label}: estimated {guess:.0f} us, measured {got:.0f} us"
 
 
 def test_a_short_body_of_many_samples_is_heavy_and_runs_in_a_worker(client):

@@ -20,7 +20,7 @@ machine they run on.
 * ``/keyframes/sample``: a fixed part and a part per (time, RBT) sample by method
   (``SAMPLE_US``), read from the body (parsed here when it is under ``PARSE_BYTES``:
   larger bodies are estimated at the most a sample request can cost);
-* ``/batch``: the sum of its ops' ``BASE_US`` plus ``PER_BYTE_US`` per byte. The ops are
+* ``/batch``: the sum of its ops' ``BASE_US`` (times ``BATCH_SHARE``) plus ``PER_BYTE_US`` per byte. The ops are
   counted in the first ``PARSE_BYTES`` of the body without parsing it (a pattern scan),
   the count scaled to the whole body (anything that large is heavy anyway);
 * grading: cases times the suite's measured cost per case (``GRADE_US``).
@@ -36,7 +36,7 @@ import time
 #: Bodies up to this size are read (parsed or scanned) to estimate them.
 PARSE_BYTES = 64 * 1024
 
-#: CPU microseconds of one op at its example, alone or in a batch (the larger of the two).
+#: CPU microseconds of one op at its example, alone.
 BASE_US = {
     "quat.multiply": 12, "quat.inverse": 9, "quat.conjugate": 7, "quat.norm": 8, "quat.normalize": 10,
     "quat.apply": 9, "quat.make_rotation": 8, "quat.from_axis_angle": 10, "quat.to_axis_angle": 10,
@@ -46,6 +46,9 @@ BASE_US = {
     "rbt.interpolate": 31, "rbt.catmull_rom": 84, "interpolate": 52, "arcball": 86, "motion": 205,
     "scene.drag": 295, "scene.key": 86,
 }
+#: An op inside a batch costs this share of its time alone (one parse and one reply for the
+#: whole batch): measured 0.6-0.8 across the ops, on two machines.
+BATCH_SHARE = 0.7
 #: An op this table does not know (new ones: add them; bench/costs.py measures them).
 UNKNOWN_OP_US = 300
 #: Parsing, validating and answering each byte of a body beyond its example.
@@ -70,22 +73,24 @@ PROBE_US = 12.4
 _OP_NAME = re.compile(rb'"op"\s*:\s*"([A-Za-z_.]{1,40})"')
 
 
-@functools.cache
-def speed() -> float:
-    """How much slower this machine is than the one the constants were measured on (CPU time)."""
+def probe_us() -> float:
+    """One round of the speed probe: CPU microseconds per call of /quat/slerp's example."""
     from .pipeline import op_answer
 
     raw = json.dumps({"q0": [1, 0, 0, 0], "q1": [0.7071067811865476, 0, 0.7071067811865476, 0],
                       "alpha": 0.5}).encode()
+    start = time.thread_time_ns()
+    for _ in range(PROBE_CALLS):
+        op_answer("/quat/slerp", raw)
+    return (time.thread_time_ns() - start) / 1000 / PROBE_CALLS
+
+
+@functools.cache
+def speed() -> float:
+    """How much slower this machine is than the one the constants were measured on (CPU time)."""
     # The best of many short rounds: on a shared machine a round is often slowed down (CPU
     # time too: a busy sibling hyperthread), and one long round misjudged it by 2x.
-    best = float("inf")
-    for _ in range(PROBE_ROUNDS):
-        start = time.thread_time_ns()
-        for _ in range(PROBE_CALLS):
-            op_answer("/quat/slerp", raw)
-        best = min(best, (time.thread_time_ns() - start) / 1000 / PROBE_CALLS)
-    return best / PROBE_US
+    return min(probe_us() for _ in range(PROBE_ROUNDS)) / PROBE_US
 
 
 def op_us(path: str, raw: bytes) -> float:
@@ -122,7 +127,7 @@ def batch_us(raw: bytes) -> float:
     """/batch: its ops (counted in the first PARSE_BYTES, scaled to the whole body) and its bytes."""
     head = raw[:PARSE_BYTES]
     names = _OP_NAME.findall(head)
-    base = sum(BASE_US.get(name.decode(), UNKNOWN_OP_US) for name in names)
+    base = BATCH_SHARE * sum(BASE_US.get(name.decode(), UNKNOWN_OP_US) for name in names)
     return (base * (len(raw) / max(1, len(head))) + PER_BYTE_US * len(raw)) * speed()
 
 
