@@ -70,15 +70,15 @@ import multiprocessing as mp
 import os
 import socket
 import statistics
-import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from bench._common import RedisServer, free_port, machine, percentile, stop, wait_listening, ws_frame  # noqa: E402
+from bench._common import RedisServer, ServeProcess, http_once, machine, percentile, ws_frame  # noqa: E402
 
 try:
     from websockets.asyncio.client import connect
@@ -93,34 +93,34 @@ GRACE_S = 0.25
 
 # ---------------------------------------------------------------- servers
 
-class Server:
-    """``quatlab serve`` on a free port, in its own process (``extra``: more flags)."""
+class Server(ServeProcess):
+    """``quatlab serve`` on a free port, in its own process (``flags``: more flags), with one
+    render made so the GL context exists before anything is timed. Its log goes to a file
+    (``log``, printed at the end when it holds anything): a pipe nobody reads fills at 64 kB
+    and then blocks the server's event loop on its next log line."""
 
-    def __init__(self, *extra: str):
-        self.port = free_port()
-        self.ws_url = f"ws://127.0.0.1:{self.port}"
-        self.http = f"http://127.0.0.1:{self.port}"
-        self.extra = list(extra)
+    def __init__(self, *flags: str):
+        self.log_file = tempfile.NamedTemporaryFile(prefix="quatlab-bench-", suffix=".log", delete=False)
+        super().__init__(*flags, log=Path(self.log_file.name))
 
     def __enter__(self):
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
-        self.proc = subprocess.Popen([sys.executable, "-m", "quatlab.cli", "serve", "--host", "127.0.0.1",
-                                      "--port", str(self.port), *self.extra],
-                                     cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        wait_listening(self.proc, self.port, timeout=60)
-        import httpx
-
+        super().__enter__()
         from quat_core import scene
 
-        # One render so the GL context exists before anything is timed.
         body = {"state": scene.state_to_dict(scene.default_state()), "width": WIDTH, "height": HEIGHT, "format": "jpeg"}
-        r = httpx.post(self.http + "/api/v1/render", json=body, timeout=60)
-        if r.status_code != 200:
-            raise SystemExit(f"the server cannot render ({r.status_code}): {r.text[:300]}")
+        status, text = http_once(self.port, "POST", "/api/v1/render", body, timeout=60)
+        if status != 200:
+            raise SystemExit(f"the server cannot render ({status}): {text[:300]}")
         return self
 
     def __exit__(self, *exc):
-        stop(self.proc, timeout=15)
+        super().__exit__(*exc)
+        logged = Path(self.log_file.name).read_text("utf-8", "replace")
+        if logged.strip():
+            print(f"  the server logged {len(logged)} characters ({self.log_file.name}); the last:\n"
+                  + logged[-1500:], flush=True)
+        else:
+            os.unlink(self.log_file.name)
 
 
 # ---------------------------------------------------------------- the presenter

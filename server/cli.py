@@ -47,10 +47,15 @@ def _serve(args) -> int:
     os.environ.update(to_env(settings))
     host = args.host or (lan.LECTURE_HOST if args.lecture else "127.0.0.1")
     os.environ[lan.LISTEN_ENV] = host  # the app tells the page where the class can reach it
+    quiet = {}
     if args.lecture:
         _print_lecture(host, args.port)
+        # A class of 200 loading the page and following makes thousands of per-request and
+        # per-connection lines, which would scroll the QR code off the projected terminal:
+        # only warnings (and the dropped-connection counts, once a second) are printed.
+        quiet = {"log_level": "warning", "access_log": False}
     uvicorn.run("quatlab.app:create_app", factory=True, host=host, port=args.port,
-                workers=args.workers, **uvicorn_options(settings))
+                workers=args.workers, **uvicorn_options(settings), **quiet)
     return 0
 
 
@@ -70,6 +75,7 @@ def _print_lecture(host: str, port: int) -> None:
             segno.make(url + "/", error="m").terminal(compact=True)
         except Exception:  # a terminal that cannot show it: the URL is enough
             pass
+    print("\nReady when the class can open it; only warnings are printed from here on (Ctrl-C ends the lecture).")
     sys.stdout.flush()
 
 

@@ -59,6 +59,7 @@ from websockets.frames import Frame, Opcode
 from websockets.http11 import Request
 
 from .errors import Refused
+from .logs import Throttled
 
 log = logging.getLogger("quatlab.netguard")
 
@@ -100,21 +101,6 @@ def refusal(status: int, msg: str, type_: str, retry: bool = True) -> bytes:
     return ("\r\n".join(head) + "\r\n\r\n").encode() + body
 
 
-class _Once:
-    """A warning logged at most once a second, with how many times it happened."""
-
-    def __init__(self):
-        self.last = 0.0
-        self.count = 0
-
-    def __call__(self, msg: str) -> None:
-        self.count += 1
-        now = time.monotonic()
-        if now - self.last >= 1.0:
-            log.warning("%s (%d since the last such line)", msg, self.count)
-            self.last, self.count = now, 0
-
-
 class Census:
     """Every open connection of one server: by address, and the ones waiting for a request."""
 
@@ -125,7 +111,7 @@ class Census:
         self.by_address: dict = {}
         # Connections waiting for a request, by address: protocol -> None, longest waiting first.
         self.waiting: dict = {}
-        self.warn = _Once()
+        self.warn = Throttled(log)
         # Should something else use up the descriptors, asyncio stops accepting for a second
         # and logs a traceback each time: one line a second instead.
         loop = asyncio.get_running_loop()

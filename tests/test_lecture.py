@@ -130,6 +130,10 @@ def test_the_lecture_server_prints_and_serves_the_halls_address(hall, lecture):
     assert "█" in lecture.output() or "▀" in lecture.output()
     status, body = hall.get_json(PORT, "/api/v1/view/addresses")
     assert status == 200 and body == {"listening": "0.0.0.0", "addresses": [f"http://{LAN}:{PORT}"]}
+    # The terminal keeps its QR code on screen: no line per request or per connection.
+    for _ in range(20):
+        hall.get_json(PORT, "/api/v1/version")
+    assert "GET /api/v1" not in lecture.output() and "connection open" not in lecture.output()
 
 
 def test_the_qr_code_takes_only_an_address_the_server_has(hall, lecture):

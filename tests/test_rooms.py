@@ -362,6 +362,33 @@ def test_a_slow_follower_slows_nobody_and_gets_no_backlog(live_server):
     p.ws.close()
 
 
+def test_a_class_that_vanishes_at_once_costs_a_line_of_log_not_a_line_each(live_server, caplog):
+    """A hall's Wi-Fi blips: 40 followers gone without a close frame. The log says so once a
+    second with a count (a line each filled a 64 kB pipe nobody read, and blocked the server)."""
+    import struct
+
+    p, reply = present(live_server.ws_url)
+    upgrade = (f"GET /api/v1/view?follow={reply['room']} HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
+               "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+               "Sec-WebSocket-Version: 13\r\n\r\n").encode()
+    socks = []
+    for _ in range(40):
+        s = socket.create_connection(("127.0.0.1", live_server.port))
+        s.sendall(upgrade)
+        socks.append(s)
+    followers_now(p, 40, timeout=30)
+    time.sleep(1.1)  # an earlier test's dropped line is more than a second old
+    with caplog.at_level("WARNING", logger="quatlab.view"):
+        for s in socks:  # a reset, no close frame
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+            s.close()
+        followers_now(p, 0, timeout=30)
+    dropped = [r for r in caplog.records if "dropped" in r.getMessage()]
+    assert 1 <= len(dropped) <= 3, [r.getMessage() for r in dropped]
+    assert "since the last such line" in dropped[0].getMessage()
+    p.ws.close()
+
+
 # ------------------------------------------------------------------ QR code
 
 

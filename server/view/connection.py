@@ -23,9 +23,12 @@ from typing import Awaitable, Callable, Protocol, Union
 
 from . import protocol
 from .broker import Post
+from ..logs import Throttled
 from .protocol import Close, Message, ProtocolError
 
 log = logging.getLogger("quatlab.view")
+#: Dropped connections are logged once a second at most: a hall whose Wi-Fi blips drops 200 at once.
+_dropped = Throttled(log)
 
 #: What a connection lost without a close frame means (uvicorn reports 1005 or 1006):
 #: the client answered no ping within the ping timeout (a page that stopped reading,
@@ -84,7 +87,7 @@ class Connection:
         msg = await self.ws.receive()
         if msg["type"] == "websocket.disconnect":
             if msg.get("code") in (1005, 1006):  # no close frame: see LOST
-                log.warning("live view %s: dropped: %s", self.client, LOST)
+                _dropped(f"live view {self.client}: dropped: {LOST}")
             return None
         if self.admit is not None:
             await self.admit()
@@ -168,7 +171,7 @@ class Connection:
     def _dropped(self, error: Exception) -> Disconnected:
         """A send failed: the client left, or (an OSError from the guard) it stopped reading."""
         if isinstance(error, OSError):
-            log.warning("live view %s: dropped: %s", self.client, error)
+            _dropped(f"live view {self.client}: dropped: {error}")
         return Disconnected()
 
     # ------------------------------------------------------------- end
