@@ -46,6 +46,9 @@ beside a thread that encodes (the GIL).
 at 60 Hz in a 1280x800 window's view: the median follower's fps and bytes/s,
 JPEG followers, then video ones (``&codecs=h264,jpeg,png``), drag and orbit.
 
+(6a) presenter: the presenter's frame rate and latency (a drag's send to its frame's
+image, median) alone, with 2 JPEG followers, with 2 video followers, at both view sizes.
+
 (6) join: while the presenter drags, followers join one after another: the
 time to each one's first picture and (video) to its first keyframe.
 
@@ -96,7 +99,7 @@ GRACE_S = 0.25
 class Server(ServeProcess):
     """``quatlab serve`` on a free port, in its own process (``flags``: more flags), with one
     render made so the GL context exists before anything is timed. Its log goes to a file
-    (``log``, printed at the end when it holds anything): a pipe nobody reads fills at 64 kB
+    (its warnings printed at the end, if any): a pipe nobody reads fills at 64 kB
     and then blocks the server's event loop on its next log line."""
 
     def __init__(self, *flags: str):
@@ -115,10 +118,11 @@ class Server(ServeProcess):
 
     def __exit__(self, *exc):
         super().__exit__(*exc)
-        logged = Path(self.log_file.name).read_text("utf-8", "replace")
-        if logged.strip():
-            print(f"  the server logged {len(logged)} characters ({self.log_file.name}); the last:\n"
-                  + logged[-1500:], flush=True)
+        lines = Path(self.log_file.name).read_text("utf-8", "replace").splitlines()
+        warnings = [line for line in lines if not line.startswith("INFO:")]
+        if warnings:
+            print(f"  the server logged {len(warnings)} warnings ({self.log_file.name}); the last:\n    "
+                  + "\n    ".join(warnings[-10:]), flush=True)
         else:
             os.unlink(self.log_file.name)
 
@@ -143,6 +147,8 @@ async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold
     drag moves the sky camera (every pixel changes) instead of cube 1; ``during(room)``: a
     coroutine run beside the drag (followers joining mid-drag)."""
     arrivals: list[float] = []
+    sent: dict[int, float] = {}  # drag id -> when it was sent
+    latencies: list[float] = []  # ms from a drag's send to its frame's image
     acked = 0
     WIDTH, HEIGHT = size  # noqa: N806 - the drag's geometry follows the view
     async with connect(url + "/api/v1/view", compression=None, max_size=None, proxy=None) as ws:
@@ -157,11 +163,15 @@ async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold
 
         async def reader():
             nonlocal acked
+            framed = None  # the input of the state message whose image comes next
             async for message in ws:
                 if isinstance(message, bytes):
                     arrivals.append(time.monotonic())
+                    if framed in sent:
+                        latencies.append((arrivals[-1] - sent.pop(framed)) * 1e3)
                     continue
                 reply = json.loads(message)
+                framed = reply.get("input") if reply.get("image") else None
                 if reply.get("input") is not None:
                     acked = max(acked, reply["input"])
                     ready.set()
@@ -190,6 +200,7 @@ async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold
                 ident += 1
                 await ws.send(json.dumps({"type": "drag", "button": "left", "from": [x, y], "to": list(held),
                                           "id": ident}))
+                sent[ident] = time.monotonic()
                 x, y = held
         await asyncio.sleep(GRACE_S)
         end, cpu = time.monotonic() - GRACE_S, cpu_s(pids) - cpu_begin
@@ -197,6 +208,7 @@ async def present(url: str, room_ready, seconds: float, rate: float = 60.0, hold
         side_result = await side if side else None
     shown = [t for t in arrivals if begin <= t <= end + GRACE_S]  # the same window as the followers'
     return {"begin": begin, "end": end, "frames": len(shown), "fps": len(shown) / (end - begin), "room": got,
+            "latency_ms": statistics.median(latencies) if latencies else float("nan"),
             "server_cpu_per_s": cpu / (end - begin + GRACE_S), "during": side_result}
 
 
@@ -218,10 +230,12 @@ class _Reader(asyncio.Protocol):
         self.buf = bytearray()
         self.upgraded = False
         self.arrivals: list[float] = []  # when each binary message (an image) was complete
+        self.totals: list[int] = []  # and the bytes read by then
         self.bytes = 0
         self.texts = 0
         self.closed = asyncio.get_running_loop().create_future()
         self.opened = asyncio.get_running_loop().create_future()
+        self.pictured = asyncio.get_running_loop().create_future()  # the first image (the room's still) came
 
     def connection_made(self, transport):
         self.transport = transport
@@ -271,6 +285,9 @@ class _Reader(asyncio.Protocol):
                 return
             if opcode == 0x2:
                 self.arrivals.append(time.monotonic())
+                self.totals.append(self.bytes)
+                if not self.pictured.done():
+                    self.pictured.set_result(True)
             elif opcode == 0x1:
                 self.texts += 1
             elif opcode == 0x9:  # ping: pong, as any client must
@@ -318,15 +335,23 @@ async def _followers(specs, conn, link_rate: float = 0.0, query: str = "") -> No
             await asyncio.wait_for(reader.opened, 120)
             return reader
 
+    async def pictured(reader):
+        await asyncio.wait_for(reader.pictured, 120)
+
     try:
         readers = await asyncio.gather(*(open_one(*spec) for spec in specs))
+        # Ready once every follower shows the room's still: a class joins before the drag it
+        # watches (a hall's 200 first stills take over a second of a 20 MB/s link; bench
+        # ``join`` times joining).
+        await asyncio.gather(*(pictured(r) for r, (_, _, kbps) in zip(readers, specs) if not kbps))
     except Exception as e:
         conn.send(f"failed: {type(e).__name__} {e}")
         return
     conn.send("ready")
     await loop.run_in_executor(None, conn.recv)  # "stop"
-    conn.send([{"arrivals": r.arrivals, "bytes": r.bytes, "slow": bool(specs[i][2])} for i, r in enumerate(readers)])
-    for r in readers:
+    conn.send([{"arrivals": r.arrivals, "totals": r.totals, "slow": bool(specs[i][2])} for i, r in enumerate(readers)])
+    for r in readers:  # a close frame (1000), as a page that leaves sends
+        r.transport.write(ws_frame(0x8, (1000).to_bytes(2, "big")))
         r.transport.close()
 
 
@@ -363,12 +388,14 @@ async def one_run(present_url: str, specs: list, seconds: float, pids=(), link_r
         proc.join(10)
     span = p["end"] - p["begin"]
     for f in followers:
-        got = [t for t in f["arrivals"] if p["begin"] <= t <= p["end"] + GRACE_S]
-        f["frames"] = len(got)
-        f["share"] = len(got) / max(1, p["frames"])
-        f["fps"] = len(got) / span
-        f["bytes_per_s"] = f["bytes"] / (span + 0.5 + GRACE_S)  # the whole connection: hold, drag, grace
-        del f["arrivals"]
+        window = [i for i, t in enumerate(f["arrivals"]) if p["begin"] <= t <= p["end"] + GRACE_S]
+        f["frames"] = len(window)
+        f["share"] = len(window) / max(1, p["frames"])
+        f["fps"] = len(window) / span
+        # The images of the drag (the window's), not the stills before it.
+        before = f["totals"][window[0] - 1] if window and window[0] > 0 else 0
+        f["bytes_per_s"] = ((f["totals"][window[-1]] - before) if window else 0) / (span + GRACE_S)
+        del f["arrivals"], f["totals"]
     return {"presenter": p, "followers": followers}
 
 
@@ -617,15 +644,37 @@ def hall_part(url: tuple[str, int], n: int, link_mb_s: float, seconds: float, ru
                                         query=query, size=VIDEO_SIZES[1], orbit=orbit))
                 fps = [f["fps"] for f in r["followers"]]
                 row = {"motion": "orbit" if orbit else "drag", "codec": label, "n": n, "load": os.getloadavg()[0],
-                       "presenter_fps": r["presenter"]["fps"], "median_fps": statistics.median(fps),
+                       "presenter_fps": r["presenter"]["fps"], "presenter_latency_ms": r["presenter"]["latency_ms"],
+                       "median_fps": statistics.median(fps),
                        "p10_fps": percentile(fps, 10),
                        "bytes_per_s_median": statistics.median(f["bytes_per_s"] for f in r["followers"])}
                 out.append(row)
                 print(f"  {row['motion']}, {label}: {n} followers on {link_mb_s:g} MB/s, run {run + 1}: load "
-                      f"{row['load']:.2f}; presenter {row['presenter_fps']:.1f} fps; followers median "
+                      f"{row['load']:.2f}; presenter {row['presenter_fps']:.1f} fps, {row['presenter_latency_ms']:.0f} ms; followers median "
                       f"{row['median_fps']:.1f} fps (target >= 50), p10 {row['p10_fps']:.1f}; "
                       f"{row['bytes_per_s_median'] / 1e3:.0f} kB/s each", flush=True)
     return {"rows": out}
+
+
+def presenter_part(url: tuple[str, int], followers: int, seconds: float, runs: int) -> dict:
+    """The presenter's own frame rate and latency (a drag's send to its frame's image, median)
+    alone, with ``followers`` JPEG followers and with as many video followers, at each of
+    VIDEO_SIZES: what the room's second render and its encoder cost the presenter."""
+    rows = []
+    for size in VIDEO_SIZES:
+        for label, n, query in (("alone", 0, ""), ("jpeg", followers, ""), ("video", followers, "&codecs=h264,jpeg,png")):
+            fps, lat, got = [], [], []
+            for _ in range(runs):
+                r = asyncio.run(one_run(url[0], [(url[1], 0.0)] * n, seconds, query=query, size=size))
+                fps.append(r["presenter"]["fps"])
+                lat.append(r["presenter"]["latency_ms"])
+                got.append(statistics.median(f["fps"] for f in r["followers"]) if n else float("nan"))
+            rows.append({"size": size, "followers": label, "load": os.getloadavg()[0], "presenter_fps": fps,
+                         "latency_ms": lat, "follower_fps": got})
+            print(f"  {size[0]}x{size[1]}, {label:5s} ({n} followers): presenter {spread(fps, '{:.1f}')} fps, latency "
+                  f"median {spread(lat)} ms; followers {spread(got, '{:.1f}')} fps; load {os.getloadavg()[0]:.2f}",
+                  flush=True)
+    return {"rows": rows}
 
 
 async def _first_pictures(url: str, port: int, joins: int, codecs: str) -> list:
@@ -710,18 +759,21 @@ def lan_part(seconds: float, runs: int) -> dict:
                 pages.append(page)
             wait_followers(p, len(pages))
             drag_for(p, 1.0)  # the first keyframe, the decoder warm
-            before = [pg.evaluate("() => window.__viewStats.video.frames") for pg in pages]
+            counts = "() => [window.__viewStats.video.frames, window.__viewStats.video.received]"
+            before = [pg.evaluate(counts) for pg in pages]
             t0 = time.monotonic()
             drag_for(p, seconds)
             span = time.monotonic() - t0
-            fps = [(pg.evaluate("() => window.__viewStats.video.frames") - b) / span for pg, b in zip(pages, before)]
+            after = [pg.evaluate(counts) for pg in pages]
+            fps = [(a[0] - b[0]) / span for a, b in zip(after, before)]  # shown
+            came = [(a[1] - b[1]) / span for a, b in zip(after, before)]  # received from the server
             mode = pages[0].evaluate("() => [window.__viewStats.video.mode, isSecureContext]")
             row = {"run": run + 1, "load": os.getloadavg()[0], "laptop_fps": fps[0], "phone_fps": fps[1],
-                   "mode": mode}
+                   "laptop_received_fps": came[0], "phone_received_fps": came[1], "mode": mode}
             rows.append(row)
             print(f"  run {run + 1}: load {row['load']:.2f}; video frames shown per second on "
                   f"http://{hall.address}:8000 ({mode[0]}, secure context: {mode[1]}): laptop {fps[0]:.1f}, "
-                  f"phone {fps[1]:.1f} (target >= 50)", flush=True)
+                  f"phone {fps[1]:.1f} (target >= 50); received {came[0]:.1f} and {came[1]:.1f}", flush=True)
             for pg in pages:
                 pg.context.close()
             p.close()
@@ -731,7 +783,7 @@ def lan_part(seconds: float, runs: int) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--part", choices=["overhead", "redis", "capacity", "codecs", "hall", "join", "lan", "video",
+    ap.add_argument("--part", choices=["overhead", "redis", "capacity", "codecs", "hall", "presenter", "join", "lan", "video",
                                        "all"],
                     default="all", help="video: codecs, hall, join and lan (issue 24)")
     ap.add_argument("--seconds", type=float, default=6.0)
@@ -771,6 +823,10 @@ def main(argv=None) -> int:
         with Server() as s:
             results["hall"] = hall_part((s.ws_url, s.port), args.hall, args.link_mb_s, args.seconds, args.runs,
                                         [s.proc.pid], args.hall_motions)
+    if args.part in ("presenter", "video", "all"):
+        print("(6a) the presenter's frame rate and latency while followers watch, at 640x480 and a 1280x800 window's view")
+        with Server() as s:
+            results["presenter"] = presenter_part((s.ws_url, s.port), 2, args.seconds, args.runs)
     if args.part in ("join", "video", "all"):
         print("(6) a follower joining mid-drag: its first picture")
         with Server() as s:

@@ -52,10 +52,12 @@ DEFAULT_CODECS = frozenset({"jpeg", "png"})
 #: ``veryfast`` with ``tune=zerolatency,psnr`` (no B-frames or lookahead: each frame
 #: leaves the encoder at once; no psychovisual tuning: rendered pictures, PSNR is the
 #: measure), two reference frames and subpixel refinement 4 (0.1-0.2 dB more on an orbit
-#: for ~40% more encode time), CRF 32: a 1280x800 window's drag ~100 kB/s at ~33.5 dB,
-#: an orbit ~250 kB/s at ~32 dB. ``superfast`` costs a third more bytes for the same PSNR.
-X264_OPTIONS = {"preset": "veryfast", "tune": "zerolatency,psnr", "crf": "32", "x264-params": "subme=4:ref=2",
-                "forced-idr": "1"}
+#: for ~40% more encode time), CRF 32.5 with ``qcomp=0.75`` (x264's 0.6 starves the frames
+#: where every pixel moves: an orbit was 31.7 dB; 0.75 gives them the bits a drag does not
+#: need): a 1280x800 window's drag ~92 kB/s at ~33.4 dB, an orbit ~285 kB/s at ~32.0 dB.
+#: ``superfast`` costs a third more bytes for the same PSNR.
+X264_OPTIONS = {"preset": "veryfast", "tune": "zerolatency,psnr", "crf": "32.5",
+                "x264-params": "subme=4:ref=2:qcomp=0.75", "forced-idr": "1"}
 #: Largest picture encoded, in pixels: a bigger view is scaled down (its still is not).
 MAX_PIXELS = 1600 * 1000
 #: Shortest time between two keyframes the room makes for followers that ask (joining,
