@@ -44,7 +44,9 @@ beside a thread that encodes (the GIL).
 (5) hall: ``--hall`` followers (200) of one process share one ``--link-mb-s``
 (20 MB/s) link, a token bucket in the follower process; the presenter drags
 at 60 Hz in a 1280x800 window's view: the median follower's fps and bytes/s,
-JPEG followers, then video ones (``&codecs=h264,jpeg,png``), drag and orbit.
+JPEG followers, then video ones (``&codecs=h264,jpeg,png``), drag and orbit; packed
+frames (``&frames=packed``, as the page asks), and the CPU of the server and of the
+bench's own followers.
 
 (6a) presenter: the presenter's frame rate and latency (a drag's send to its frame's
 image, median) alone, with 2 JPEG followers, with 2 video followers, at both view sizes.
@@ -129,12 +131,22 @@ class Server(ServeProcess):
 
 # ---------------------------------------------------------------- the presenter
 
+def _comm(proc_dir: Path) -> str:
+    try:
+        return (proc_dir / "comm").read_text().strip()
+    except OSError:  # gone meanwhile
+        return ""
+
+
 def cpu_s(pids) -> float:
     """CPU seconds (user + system, all threads) the processes ``pids`` have used so far."""
     tick = os.sysconf("SC_CLK_TCK")
     total = 0
     for pid in pids:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:  # gone meanwhile (a browser's helper process)
+            continue
         total += int(fields[11]) + int(fields[12])  # utime, stime (fields 14 and 15 of stat)
     return total / tick
 
@@ -348,8 +360,13 @@ async def _followers(specs, conn, link_rate: float = 0.0, query: str = "") -> No
         conn.send(f"failed: {type(e).__name__} {e}")
         return
     conn.send("ready")
+    t0, c0 = time.monotonic(), os.times()
     await loop.run_in_executor(None, conn.recv)  # "stop"
-    conn.send([{"arrivals": r.arrivals, "totals": r.totals, "slow": bool(specs[i][2])} for i, r in enumerate(readers)])
+    c1 = os.times()
+    cpu_per_s = (c1.user + c1.system - c0.user - c0.system) / (time.monotonic() - t0)  # the readers' own CPU
+    conn.send({"cpu_per_s": cpu_per_s,
+               "readers": [{"arrivals": r.arrivals, "totals": r.totals, "slow": bool(specs[i][2])}
+                           for i, r in enumerate(readers)]})
     for r in readers:  # a close frame (1000), as a page that leaves sends
         r.transport.write(ws_frame(0x8, (1000).to_bytes(2, "big")))
         r.transport.close()
@@ -381,10 +398,11 @@ async def one_run(present_url: str, specs: list, seconds: float, pids=(), link_r
             raise SystemExit(f"the followers could not connect: {said}")
 
     p = await present(present_url, room_ready, seconds, hold=0.5 if specs else 0.0, pids=pids, **presenting)
-    followers = []
+    followers, readers_cpu = [], 0.0
     if proc is not None:
         parent.send("stop")
-        followers = await loop.run_in_executor(None, parent.recv)
+        said = await loop.run_in_executor(None, parent.recv)
+        followers, readers_cpu = said["readers"], said["cpu_per_s"]
         proc.join(10)
     span = p["end"] - p["begin"]
     for f in followers:
@@ -396,7 +414,7 @@ async def one_run(present_url: str, specs: list, seconds: float, pids=(), link_r
         before = f["totals"][window[0] - 1] if window and window[0] > 0 else 0
         f["bytes_per_s"] = ((f["totals"][window[-1]] - before) if window else 0) / (span + GRACE_S)
         del f["arrivals"], f["totals"]
-    return {"presenter": p, "followers": followers}
+    return {"presenter": p, "followers": followers, "readers_cpu_per_s": readers_cpu}
 
 
 # ---------------------------------------------------------------- parts
@@ -638,7 +656,8 @@ def hall_part(url: tuple[str, int], n: int, link_mb_s: float, seconds: float, ru
     for a 1280x800 presenter window's view (896x734), an object drag and a camera orbit."""
     out = []
     for orbit in [m == "orbit" for m in motions]:
-        for label, query in (("jpeg", ""), ("video", "&codecs=h264,jpeg,png")):
+        # Packed frames, as the page asks for (one binary message a frame, not a state message and an image).
+        for label, query in (("jpeg", "&frames=packed"), ("video", "&frames=packed&codecs=h264,jpeg,png")):
             for run in range(runs):
                 r = asyncio.run(one_run(url[0], [(url[1], 0.0)] * n, seconds, pids, link_rate=link_mb_s * 1e6,
                                         query=query, size=VIDEO_SIZES[1], orbit=orbit))
@@ -646,13 +665,15 @@ def hall_part(url: tuple[str, int], n: int, link_mb_s: float, seconds: float, ru
                 row = {"motion": "orbit" if orbit else "drag", "codec": label, "n": n, "load": os.getloadavg()[0],
                        "presenter_fps": r["presenter"]["fps"], "presenter_latency_ms": r["presenter"]["latency_ms"],
                        "median_fps": statistics.median(fps),
-                       "p10_fps": percentile(fps, 10),
+                       "p10_fps": percentile(fps, 10), "server_cpu_per_s": r["presenter"]["server_cpu_per_s"],
+                       "readers_cpu_per_s": r["readers_cpu_per_s"],
                        "bytes_per_s_median": statistics.median(f["bytes_per_s"] for f in r["followers"])}
                 out.append(row)
                 print(f"  {row['motion']}, {label}: {n} followers on {link_mb_s:g} MB/s, run {run + 1}: load "
                       f"{row['load']:.2f}; presenter {row['presenter_fps']:.1f} fps, {row['presenter_latency_ms']:.0f} ms; followers median "
                       f"{row['median_fps']:.1f} fps (target >= 50), p10 {row['p10_fps']:.1f}; "
-                      f"{row['bytes_per_s_median'] / 1e3:.0f} kB/s each", flush=True)
+                      f"{row['bytes_per_s_median'] / 1e3:.0f} kB/s each; CPU cores: server "
+                      f"{row['server_cpu_per_s']:.2f}, the bench's followers {row['readers_cpu_per_s']:.2f}", flush=True)
     return {"rows": out}
 
 
@@ -761,19 +782,25 @@ def lan_part(seconds: float, runs: int) -> dict:
             drag_for(p, 1.0)  # the first keyframe, the decoder warm
             counts = "() => [window.__viewStats.video.frames, window.__viewStats.video.received]"
             before = [pg.evaluate(counts) for pg in pages]
-            t0 = time.monotonic()
+            browsers = [int(d.name) for d in Path("/proc").iterdir() if d.name.isdigit()
+                        and _comm(d) == "chromium"]
+            t0, cpu0 = time.monotonic(), (cpu_s([server.proc.pid]), cpu_s(browsers))
             drag_for(p, seconds)
             span = time.monotonic() - t0
+            server_cpu, browser_cpu = ((cpu_s(pids) - c) / span for pids, c in
+                                       (([server.proc.pid], cpu0[0]), (browsers, cpu0[1])))
             after = [pg.evaluate(counts) for pg in pages]
             fps = [(a[0] - b[0]) / span for a, b in zip(after, before)]  # shown
             came = [(a[1] - b[1]) / span for a, b in zip(after, before)]  # received from the server
             mode = pages[0].evaluate("() => [window.__viewStats.video.mode, isSecureContext]")
             row = {"run": run + 1, "load": os.getloadavg()[0], "laptop_fps": fps[0], "phone_fps": fps[1],
-                   "laptop_received_fps": came[0], "phone_received_fps": came[1], "mode": mode}
+                   "laptop_received_fps": came[0], "phone_received_fps": came[1], "mode": mode,
+                   "server_cpu_per_s": server_cpu, "chromium_cpu_per_s": browser_cpu}
             rows.append(row)
             print(f"  run {run + 1}: load {row['load']:.2f}; video frames shown per second on "
                   f"http://{hall.address}:8000 ({mode[0]}, secure context: {mode[1]}): laptop {fps[0]:.1f}, "
-                  f"phone {fps[1]:.1f} (target >= 50); received {came[0]:.1f} and {came[1]:.1f}", flush=True)
+                  f"phone {fps[1]:.1f} (target >= 50); received {came[0]:.1f} and {came[1]:.1f}; CPU cores: server "
+                  f"{server_cpu:.2f}, the two Chromiums {browser_cpu:.2f}", flush=True)
             for pg in pages:
                 pg.context.close()
             p.close()

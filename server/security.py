@@ -51,7 +51,7 @@ from starlette.middleware.cors import CORSMiddleware
 
 from .errors import Refused, log_client_error, send_json
 from .settings import Settings
-from .view.protocol import CLOSE_POLICY, CLOSE_TRY_AGAIN  # every close code of the live view is named there
+from .view.protocol import CLOSE_POLICY, CLOSE_TRY_AGAIN, reason_text  # every close code of the live view is named there
 
 log = logging.getLogger("quatlab.security")
 
@@ -270,11 +270,6 @@ async def _close(receive, send, message) -> None:
         drainer.cancel()
 
 
-def _reason(text: str) -> str:
-    # A close reason is at most 123 bytes of UTF-8 (RFC 6455 section 5.5).
-    return text.encode("utf-8")[:123].decode("utf-8", "ignore")
-
-
 class WebSocketGuard:
     """ASGI middleware for WebSocket connections: Origin, connection cap, rates, stuck sends.
 
@@ -318,7 +313,7 @@ class WebSocketGuard:
                 return
             await send({"type": "websocket.accept"})
             await send({"type": "websocket.close", "code": CLOSE_TRY_AGAIN,
-                        "reason": _reason(f"server full ({self.max_clients} live views), try again in a minute")})
+                        "reason": reason_text(f"server full ({self.max_clients} live views), try again in a minute")})
             return
         self.active += 1
         try:
@@ -339,7 +334,7 @@ class WebSocketGuard:
         async def too_silent():
             nonlocal closed
             closed = {"type": "websocket.close", "code": CLOSE_POLICY,
-                      "reason": _reason(f"no message within {self.first_message_s:g} s of connecting")}
+                      "reason": reason_text(f"no message within {self.first_message_s:g} s of connecting")}
             try:
                 await send(closed)
             except Exception:  # noqa: BLE001 - it went away meanwhile
@@ -374,7 +369,7 @@ class WebSocketGuard:
                 why = f"more than {self.max_bytes_per_s:g} bytes per second; send less"
             if why is None:
                 return message
-            closed = {"type": "websocket.close", "code": CLOSE_POLICY, "reason": _reason(why)}
+            closed = {"type": "websocket.close", "code": CLOSE_POLICY, "reason": reason_text(why)}
             await _close(receive, send, closed)
             return {"type": "websocket.disconnect", "code": closed["code"], "reason": closed["reason"]}
 
@@ -409,7 +404,7 @@ class WebSocketGuard:
             body = json.dumps({"detail": [{"loc": list(loc), "type": type_, "msg": reason}]}).encode()
             await send_json(send, status, body, kind="websocket.http")
         else:  # a close before the accept: the server answers 403
-            await send({"type": "websocket.close", "code": CLOSE_POLICY, "reason": _reason(reason)})
+            await send({"type": "websocket.close", "code": CLOSE_POLICY, "reason": reason_text(reason)})
 
 
 def cors_origins(settings) -> list[str]:

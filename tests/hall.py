@@ -34,6 +34,8 @@ import threading
 import time
 from pathlib import Path
 
+from bench._common import stop
+
 ROOT = Path(__file__).resolve().parent.parent
 #: The hall's address (198.18.0.0/15: benchmarking, never routed) and its interface.
 ADDRESS = "198.18.0.10"
@@ -101,13 +103,7 @@ class Hall:
 
     def __exit__(self, *exc):
         for proc in self.procs:
-            if proc.poll() is None:
-                proc.terminate()
-                try:
-                    proc.wait(timeout=20)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    proc.wait()
+            stop(proc, timeout=20)
         self.procs.clear()
         subprocess.run(["ip", "netns", "del", self.name], capture_output=True)
         if self._tmp:
@@ -195,13 +191,7 @@ class Hall:
         try:
             yield server
         finally:
-            if proc.poll() is None:
-                proc.terminate()
-                try:
-                    proc.wait(timeout=20)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    proc.wait()
+            stop(proc, timeout=20)
             log.close()
 
 
