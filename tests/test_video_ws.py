@@ -166,6 +166,31 @@ def test_a_video_follower_gets_a_keyframe_then_the_drag_as_h264_and_the_still_as
     p.close()
 
 
+def test_video_is_drawn_only_while_a_follower_plays_it(monkeypatch, server):
+    """JPEG followers cost the room no second draw; a video follower's word lasts WATCH_S, and
+    one that stays renews it."""
+    monkeypatch.setattr(video, "WATCH_S", 1.0)
+    monkeypatch.setattr(video, "WATCH_EVERY_S", 0.2)
+    p, presenting = present(server.ws_url)
+    room = presenting["room"]
+    room_video = server.server.config.app.state.rooms.hubs[room].presenter.video
+    with Follower(server.ws_url, room) as plain:
+        followers_now(p, 1)
+        drag(p, 10)
+        assert room_video.encoder is None and room_video.seq == 0  # JPEG only: nothing encoded
+        with video_follower(server.ws_url, room) as f:
+            followers_now(p, 2)
+            time.sleep(1.5)  # longer than WATCH_S: only the follower's renewals keep the video
+            drag(p, 10, x0=200)
+            assert room_video.seq > 0, "a video follower gets video"
+        followers_now(p, 1)
+        time.sleep(1.2)  # its last word is older than WATCH_S
+        made = room_video.seq
+        drag(p, 10)
+        assert room_video.seq == made, "no follower plays the video: none is made"
+    p.close()
+
+
 def test_a_follower_joining_mid_drag_starts_at_a_keyframe_within_500_ms(server):
     p, presenting = present(server.ws_url)
     room = presenting["room"]

@@ -47,7 +47,7 @@ MAX_RECORD_BYTES = 1024 * 1024
 MAX_RECORDS = 1024
 #: The kinds of post, in the one byte that starts a post on the wire (new kinds go last:
 #: processes of two versions behind one Redis still agree on the old ones).
-KINDS = ("frame", "note", "left", "count", "video", "key")
+KINDS = ("frame", "note", "left", "count", "video", "key", "watch")
 #: Kinds of post that stay in this process (a follower's own refusals): never encoded.
 LOCAL_KINDS = ("error",)
 

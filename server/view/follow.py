@@ -77,6 +77,8 @@ class FollowStream:
             return None
         receiver = asyncio.create_task(self._receive())
         sender = asyncio.create_task(self._send_posts())
+        # A follower that plays video says so now and then: the room draws video only then.
+        watching = asyncio.create_task(self._watch()) if self.mailbox.video is not None else None
         try:
             await asyncio.wait({receiver, sender}, return_when=asyncio.FIRST_COMPLETED)
             if sender.done():  # the client went away
@@ -93,8 +95,9 @@ class FollowStream:
             await sender
             return self._current_state()
         finally:
-            for task in (receiver, sender):
-                task.cancel()
+            for task in (receiver, sender, watching):
+                if task is not None:
+                    task.cancel()
             try:
                 await self.rooms.part(self.room, self.mailbox)
             except Exception:  # the broker is down: its count expires with the room
@@ -109,6 +112,13 @@ class FollowStream:
             except (QuatError, KeyError, ValueError):  # a render error reply carries a state too
                 log.warning("follow: the room's last post has no usable state")
         return scene.default_state()
+
+    async def _watch(self) -> None:
+        """Tell the room every ``video.WATCH_EVERY_S`` that this follower plays its video
+        (joining asked for a keyframe, which says so too)."""
+        while True:
+            await asyncio.sleep(video.WATCH_EVERY_S)
+            self.rooms.watching(self.room)
 
     # ------------------------------------------------------------- receiver
 

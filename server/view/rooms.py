@@ -89,6 +89,10 @@ class Hub:
             if self.presenter is not None:
                 self.presenter.video.want_key()
             return
+        if post.kind == "watch":  # a follower (here or on another process) still plays the video
+            if self.presenter is not None:
+                self.presenter.video.watched()
+            return
         remember(self.last, post)
         for mailbox in self.mailboxes:
             mailbox.offer(post)
@@ -206,6 +210,10 @@ class Rooms:
     def want_key(self, room: str) -> None:
         """Ask the room's presenter, wherever it is, for a keyframe; never waits."""
         self.publish(room, Post("key", "{}"))
+
+    def watching(self, room: str) -> None:
+        """Tell the room's presenter, wherever it is, that a follower plays its video; never waits."""
+        self.publish(room, Post("watch", "{}"))
 
     async def part(self, room: str, mailbox: Mailbox) -> None:
         hub = self.hubs.get(room)

@@ -65,6 +65,12 @@ MAX_PIXELS = 1600 * 1000
 KEY_INTERVAL_S = 0.25
 #: Encoder threads of a process, shared by its rooms.
 THREADS = 2
+#: A room draws and encodes video only while a follower that plays it has said so within
+#: this many seconds (each says so on joining and every WATCH_EVERY_S): followers that take
+#: JPEGs only cost no second draw (with two JPEG followers the presenter's frames waited
+#: 7 ms for the GL thread, and its latency went from 8 to 31 ms at 896x734).
+WATCH_S = 10.0
+WATCH_EVERY_S = 3.0
 
 _pool: ThreadPoolExecutor | None = None
 
@@ -160,9 +166,18 @@ class RoomVideo:
         self.asked = 0  # keyframe requests so far: one made during an encode is not its answer
         self.last_key_at = float("-inf")
         self.encode_ms = 0.0
+        self.watched_until = float("-inf")  # time.monotonic() until which a follower plays the video
+
+    def watched(self) -> None:
+        """A follower plays the video (it joined, or says so every WATCH_EVERY_S)."""
+        self.watched_until = time.monotonic() + WATCH_S
+
+    def wanted(self) -> bool:
+        return time.monotonic() < self.watched_until
 
     def want_key(self) -> None:
         """A follower joined or fell behind: the next frame after KEY_INTERVAL_S is a keyframe."""
+        self.watched()
         self.key_wanted = True
         self.asked += 1
 
@@ -243,7 +258,7 @@ class VideoInbox:
 class VideoFeed:
     """A presenting viewer's side of its room's video (``stream.py`` calls it).
 
-    For each moving frame of the presenter, while followers watch, the room's
+    For each moving frame of the presenter, while a follower plays the video, the room's
     picture is drawn once more (full size, anti-aliased, raw RGB) and encoded
     by the room's ``RoomVideo``; the video post goes to the room after the
     presenter's own JPEG of the same frame. At most ``IN_FLIGHT`` video frames
@@ -265,7 +280,7 @@ class VideoFeed:
 
     def wanted(self) -> bool:
         p = self.presenting
-        return AVAILABLE is None and p.room is not None and p.followers > 0
+        return AVAILABLE is None and p.room is not None and p.video.wanted()
 
     def moving_frame(self, state, models, width: int, height: int, reply: dict) -> None:
         """The room's picture of a moving frame of ``state`` (the presenter's render size)."""
