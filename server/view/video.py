@@ -38,6 +38,8 @@ from __future__ import annotations
 import asyncio
 import fractions
 import logging
+import os
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -65,6 +67,8 @@ MAX_PIXELS = 1600 * 1000
 KEY_INTERVAL_S = 0.25
 #: Encoder threads of a process, shared by its rooms.
 THREADS = 2
+#: Their niceness (above the server's): the presenter's frames first, the room's video after.
+ENCODER_NICE = 10
 #: A room draws and encodes video only while a follower that plays it has said so within
 #: this many seconds (each says so on joining and every WATCH_EVERY_S): followers that take
 #: JPEGs only cost no second draw (with two JPEG followers the presenter's frames waited
@@ -146,10 +150,18 @@ class Encoder:
         return data, any(p.is_keyframe for p in packets)
 
 
+def _lower_priority() -> None:
+    """An encoder thread yields the cores to the presenter's own frames (Linux: nice is per thread)."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), ENCODER_NICE)
+    except (AttributeError, OSError):  # not Linux, or not allowed: the same priority
+        pass
+
+
 def _executor() -> ThreadPoolExecutor:
     global _pool
     if _pool is None:
-        _pool = ThreadPoolExecutor(THREADS, thread_name_prefix="quatlab-video")
+        _pool = ThreadPoolExecutor(THREADS, thread_name_prefix="quatlab-video", initializer=_lower_priority)
     return _pool
 
 
