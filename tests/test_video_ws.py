@@ -174,11 +174,11 @@ def test_video_is_drawn_only_while_a_follower_plays_it(monkeypatch, server):
     p, presenting = present(server.ws_url)
     room = presenting["room"]
     room_video = server.server.config.app.state.rooms.hubs[room].presenter.video
-    with Follower(server.ws_url, room) as plain:
+    with Follower(server.ws_url, room):
         followers_now(p, 1)
         drag(p, 10)
         assert room_video.encoder is None and room_video.seq == 0  # JPEG only: nothing encoded
-        with video_follower(server.ws_url, room) as f:
+        with video_follower(server.ws_url, room):
             followers_now(p, 2)
             time.sleep(1.5)  # longer than WATCH_S: only the follower's renewals keep the video
             drag(p, 10, x0=200)

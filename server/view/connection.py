@@ -21,9 +21,9 @@ import logging
 from collections import deque
 from typing import Awaitable, Callable, Protocol, Union
 
+from ..logs import Throttled
 from . import protocol
 from .broker import Post
-from ..logs import Throttled
 from .protocol import Close, Message, ProtocolError
 
 log = logging.getLogger("quatlab.view")

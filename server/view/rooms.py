@@ -306,6 +306,8 @@ class Presenting:
                     followers = await self.rooms.resume(self, m["room"], m["key"])  # refused: nothing changes
                     await self.close()  # the room presented until now, if any
                     self.room, self.key, self.followers = m["room"], m["key"], followers
+                    if followers:  # some may play video: make it until they say (or fail to) within WATCH_S
+                        self.video.watched()
             elif self.room is None:
                 self.room, self.key = await self.rooms.open(self)
                 self.followers = 0
