@@ -57,6 +57,23 @@ def test_churn_never_evicts_a_followed_room_whose_presenter_may_resume(monkeypat
         c.ws.close()
 
 
+def test_churn_evicts_the_churners_rooms_not_a_lecture_whose_presenter_blipped(monkeypatch, live_server):
+    """No follower yet: the room is kept because another address, not its own, made the churn."""
+    monkeypatch.setattr(broker_module, "MAX_RECORDS", 6)
+    lecturer, lecture = present_from(live_server.ws_url, "127.0.0.5")
+    lecturer.ws.close()  # the lecturer's Wi-Fi blips before anyone follows
+    eventually(lambda: not live_server.server.config.app.state.rooms.broker.rooms[lecture["room"]]["present"],
+               "the room's presenter to have left", 5)
+    for _ in range(20):  # another machine churns create-and-close
+        c, reply = present_from(live_server.ws_url, "127.0.0.6")
+        assert reply["type"] == "presenting"
+        c.ws.close()
+    back, reply = present_from(live_server.ws_url, "127.0.0.5", room=lecture["room"], key=lecture["key"])
+    assert reply["type"] == "presenting" and reply["room"] == lecture["room"]
+    assert len(live_server.server.config.app.state.rooms.broker.rooms) <= 6 + 1  # bounded, the churner's own went
+    back.ws.close()
+
+
 @pytest.fixture(scope="module")
 def redis():
     need("redis")

@@ -43,7 +43,7 @@ ROOM_IDLE_S = 3600.0
 ROOM_LIVE_S = 12 * 3600.0
 #: Largest frame kept as a room's record in Redis (a larger still is sent live, not kept).
 MAX_RECORD_BYTES = 1024 * 1024
-#: Room records a MemoryBroker keeps at most (the oldest whose presenter left go first).
+#: Room records a MemoryBroker keeps at most (idle ones of the address with the most go first).
 MAX_RECORDS = 1024
 #: The kinds of post, in the one byte that starts a post on the wire (new kinds go last:
 #: processes of two versions behind one Redis still agree on the old ones).
@@ -62,8 +62,9 @@ class Broker(Protocol):
 
     async def close(self) -> None: ...
 
-    async def create(self, room: str, digest: str) -> None:
-        """A new room whose key has this SHA-256 ``digest``; its presenter is connected."""
+    async def create(self, room: str, digest: str, owner: str | None = None) -> None:
+        """A new room whose key has this SHA-256 ``digest``; its presenter (at the client
+        address ``owner``) is connected."""
 
     async def digest(self, room: str) -> str | None:
         """The room's key digest; None for a room that does not exist (any more)."""
@@ -269,16 +270,23 @@ class MemoryBroker:
                      if not rec["present"] and now - rec["left_at"] > ROOM_IDLE_S]:
             del self.rooms[room]
 
-    async def create(self, room: str, digest: str) -> None:
+    async def create(self, room: str, digest: str, owner: str | None = None) -> None:
         self._expire()
-        # Room records beyond MAX_RECORDS make room: the oldest whose presenter left, never one
-        # with followers (its presenter may be on a Wi-Fi blip, and will resume): a client
-        # churning create-and-close evicted a lecture's room, followers included.
-        gone = sorted((rec["left_at"], r) for r, rec in self.rooms.items()
-                      if not rec["present"] and rec["followers"] == 0)
-        for _, old in gone[:max(0, len(self.rooms) + 1 - MAX_RECORDS)]:
-            del self.rooms[old]
-        self.rooms[room] = {"digest": digest, "present": True, "followers": 0, "last": {}, "left_at": 0.0}
+        # Room records beyond MAX_RECORDS make room: a room whose presenter left and that
+        # nobody follows, of the address that holds the most such rooms, its oldest first. So
+        # a client churning create-and-close evicts its own rooms, never a lecture's room whose
+        # presenter is on a Wi-Fi blip (a churner made 1,700 rooms in 15 s; when the oldest
+        # left room went first, the lecture's was it), and never one with followers.
+        while len(self.rooms) >= MAX_RECORDS:
+            idle: dict = {}
+            for r, rec in self.rooms.items():
+                if not rec["present"] and rec["followers"] == 0:
+                    idle.setdefault(rec["owner"], []).append((rec["left_at"], r))
+            if not idle:
+                break  # every record is live: the table grows past its bound, by live rooms only
+            del self.rooms[min(max(idle.values(), key=len))[1]]
+        self.rooms[room] = {"digest": digest, "present": True, "followers": 0, "last": {}, "left_at": 0.0,
+                            "owner": owner}
 
     async def digest(self, room: str) -> str | None:
         self._expire()
@@ -365,7 +373,8 @@ class RedisBroker:
     def _key(self, room: str, what: str) -> str:
         return f"{self.PREFIX}{room}:{what}"
 
-    async def create(self, room: str, digest: str) -> None:
+    async def create(self, room: str, digest: str, owner: str | None = None) -> None:
+        # Redis bounds its rooms by their TTLs and maxmemory (deploy/redis.conf), not by owner.
         async with self.redis.pipeline(transaction=True) as p:
             p.set(self._key(room, "digest"), digest, ex=int(ROOM_LIVE_S))
             p.set(self._key(room, "followers"), 0, ex=int(ROOM_LIVE_S))

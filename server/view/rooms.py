@@ -159,7 +159,7 @@ class Rooms:
         if len(presenters) >= MAX_ROOMS:
             raise ProtocolError("rooms_full", f"this server already has {MAX_ROOMS} presenters; try again later")
         room, key = new_room(), new_key()
-        await self.broker.create(room, key_digest(key))
+        await self.broker.create(room, key_digest(key), owner=presenter.address)
         (await self._hub(room)).presenter = presenter
         return room, key
 
