@@ -8,29 +8,20 @@
 #   scripts/setup.sh --names         the known names, one a line
 set -euo pipefail
 
-# name: apt packages | what it is for
-declare -A PACKAGES=(
-  [venv]="python3-venv"
-  [egl]="libegl1 libegl-mesa0 libgl1-mesa-dri"
-  [chromium]="chromium"
-  [cxx]="g++"
-  [python3]="python3"
-  [redis]="redis-server"
-  [nginx]="nginx"
-  [setpriv]="util-linux"
-  [ip]="iproute2"
+# name: "apt packages|what it is for"
+declare -A NEEDS=(
+  [venv]="python3-venv|Python's venv, for .venv"
+  [egl]="libegl1 libegl-mesa0 libgl1-mesa-dri|Mesa's EGL, the server-side renderer"
+  [chromium]="chromium|Debian's Chromium, the browser tests"
+  [cxx]="g++|g++, the C++ submissions of the autograder"
+  [python3]="python3|/usr/bin/python3, the student's Python in the autograder tests"
+  [redis]="redis-server|redis-server, rooms shared across processes"
+  [nginx]="nginx|nginx, the documented reverse proxy (deploy/nginx.conf)"
+  [setpriv]="util-linux|setpriv, to run quatlab check's tests without privileges"
+  [ip]="iproute2|ip (iproute2), the lecture hall's network namespace in the tests"
 )
-declare -A PURPOSE=(
-  [venv]="Python's venv, for .venv"
-  [egl]="Mesa's EGL, the server-side renderer"
-  [chromium]="Debian's Chromium, the browser tests"
-  [cxx]="g++, the C++ submissions of the autograder"
-  [python3]="/usr/bin/python3, the student's Python in the autograder tests"
-  [redis]="redis-server, rooms shared across processes"
-  [nginx]="nginx, the documented reverse proxy (deploy/nginx.conf)"
-  [setpriv]="setpriv, to run quatlab check's tests without privileges"
-  [ip]="ip (iproute2), the lecture hall's network namespace in the tests"
-)
+packages() { echo "${NEEDS[$1]%%|*}"; }
+purpose() { echo "${NEEDS[$1]#*|}"; }
 
 have() {
   case "$1" in
@@ -47,17 +38,17 @@ have() {
   esac
 }
 
-known() { [ -n "${PACKAGES[$1]+x}" ] || { echo "setup.sh: unknown requirement '$1' (known: ${!PACKAGES[*]})" >&2; exit 2; }; }
+known() { [ -n "${NEEDS[$1]+x}" ] || { echo "setup.sh: unknown requirement '$1' (known: ${!NEEDS[*]})" >&2; exit 2; }; }
 
 case "${1:-}" in
-  --names) printf '%s\n' "${!PACKAGES[@]}" | sort; exit 0 ;;
+  --names) printf '%s\n' "${!NEEDS[@]}" | sort; exit 0 ;;
   --check) known "${2:?--check NAME}"; have "$2"; exit ;;
 esac
 
 missing=() why=()
 for want in "$@"; do
   known "$want"
-  have "$want" || { missing+=(${PACKAGES[$want]}); why+=("${PURPOSE[$want]}"); }
+  have "$want" || { missing+=($(packages "$want")); why+=("$(purpose "$want")"); }
 done
 
 [ ${#missing[@]} -eq 0 ] && exit 0
