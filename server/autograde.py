@@ -301,25 +301,16 @@ class Sandbox:
         each read back by the grader from files it opened itself, at most ``output_bytes``.
         """
         lim = self.limits
-        paths = {k: self.private / f"{name}.{k}" for k in ("in", "out", "log")}
-        paths["in"].write_bytes(stdin)
-        with open(paths["in"], "rb") as fin, open(paths["out"], "wb") as fout, open(paths["log"], "wb") as flog:
-            out_fd = fout.fileno()
-            argv = [a.replace("{fd}", str(out_fd)) for a in argv]
-            env = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8",  # nothing of the grader's environment
-                   "HOME": "/sandbox" if self.namespaces else str(self.home)}
-            proc = subprocess.Popen(
+        env = {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8",  # nothing of the grader's environment
+               "HOME": "/sandbox" if self.namespaces else str(self.home)}
+
+        def start(argv, fin, flog, out_fd):
+            return subprocess.Popen(
                 argv, stdin=fin, stdout=flog, stderr=flog, env=env, close_fds=True, pass_fds=(out_fd,),
                 preexec_fn=lambda: self._enter(cpu_s or lim.cpu_s, memory_bytes or lim.memory_bytes))
-            timed_out = False
-            try:
-                proc.wait(timeout=wall_s or lim.wall_s)
-            except subprocess.TimeoutExpired:
-                timed_out = True
-            self.kill_all()
-            proc.wait()
-        self._reap()
-        return proc.returncode, timed_out, _head(paths["out"], lim.output_bytes), _head(paths["log"], 8000)
+
+        return run_answering(self.private / name, argv, stdin, wall_s or lim.wall_s, lim.output_bytes,
+                             start, stop=lambda proc: self.kill_all(), after=self._reap)
 
     def _pids(self) -> list[int]:
         """The live (not zombie) processes whose real uid is the student's."""
@@ -383,6 +374,31 @@ class Sandbox:
                     except OSError:
                         pass
         shutil.rmtree(self.base, ignore_errors=True)
+
+
+def run_answering(base: Path, argv, stdin: bytes, wall_s: float, output_bytes: int, start, stop, after=None):
+    """One run of the answers-file protocol, sandboxed or not (``Sandbox.run``,
+    ``check.PlainRunner.run``): ``stdin`` in ``base.in``, the answers in ``base.out`` (its
+    descriptor replaces ``{fd}`` in ``argv``), stdout and stderr in ``base.log``, all files the
+    caller opened itself. ``start(argv, fin, flog, out_fd)`` starts the process; after
+    ``wall_s`` or its end ``stop(proc)`` kills whatever is left of it, and ``after()`` runs once
+    the files are closed. Returns (returncode, timed_out, answers, log), each read back at most
+    ``output_bytes`` (the log 8,000)."""
+    paths = {k: base.with_name(f"{base.name}.{k}") for k in ("in", "out", "log")}
+    paths["in"].write_bytes(stdin)
+    with open(paths["in"], "rb") as fin, open(paths["out"], "wb") as fout, open(paths["log"], "wb") as flog:
+        out_fd = fout.fileno()
+        proc = start([a.replace("{fd}", str(out_fd)) for a in argv], fin, flog, out_fd)
+        timed_out = False
+        try:
+            proc.wait(timeout=wall_s)
+        except subprocess.TimeoutExpired:
+            timed_out = True
+        stop(proc)
+        proc.wait()
+    if after is not None:
+        after()
+    return proc.returncode, timed_out, _head(paths["out"], output_bytes), _head(paths["log"], 8000)
 
 
 def _head(path: Path, limit: int) -> str:

@@ -50,25 +50,19 @@ class PlainRunner:
 
     def run(self, argv, name, stdin: bytes = b"[]", wall_s=None, cpu_s=None, memory_bytes=None):
         lim = self.limits
-        paths = {k: self.private / f"{name}.{k}" for k in ("in", "out", "log")}
-        paths["in"].write_bytes(stdin)
-        with open(paths["in"], "rb") as fin, open(paths["out"], "wb") as fout, open(paths["log"], "wb") as flog:
-            out_fd = fout.fileno()
-            argv = [a.replace("{fd}", str(out_fd)) for a in argv]
-            proc = subprocess.Popen(argv, cwd=self.home, stdin=fin, stdout=flog, stderr=flog, pass_fds=(out_fd,),
+
+        def start(argv, fin, flog, out_fd):
+            return subprocess.Popen(argv, cwd=self.home, stdin=fin, stdout=flog, stderr=flog, pass_fds=(out_fd,),
                                     start_new_session=True,  # its own process group: killed with its children
                                     preexec_fn=lambda: self._limit(cpu_s or lim.cpu_s, memory_bytes or lim.memory_bytes))
-            timed_out = False
-            try:
-                proc.wait(timeout=wall_s or lim.wall_s)
-            except subprocess.TimeoutExpired:
-                timed_out = True
+
+        def stop(proc):
             try:
                 os.killpg(proc.pid, signal.SIGKILL)
             except (ProcessLookupError, PermissionError):
                 pass
-            proc.wait()
-        return proc.returncode, timed_out, ag._head(paths["out"], lim.output_bytes), ag._head(paths["log"], 8000)
+
+        return ag.run_answering(self.private / name, argv, stdin, wall_s or lim.wall_s, lim.output_bytes, start, stop)
 
     def close(self):
         shutil.rmtree(self.private, ignore_errors=True)
