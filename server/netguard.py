@@ -200,14 +200,31 @@ def census_of(server_state, settings) -> Census:
     return census
 
 
-class GuardedH11Protocol(H11Protocol):
+class _Counted:
+    """A connection of the census: counted (``counted``) until it is released, once. An
+    upgraded connection hands its count from the HTTP protocol to the WebSocket one."""
+
+    def _join_census(self, server_state, settings) -> None:
+        self.settings = settings
+        self.census = census_of(server_state, settings)
+        self.counted = False
+
+    @property
+    def address(self):
+        return self.client[0] if self.client else None
+
+    def _release(self) -> None:
+        if self.counted:
+            self.counted = False
+            self.census.release(self, self.address)
+
+
+class GuardedH11Protocol(_Counted, H11Protocol):
     """uvicorn's h11 protocol with the census, a header deadline and strict framing."""
 
     def __init__(self, config, server_state, app_state, _loop=None, *, settings):
         super().__init__(config, server_state, app_state, _loop)
-        self.settings = settings
-        self.census = census_of(server_state, settings)
-        self.counted = False
+        self._join_census(server_state, settings)
         self.deadline_timer = None
         self.got_bytes = False  # of the request being waited for
 
@@ -222,15 +239,9 @@ class GuardedH11Protocol(H11Protocol):
         self.counted = True
         self._wait_for_request()
 
-    @property
-    def address(self):
-        return self.client[0] if self.client else None
-
     def connection_lost(self, exc) -> None:
         self._stop_deadline()
-        if self.counted:
-            self.counted = False
-            self.census.release(self, self.address)
+        self._release()
         super().connection_lost(exc)
 
     def data_received(self, data: bytes) -> None:
@@ -322,14 +333,12 @@ class _Bucket:
         return self.tokens >= 0
 
 
-class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
+class GuardedWebSocketProtocol(_Counted, WebSocketsSansIOProtocol):
     """uvicorn's websockets protocol, counting every frame and bounding what waits to be sent."""
 
     def __init__(self, config, server_state, app_state, _loop=None, *, settings):
         super().__init__(config, server_state, app_state, _loop)
-        self.settings = settings
-        self.census = census_of(server_state, settings)
-        self.counted = False
+        self._join_census(server_state, settings)
         rate, volume = float(settings.ws_max_messages_per_s), float(settings.ws_max_bytes_per_s)
         self.frame_rate = _Bucket(rate, rate)
         self.control_rate = _Bucket(CONTROL_FRAMES_PER_S, CONTROL_FRAMES_PER_S)
@@ -337,9 +346,7 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
         self.max_queued = settings.ws_max_queued_bytes
 
     def connection_lost(self, exc) -> None:
-        if self.counted:
-            self.counted = False
-            self.census.release(self, self.client[0] if self.client else None)
+        self._release()
         super().connection_lost(exc)
 
     def data_received(self, data: bytes) -> None:
@@ -385,7 +392,7 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
         output = b"".join(self.conn.data_to_send())  # the pong websockets prepared
         if self.transport.get_write_buffer_size() + len(output) > self.max_queued:
             # It pings and does not read: nothing more can reach it, a close frame included.
-            self.census.warn(f"a WebSocket from {self.client and self.client[0]} dropped: more than "
+            self.census.warn(f"a WebSocket from {self.address} dropped: more than "
                              f"{self.max_queued} bytes waiting to be sent")
             self.close_sent = True
             self.transport.abort()
@@ -393,7 +400,7 @@ class GuardedWebSocketProtocol(WebSocketsSansIOProtocol):
         self.transport.write(output)
 
     def _fail(self, reason: str) -> None:
-        self.census.warn(f"a WebSocket from {self.client and self.client[0]} closed: {reason}")
+        self.census.warn(f"a WebSocket from {self.address} closed: {reason}")
         self.conn.fail(CLOSE_POLICY, reason.encode()[:123].decode("utf-8", "ignore"))
         self.transport.write(b"".join(self.conn.data_to_send()))
         self.close_sent = True
